@@ -1,0 +1,35 @@
+# Two commands on a machine without ROS: `make run` and `make test`.
+PYTHON ?= python3
+VENV ?= .venv
+PY := $(VENV)/bin/python
+# DDS discovery stays on this machine unless the user says otherwise
+export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
+export ROS_DOMAIN_ID ?= 42
+export PYTHONDONTWRITEBYTECODE = 1
+
+.PHONY: venv run test bench lint clean
+
+venv: $(VENV)/.installed
+
+$(VENV)/.installed: setup.py package.xml
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -e '.[ros,test]'
+	touch $@
+
+run: venv
+	$(VENV)/bin/eps-ros analyze --params-file config/suslov.yaml
+	$(VENV)/bin/eps-ros simulate --params-file config/suslov.yaml --duration 60 --output-rate 2
+
+test: venv
+	$(PY) -m ruff check eps_ros test bench
+	$(PY) -m pytest -q test
+
+bench: venv
+	$(PY) bench/run.py
+
+lint: venv
+	$(PY) -m ruff check eps_ros test bench
+
+clean:
+	rm -rf build install log .pytest_cache

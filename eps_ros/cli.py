@@ -1,0 +1,127 @@
+"""``eps-ros``: analyse and simulate the catalog's systems without ROS."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+
+from .dynamics import catalog
+from .dynamics.errors import ModelError
+from .dynamics.simulation import Simulation
+from .params_file import load_params_file, parse_assignment
+
+
+def _parameters(args):
+    params = {}
+    if args.params_file:
+        params.update(load_params_file(args.params_file))
+    for text in args.set or []:
+        name, value = parse_assignment(text)
+        params[name] = value
+    known = set(catalog.PARAMETER_BY_NAME)
+    # node-only parameters (publish_rate, frame ids, ...) may share a params file
+    return {k: v for k, v in params.items() if k in known}
+
+
+def simulation_from_args(args):
+    """Return (Simulation, flat parameters) for the parsed command line."""
+    params = catalog.defaults()
+    params.update(_parameters(args))
+    model = catalog.build(params)
+    sim = Simulation(model, method=params["integration.method"],
+                     dt=_dt(params["integration.dt"]),
+                     initial_omega=params["initial.omega"])
+    return sim, params
+
+
+def _dt(value):
+    dt = float(value)
+    if not 0.0 < dt <= 0.1:
+        raise ModelError(f"integration.dt must be in (0, 0.1] s; got {value}")
+    return dt
+
+
+def _analyze(args):
+    from .dynamics.description import describe
+    sim, params = simulation_from_args(args)
+    doc = describe(sim, parameters=params)
+    if args.json:
+        json.dump(doc, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+        return 0
+    print(f"system {doc['system']}: n = {doc['n']}, p = {doc['p']}, labels {doc['labels']}")
+    if doc["all_steady"]:
+        print("every motion is steady (the reduced field vanishes identically)")
+    for k, s in enumerate(doc["steady_motions"]):
+        eig = ", ".join(f"{re:+.6g}{im:+.6g}i" for re, im in s["eigenvalues"])
+        print(f"SLSM {k}: direction {[round(x, 9) for x in s['direction']]}")
+        print(f"  eigenvalues [{eig}]  u = {s['unstable']}  s = {s['stable']}  "
+              f"index {s['index']}  asymptotically stable: {s['asymptotically_stable']}"
+              + ("  DEGENERATE" if s["degenerate"] else ""))
+    print(f"index sum {doc['index_sum']}, Euler characteristic of S^(p-1) "
+          f"{doc['euler_characteristic']}")
+    return 0
+
+
+def _simulate(args):
+    sim, _ = simulation_from_args(args)
+    steps = int(round(args.duration / sim.dt))
+    every = max(1, int(round(1.0 / (args.output_rate * sim.dt)))) if args.output_rate else 1
+    out = open(args.output, "w", newline="", encoding="utf-8") if args.output else sys.stdout
+    try:
+        writer = csv.writer(out)
+        pose_cols = list(sim.pose.columns) if sim.pose is not None else []
+        writer.writerow(["t", *sim.system.labels, "energy", *pose_cols])
+
+        def row():
+            pose = list(sim.pose.values()) if sim.pose is not None else []
+            writer.writerow([repr(sim.t), *map(repr, sim.omega.tolist()), repr(sim.energy),
+                             *map(repr, pose)])
+        row()
+        done = 0
+        while done < steps:
+            k = min(every, steps - done)
+            sim.step(k)
+            done += k
+            if not sim.is_finite():
+                raise ModelError(f"the state became non-finite at t = {sim.t:g}; reduce dt")
+            row()
+    finally:
+        if out is not sys.stdout:
+            out.close()
+    return 0
+
+
+def build_parser():
+    """Return the argument parser of ``eps-ros``."""
+    ap = argparse.ArgumentParser(prog="eps-ros", description=__doc__)
+    sub = ap.add_subparsers(dest="command", required=True)
+    for name, helptext in (("analyze", "steady motions, stability and indices of a system"),
+                           ("simulate", "integrate as fast as possible and write CSV")):
+        p = sub.add_parser(name, help=helptext)
+        p.add_argument("--params-file", help="ROS 2 parameter YAML (e.g. config/suslov.yaml)")
+        p.add_argument("--set", action="append", metavar="NAME=VALUE",
+                       help="override a parameter; VALUE is YAML, e.g. suslov.constraint=[0,1,1]")
+    sub.choices["analyze"].add_argument("--json", action="store_true", help="print JSON")
+    sim = sub.choices["simulate"]
+    sim.add_argument("--duration", type=float, required=True, help="simulated seconds")
+    sim.add_argument("--output", help="CSV file (default: standard output)")
+    sim.add_argument("--output-rate", type=float, default=100.0,
+                     help="rows per simulated second (0 = every step); default 100")
+    return ap
+
+
+def main(argv=None):
+    """Run the command line; errors print one line and exit with status 2."""
+    args = build_parser().parse_args(argv)
+    try:
+        return _analyze(args) if args.command == "analyze" else _simulate(args)
+    except ModelError as exc:
+        print(f"eps-ros: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,206 @@
+"""The system catalog: parameter names, defaults, and the systems of the paper.
+
+Parameter names here are the ones the ROS node declares.  ``build(params)``
+takes a flat dict (``{"system": "suslov", "suslov.inertia": [...], ...}``;
+missing names take their defaults) and returns a :class:`Model`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .custom_system import load_custom
+from .eps_system import EPSSystem, check_spd
+from .errors import ModelError
+from .lie_algebra import LieAlgebra
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """A catalog parameter: name, default, type and what it means."""
+
+    name: str
+    default: object
+    kind: str              # 'string', 'double', 'integer', 'double_array'
+    description: str
+    minimum: float = None  # inclusive; for doubles and integers
+    maximum: float = None
+    positive: bool = False  # strictly > minimum (minimum is 0 then)
+
+
+SYSTEMS = ("suslov", "chaplygin_sleigh", "caratheodory_sleigh", "euler_top", "suslov_son",
+           "custom")
+
+PARAMETERS = (
+    Parameter("system", "suslov", "string", "which EPS system: " + ", ".join(SYSTEMS)),
+    Parameter("suslov.inertia", [2.0, 0.0, 1.0, 0.0, 3.0, 0.8, 1.0, 0.8, 4.0], "double_array",
+              "Suslov top inertia tensor I, 9 values row-major, symmetric positive definite"),
+    Parameter("suslov.constraint", [0.0, 0.0, 1.0], "double_array",
+              "Suslov constraint vector a (body frame), (a, omega) = 0, eq. 1.6; nonzero"),
+    Parameter("euler_top.inertia", [1.0, 0.0, 0.0, 0.0, 2.0, 0.0, 0.0, 0.0, 3.0],
+              "double_array", "Euler top inertia tensor, 9 values row-major, SPD"),
+    Parameter("sleigh.mass", 1.0, "double", "sleigh mass m [kg], > 0", 0.0, None, True),
+    Parameter("sleigh.inertia", 0.3, "double",
+              "sleigh moment of inertia J0 about the centre of mass [kg m^2], > 0",
+              0.0, None, True),
+    Parameter("sleigh.xi", 0.4, "double",
+              "centre of mass along the blade, xi [m] (eq. 2.3); 0 makes every motion steady"),
+    Parameter("sleigh.eta", 0.0, "double", "centre of mass across the blade, eta [m]"),
+    Parameter("sleigh.friction", 5.0, "double",
+              "viscous friction k on the lateral velocity (caratheodory_sleigh, eq. 3.1), >= 0",
+              0.0, None),
+    Parameter("suslov_son.n", 4, "integer", "dimension n of SO(n), 3..8", 3, 8),
+    Parameter("suslov_son.mass_tensor", [], "double_array",
+              "mass tensor J, n*n values row-major, SPD; inertia operator Omega -> J Omega + "
+              "Omega J; empty = a default asymmetric J"),
+    Parameter("custom.file", "", "string", "YAML file of a custom system (see docs/custom.md)"),
+    Parameter("initial.omega", [], "double_array",
+              "initial full omega (n values), projected onto the constraints; empty = just off "
+              "the unstable half-line of the first steady motion"),
+    Parameter("integration.method", "gauss4", "string", "integrator: gauss4, gauss6, rk4"),
+    Parameter("integration.dt", 1e-3, "double", "integration step [s], in (0, 0.1]",
+              0.0, 0.1, True),
+)
+
+PARAMETER_BY_NAME = {p.name: p for p in PARAMETERS}
+
+
+def defaults():
+    """Return the default value of every catalog parameter."""
+    return {p.name: (list(p.default) if isinstance(p.default, list) else p.default)
+            for p in PARAMETERS}
+
+
+@dataclass
+class Model:
+    """A built system with what the catalog knows about it."""
+
+    name: str
+    system: EPSSystem
+    group: str          # 'so3', 'se2', 'matrix' or 'none': how the pose is reconstructed
+
+
+def _vector(params, name, length):
+    v = np.asarray(params[name], dtype=float).ravel()
+    if v.size != length:
+        raise ModelError(f"{name} must have {length} values; got {v.size}")
+    if not np.all(np.isfinite(v)):
+        raise ModelError(f"{name} contains NaN or inf")
+    return v
+
+
+def _scalar(params, name):
+    spec = PARAMETER_BY_NAME[name]
+    x = float(params[name])
+    if not math.isfinite(x):
+        raise ModelError(f"{name} must be finite; got {x}")
+    if spec.minimum is not None and (x < spec.minimum or (spec.positive and x <= spec.minimum)):
+        op = ">" if spec.positive else ">="
+        raise ModelError(f"{name} must be {op} {spec.minimum:g}; got {x:g}")
+    if spec.maximum is not None and x > spec.maximum:
+        raise ModelError(f"{name} must be <= {spec.maximum:g}; got {x:g}")
+    return x
+
+
+def sleigh_inertia(m, J0, xi, eta):
+    """Return the inertia matrix of T in (2.3), coordinates (u, v, omega)."""
+    return np.array([[m, 0.0, -m * eta],
+                     [0.0, m, m * xi],
+                     [-m * eta, m * xi, J0 + m * (xi * xi + eta * eta)]])
+
+
+def son_default_mass_tensor(n):
+    """Return a fixed SPD, fully asymmetric mass tensor for SO(n) (eigenvectors off-axis)."""
+    d = np.diag(1.0 + 0.5 * np.arange(n))
+    # one fixed rotation mixes the axes so the constraints are not along eigenvectors
+    rot = np.eye(n)
+    for i in range(n - 1):
+        c, s = np.cos(0.3 + 0.2 * i), np.sin(0.3 + 0.2 * i)
+        g = np.eye(n)
+        g[i, i], g[i, i + 1], g[i + 1, i], g[i + 1, i + 1] = c, -s, s, c
+        rot = rot @ g
+    return rot @ d @ rot.T
+
+
+def suslov_son_system(n, J):
+    """Return the n-dimensional Suslov problem of Section 1 on so(n).
+
+    Inertia operator Omega -> J Omega + Omega J; T = 1/4 tr(Omega^T (J Omega + Omega J)),
+    so I_ab = 1/2 tr(E_a^T (J E_b + E_b J)).  Constraints Omega_ij = 0, 2 <= i < j <= n
+    leave the p = n - 1 velocities Omega_1k.
+    """
+    alg = LieAlgebra.so(n) if n != 3 else _so3_matrix_basis()
+    E = alg.basis
+    inertia = 0.5 * np.einsum("aji,jk,bki->ab", E, J, E) + \
+        0.5 * np.einsum("aji,bjk,ki->ab", E, E, J)
+    rows = []
+    for k, label in enumerate(alg.labels):
+        i, j = int(label[1]), int(label[2])
+        if i >= 2 and j >= 2:
+            row = np.zeros(alg.n)
+            row[k] = 1.0
+            rows.append(row)
+    return EPSSystem(alg, inertia, rows or None, name="suslov_son")
+
+
+def _so3_matrix_basis():
+    """Return so(3) with the E_ij basis of so(n) (used by suslov_son with n = 3)."""
+    mats, labels = [], []
+    for i in range(3):
+        for j in range(i + 1, 3):
+            m = np.zeros((3, 3))
+            m[i, j], m[j, i] = 1.0, -1.0
+            mats.append(m)
+            labels.append(f"w{i + 1}{j + 1}")
+    return LieAlgebra.from_basis(mats, labels, name="so3")
+
+
+def build(params) -> Model:
+    """Return the Model selected by ``params`` (flat dict; missing names take defaults)."""
+    full = defaults()
+    unknown = set(params) - set(full)
+    if unknown:
+        raise ModelError(f"unknown parameters {sorted(unknown)}; known: {sorted(full)}")
+    full.update(params)
+    name = full["system"]
+    if name == "suslov":
+        inertia = _vector(full, "suslov.inertia", 9).reshape(3, 3)
+        a = _vector(full, "suslov.constraint", 3)
+        if np.linalg.norm(a) == 0.0:
+            raise ModelError("suslov.constraint must be a nonzero vector a")
+        return Model(name, EPSSystem(LieAlgebra.so(3), inertia, [a], name=name), "so3")
+    if name == "euler_top":
+        inertia = _vector(full, "euler_top.inertia", 9).reshape(3, 3)
+        return Model(name, EPSSystem(LieAlgebra.so(3), inertia, None, name=name), "so3")
+    if name in ("chaplygin_sleigh", "caratheodory_sleigh"):
+        m = _scalar(full, "sleigh.mass")
+        J0 = _scalar(full, "sleigh.inertia")
+        xi = _scalar(full, "sleigh.xi")
+        eta = _scalar(full, "sleigh.eta")
+        inertia = sleigh_inertia(m, J0, xi, eta)
+        if name == "chaplygin_sleigh":
+            sysm = EPSSystem(LieAlgebra.se2(), inertia, [[0.0, 1.0, 0.0]], name=name)
+        else:
+            k = _scalar(full, "sleigh.friction")
+            sysm = EPSSystem(LieAlgebra.se2(), inertia, None, np.diag([0.0, k, 0.0]), name=name)
+        return Model(name, sysm, "se2")
+    if name == "suslov_son":
+        n = full["suslov_son.n"]
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 3 <= n <= 8:
+            raise ModelError(f"suslov_son.n must be an integer in 3..8; got {n!r}")
+        if len(full["suslov_son.mass_tensor"]) == 0:
+            J = son_default_mass_tensor(n)
+        else:
+            J = _vector(full, "suslov_son.mass_tensor", n * n).reshape(n, n)
+            J = check_spd(J, "suslov_son.mass_tensor")
+        return Model(name, suslov_son_system(n, J), "matrix")
+    if name == "custom":
+        path = full["custom.file"]
+        if not path:
+            raise ModelError("system 'custom' needs custom.file: the path of a system YAML")
+        sysm = load_custom(path)
+        return Model(name, sysm, "matrix" if sysm.algebra.basis is not None else "none")
+    raise ModelError(f"unknown system {name!r}; allowed: {', '.join(SYSTEMS)}")

@@ -1,0 +1,51 @@
+"""The JSON document that describes a system: ``eps-ros analyze --json`` and ``eps/description``."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def _eig_pairs(eig):
+    order = np.lexsort((-eig.imag, -eig.real))
+    return [[float(eig[k].real), float(eig[k].imag)] for k in order]
+
+
+def steady_motion_entry(line):
+    """Return one SLSM as a JSON-ready dict (direction at energy T = 1)."""
+    return {
+        "direction": [float(x) for x in line.omega],
+        "eigenvalues": _eig_pairs(line.eigenvalues),
+        "unstable": line.unstable,
+        "stable": line.stable,
+        "index": line.index,
+        "asymptotically_stable": bool(line.asymptotically_stable),
+        "degenerate": bool(line.degenerate),
+    }
+
+
+def describe(simulation, parameters=None):
+    """Return the description of a Simulation's system (and its initial condition)."""
+    sysm = simulation.system
+    steady = simulation.steady
+    doc = {
+        "system": simulation.model.name,
+        "n": sysm.n,
+        "p": sysm.p,
+        "labels": list(sysm.labels),
+        "structure_constants": sysm.algebra.c.tolist(),
+        "inertia": sysm.inertia.tolist(),
+        "constraints": sysm.constraints.tolist(),
+        "dissipation": sysm.dissipation.tolist(),
+        "group": simulation.model.group,
+        "initial_omega": [float(x) for x in sysm.full_omega(simulation.z_initial)],
+        "energy": float(sysm.energy(simulation.z_initial)),
+        "method": simulation.method.name,
+        "dt": simulation.dt,
+        "all_steady": steady.all_steady,
+        "steady_motions": [steady_motion_entry(line) for line in steady.lines],
+        "index_sum": steady.index_sum,
+        "euler_characteristic": steady.euler_characteristic,
+    }
+    if parameters is not None:
+        doc["parameters"] = parameters
+    return doc

@@ -1,0 +1,189 @@
+"""An Euler-Poincare-Suslov system (g, I, A, K) and its reduced equations (4.1).
+
+Full equations (1.3), (1.4), (3.1)::
+
+    m = I omega,   dm_i/dt = sum_jk c_ji^k m_k omega_j - (K omega)_i + (A^T lambda)_i,
+    A omega = 0.
+
+With N an orthonormal basis of ker A and omega = N z the constraint holds
+identically and the multipliers drop out of ``N^T I N dz/dt = N^T F(N z)``: a
+homogeneous quadratic field plus a linear dissipative part,
+
+    dz/dt = v(z) = Q(z, z) - D z,
+
+whose coefficient tensor Q (p x p x p, symmetric in its last two indices) and
+matrix D are computed once here.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.linalg import null_space
+
+from .errors import ModelError
+from .lie_algebra import LieAlgebra
+
+#: Relative tolerance for symmetry, definiteness and rank checks.
+MATRIX_TOL = 1e-10
+
+
+def _finite_matrix(value, shape, what) -> np.ndarray:
+    a = np.asarray(value, dtype=float)
+    if a.size != int(np.prod(shape)):
+        raise ModelError(
+            f"{what} must have {int(np.prod(shape))} entries ({shape[0]} x {shape[1]}); "
+            f"got {a.size}")
+    a = a.reshape(shape)
+    if not np.all(np.isfinite(a)):
+        raise ModelError(f"{what} contains NaN or inf")
+    return a
+
+
+def check_spd(a, what) -> np.ndarray:
+    """Return the symmetric matrix ``a`` or raise ModelError saying why it is not SPD."""
+    scale = max(1.0, np.abs(a).max())
+    asym = np.abs(a - a.T).max()
+    if asym > MATRIX_TOL * scale:
+        raise ModelError(f"{what} must be symmetric (max |a_ij - a_ji| = {asym:.3g})")
+    a = 0.5 * (a + a.T)
+    lo = np.linalg.eigvalsh(a).min()
+    if lo <= MATRIX_TOL * scale:
+        raise ModelError(
+            f"{what} must be positive definite; its smallest eigenvalue is {lo:.6g}")
+    return a
+
+
+class EPSSystem:
+    """An EPS system: algebra, inertia I (SPD), constraints A (full row rank), dissipation K (PSD)."""
+
+    def __init__(self, algebra: LieAlgebra, inertia, constraints=None, dissipation=None,
+                 name="custom"):
+        n = algebra.n
+        self.algebra = algebra
+        self.name = name
+        self.n = n
+        self.inertia = check_spd(_finite_matrix(inertia, (n, n), "inertia"), "inertia")
+        if constraints is None or np.size(constraints) == 0:
+            A = np.zeros((0, n))
+        else:
+            A = np.atleast_2d(np.asarray(constraints, dtype=float))
+            if A.shape[-1] != n or A.size % n:
+                raise ModelError(
+                    f"each constraint row needs {n} entries (one per basis element); "
+                    f"got shape {np.shape(constraints)}")
+            A = _finite_matrix(A, (A.size // n, n), "constraints")
+        for r, row in enumerate(A):
+            if np.linalg.norm(row) <= MATRIX_TOL:
+                raise ModelError(f"constraint row {r} is zero: a constraint needs a nonzero covector")
+        if A.shape[0] and np.linalg.matrix_rank(A, tol=MATRIX_TOL * np.abs(A).max()) < A.shape[0]:
+            raise ModelError(
+                f"the {A.shape[0]} constraint rows are linearly dependent: give independent rows")
+        if A.shape[0] > n - 1:
+            raise ModelError(
+                f"{A.shape[0]} constraints leave {n - A.shape[0]} degrees of freedom; "
+                "at least one is needed")
+        self.constraints = A
+        if dissipation is None or np.size(dissipation) == 0:
+            K = np.zeros((n, n))
+        else:
+            K = _finite_matrix(dissipation, (n, n), "dissipation")
+            scale = max(1.0, np.abs(K).max())
+            if np.abs(K - K.T).max() > MATRIX_TOL * scale:
+                raise ModelError("dissipation (Rayleigh matrix K) must be symmetric")
+            K = 0.5 * (K + K.T)
+            lo = np.linalg.eigvalsh(K).min()
+            if lo < -MATRIX_TOL * scale:
+                raise ModelError(
+                    f"dissipation must be positive semidefinite; smallest eigenvalue {lo:.6g}")
+        self.dissipation = K
+        self.m = A.shape[0]
+        self.p = n - self.m
+        self._reduce()
+
+    # -- precomputation -------------------------------------------------------
+    def _reduce(self):
+        n, c, I = self.n, self.algebra.c, self.inertia
+        # F_i(omega) = sum_jl B[i, j, l] omega_j omega_l  with  B_ijl = sum_k c_ji^k I_kl
+        B = np.einsum("jik,kl->ijl", c, I)
+        self.B = 0.5 * (B + B.transpose(0, 2, 1))
+        self.N = np.eye(n) if self.m == 0 else null_space(self.constraints)
+        N = self.N
+        self.M = N.T @ I @ N
+        Minv_Nt = np.linalg.solve(self.M, N.T)
+        self.Q = np.einsum("ai,ijl,jb,lc->abc", Minv_Nt, self.B, N, N)
+        self.D = Minv_Nt @ self.dissipation @ N
+        p = self.p
+        self._Qflat = self.Q.reshape(p, p * p)
+        self._QflatT = np.ascontiguousarray(self._Qflat.T)
+        self._DT = np.ascontiguousarray(self.D.T)
+        self.conservative = not np.any(self.dissipation)
+
+    # -- coordinates ----------------------------------------------------------
+    def reduce_omega(self, omega) -> np.ndarray:
+        """Return z with omega = N z; omega is first projected onto ker A (in the I-metric)."""
+        return np.linalg.solve(self.M, self.N.T @ self.inertia @ np.asarray(omega, dtype=float).T).T
+
+    def full_omega(self, z) -> np.ndarray:
+        """Return omega = N z (works on (p,) and (B, p))."""
+        return np.asarray(z) @ self.N.T
+
+    def project(self, omega) -> np.ndarray:
+        """Project omega onto the constraint space, orthogonally in the kinetic-energy metric.
+
+        This is the velocity an ideal constraint lets through after an impulse:
+        Delta m = P + A^T mu with A omega = 0.
+        """
+        return self.full_omega(self.reduce_omega(omega))
+
+    # -- the reduced field (4.1) ---------------------------------------------
+    def field(self, z) -> np.ndarray:
+        """Return dz/dt = Q(z, z) - D z for one state (p,) or a batch (B, p)."""
+        z = np.asarray(z, dtype=float)
+        if z.ndim == 1:
+            return self._Qflat @ np.outer(z, z).ravel() - self.D @ z
+        zz = (z[:, :, None] * z[:, None, :]).reshape(z.shape[0], -1)
+        return zz @ self._Qflat.T - z @ self.D.T
+
+    def field_stages(self, Y):
+        """Return the field at a small stack of states (s, p); the integrators' inner loop."""
+        s, p = Y.shape
+        return (Y[:, :, None] * Y[:, None, :]).reshape(s, p * p) @ self._QflatT - Y @ self._DT
+
+    def jacobian(self, z) -> np.ndarray:
+        """Return dv/dz, eq. (4.6): (p, p) for one state, (B, p, p) for a batch."""
+        z = np.asarray(z, dtype=float)
+        return 2.0 * (self.Q @ z[..., None, :, None])[..., 0] - self.D if z.ndim > 1 \
+            else 2.0 * self.Q @ z - self.D
+
+    def energy(self, z) -> np.ndarray:
+        """Return T = 1/2 omega.I omega, eq. (1.5), for one state or a batch."""
+        z = np.asarray(z, dtype=float)
+        return 0.5 * np.einsum("...a,ab,...b->...", z, self.M, z)
+
+    def dissipation_rate(self, z) -> np.ndarray:
+        """Return dT/dt = -omega.K omega (Section 3)."""
+        w = self.full_omega(z)
+        return -np.einsum("...a,ab,...b->...", w, self.dissipation, w)
+
+    def full_rhs(self, omega) -> np.ndarray:
+        """Return the unconstrained force F(omega) = sum c_ji^k m_k omega_j - K omega."""
+        omega = np.asarray(omega, dtype=float)
+        return np.einsum("...j,ijl,...l->...i", omega, self.B, omega) - omega @ self.dissipation.T
+
+    def reaction(self, z) -> np.ndarray:
+        """Return the constraint reaction A^T lambda = I domega/dt - F(omega), eq. (1.4)."""
+        omega = self.full_omega(z)
+        return self.full_omega(self.field(z)) @ self.inertia.T - self.full_rhs(omega)
+
+    def multipliers(self, z) -> np.ndarray:
+        """Return lambda (m values) with A^T lambda = reaction(z)."""
+        if self.m == 0:
+            return np.zeros(np.shape(z)[:-1] + (0,))
+        r = self.reaction(z)
+        return np.linalg.lstsq(self.constraints.T, np.atleast_2d(r).T, rcond=None)[0].T.reshape(
+            np.shape(z)[:-1] + (self.m,))
+
+    @property
+    def labels(self):
+        """Coordinate labels of the full omega (the algebra's)."""
+        return self.algebra.labels

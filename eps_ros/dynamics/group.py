@@ -1,0 +1,199 @@
+"""Reconstruction on the group: dg/dt = g * sum_i omega_i E_i (left-invariant fields, eq. 1.2).
+
+Each step is one right multiplication by an exact group element exp(Omega),
+with Omega from the fourth-order Magnus expansion on the two Gauss nodes of the
+step, so g stays on the group to rounding: a unit quaternion for SO(3), an
+(x, y, yaw) pose for E(2) (eqs. 2.5_12), an orthogonal matrix for SO(n).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.linalg import expm
+
+_SQRT3 = np.sqrt(3.0)
+#: Gauss nodes on [0, 1] used by the Magnus step.
+GAUSS_NODES = (0.5 - _SQRT3 / 6.0, 0.5 + _SQRT3 / 6.0)
+
+
+def _hermite_weights():
+    """Return C (2 x 4) with [w(c1); w(c2)] = C @ [w0; h f0; w1; h f1] (cubic Hermite)."""
+    rows = []
+    for s in GAUSS_NODES:
+        rows.append([2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s,
+                     -2 * s**3 + 3 * s**2, s**3 - s**2])
+    return np.array(rows)
+
+
+HERMITE = _hermite_weights()
+
+
+def hermite_nodes(w0, w1, f0, f1, h):
+    """Return omega at the two Gauss nodes of a step from the cubic Hermite interpolant."""
+    return HERMITE @ np.array([w0, h * f0, w1, h * f1])
+
+
+def magnus4(algebra, wa, wb, h):
+    """Return Omega with g(t+h) = g(t) exp(Omega) to O(h^5), for dg/dt = g xi(t).
+
+    For right multiplication the commutator term has the opposite sign of the
+    usual dY/dt = A Y form: Omega = h/2 (a + b) + sqrt(3)/12 h^2 [a, b].
+    """
+    return 0.5 * h * (wa + wb) + (_SQRT3 / 12.0) * h * h * algebra.bracket(wa, wb)
+
+
+def quat_multiply(q, r):
+    """Hamilton product of quaternions stored as (x, y, z, w)."""
+    x1, y1, z1, w1 = q
+    x2, y2, z2, w2 = r
+    return ([
+        w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+        w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+        w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+        w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+    ])
+
+
+def _sinc_half(angle):
+    """Return sin(angle/2) / angle, accurate for small angles."""
+    if angle < 1e-4:
+        return 0.5 - angle * angle / 48.0
+    return math.sin(0.5 * angle) / angle
+
+
+def quat_exp(v):
+    """Return the unit quaternion of the rotation by the vector v (angle |v|)."""
+    x, y, z = (float(c) for c in v)
+    angle = math.sqrt(x * x + y * y + z * z)
+    k = _sinc_half(angle)
+    return (k * x, k * y, k * z, math.cos(0.5 * angle))
+
+
+def quat_to_matrix(q):
+    """Return the rotation matrix of a unit quaternion (x, y, z, w)."""
+    x, y, z, w = q
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+class Pose:
+    """A group element advanced by right multiplication; subclasses fix the representation."""
+
+    #: Names of the pose columns written by ``eps-ros simulate``.
+    columns: tuple = ()
+
+    def advance(self, omega_step):
+        """Right-multiply by exp(sum_i omega_step_i E_i)."""
+        raise NotImplementedError
+
+    def values(self):
+        """Return the pose columns as floats."""
+        raise NotImplementedError
+
+    def drift(self):
+        """Return how far the stored element is from the group (0 up to rounding)."""
+        return 0.0
+
+
+class Attitude(Pose):
+    """SO(3) attitude as a unit quaternion (x, y, z, w), body to world."""
+
+    columns = ("qx", "qy", "qz", "qw")
+
+    def __init__(self, q=(0.0, 0.0, 0.0, 1.0)):
+        self.q = tuple(float(c) for c in q)
+
+    def advance(self, omega_step):
+        """Right-multiply by exp of the body rotation vector omega_step."""
+        q = quat_multiply(self.q, quat_exp(omega_step))
+        # renormalising removes only rounding: both factors are unit quaternions
+        norm = math.sqrt(sum(c * c for c in q))
+        self.q = tuple(c / norm for c in q)
+
+    def values(self):
+        """Return (qx, qy, qz, qw)."""
+        return self.q
+
+    def drift(self):
+        """Return |1 - |q||."""
+        return abs(1.0 - math.sqrt(sum(c * c for c in self.q)))
+
+    def matrix(self):
+        """Return the rotation matrix."""
+        return quat_to_matrix(self.q)
+
+
+class PlanarPose(Pose):
+    """E(2) pose (x, y, yaw) of the moving frame's origin O, eqs. (2.5_12)."""
+
+    columns = ("x", "y", "yaw")
+
+    def __init__(self, x=0.0, y=0.0, yaw=0.0):
+        self.x, self.y, self.yaw = float(x), float(y), float(yaw)
+
+    def advance(self, omega_step):
+        """Right-multiply by exp of the body twist (a, b, theta) of se(2)."""
+        a, b, th = (float(c) for c in omega_step)
+        # exp of the twist: translation V(theta) (a, b) in the body frame
+        if abs(th) < 1e-4:
+            s = 1.0 - th * th / 6.0
+            cm = th / 2.0 - th**3 / 24.0
+        else:
+            s = math.sin(th) / th
+            cm = (1.0 - math.cos(th)) / th
+        dx = s * a - cm * b
+        dy = cm * a + s * b
+        c0, s0 = math.cos(self.yaw), math.sin(self.yaw)
+        self.x += c0 * dx - s0 * dy
+        self.y += s0 * dx + c0 * dy
+        # yaw is kept unwrapped so the total turn (pi*A for the sleigh) is readable
+        self.yaw += th
+
+    def values(self):
+        """Return (x, y, yaw)."""
+        return (self.x, self.y, self.yaw)
+
+
+class MatrixPose(Pose):
+    """A general matrix group element g (d x d), e.g. SO(n) or a custom matrix group."""
+
+    def __init__(self, algebra, g=None):
+        self.algebra = algebra
+        d = algebra.basis.shape[1]
+        self.g = np.eye(d) if g is None else np.asarray(g, dtype=float)
+        self.columns = tuple(f"g{i + 1}{j + 1}" for i in range(d) for j in range(d))
+        self.orthogonal = bool(np.allclose(algebra.basis + algebra.basis.transpose(0, 2, 1), 0))
+
+    def advance(self, omega_step):
+        """Right-multiply by expm(sum_i omega_step_i E_i)."""
+        g = self.g @ expm(self.algebra.matrix(omega_step))
+        if self.orthogonal:
+            # one Newton step of the polar decomposition removes the rounding drift
+            g = 0.5 * g @ (3.0 * np.eye(g.shape[0]) - g.T @ g)
+        self.g = g
+
+    def values(self):
+        """Return the entries of g, row-major."""
+        return tuple(float(v) for v in self.g.ravel())
+
+    def drift(self):
+        """Return max |g^T g - 1| for an orthogonal group, else 0."""
+        if not self.orthogonal:
+            return 0.0
+        return float(np.abs(self.g.T @ self.g - np.eye(self.g.shape[0])).max())
+
+
+def make_pose(kind, algebra):
+    """Return the initial pose for a group kind ('so3', 'se2', 'matrix') or None."""
+    if kind == "so3":
+        return Attitude()
+    if kind == "se2":
+        return PlanarPose()
+    if kind == "matrix" and algebra.basis is not None:
+        return MatrixPose(algebra)
+    return None

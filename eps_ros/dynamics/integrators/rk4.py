@@ -1,0 +1,21 @@
+"""Classic fourth-order Runge-Kutta."""
+
+from __future__ import annotations
+
+from .base import FixedStepMethod
+
+
+class RK4(FixedStepMethod):
+    """Explicit RK4: cheap, order 4, but energy drifts (slowly) even when K = 0."""
+
+    name = "rk4"
+    order = 4
+
+    def step(self, z, h):
+        """Return the state one step of size h after z."""
+        f = self.system.field
+        k1 = f(z)
+        k2 = f(z + 0.5 * h * k1)
+        k3 = f(z + 0.5 * h * k2)
+        k4 = f(z + h * k3)
+        return z + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)

@@ -1,0 +1,121 @@
+"""Straight lines of steady motions (SLSM, eq. 4.3), their linearisation and indices.
+
+Every equilibrium of dz/dt = Q(z, z) - D z lies in ker D: along Q the energy is
+conserved, so at an equilibrium 0 = z.M Q(z,z) = z.M D z = omega.K omega and K
+omega = 0 (K is PSD).  The steady set is therefore the cone {z in ker D :
+Q(z, z) = 0}, a union of SLSMs found by :mod:`homotopy` (all isolated lines,
+real ones kept).  For each SLSM the linearisation A = dv/dz (4.6) is evaluated at
+the unit-energy point; u/s counts (Theorem 2), j = (-1)^s, index (4.7) and the
+index sum against the Euler characteristic of S^{p-1} (Theorem 3).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.linalg import null_space
+
+from .homotopy import real_projective_solutions
+
+#: Eigenvalues with |Re| below this (relative to the spectrum's scale) count as neutral.
+NEUTRAL_TOL = 1e-8
+
+
+@dataclass
+class SLSM:
+    """One straight line of steady motions, described at its unit-energy point."""
+
+    z: np.ndarray                    # reduced direction, energy T = 1
+    omega: np.ndarray                # full omega = N z
+    eigenvalues: np.ndarray          # of A = dv/dz at z (complex, p of them)
+    unstable: int                    # u(z): Re > 0
+    stable: int                      # s(z): Re < 0
+    unstable_reversed: int           # u(-z)
+    stable_reversed: int             # s(-z)
+    asymptotically_stable: bool      # the half-line through z is (on its energy level)
+    degenerate: bool                 # more than one zero eigenvalue (4.7 undefined)
+
+    @property
+    def index(self):
+        """Return i = j(z) + j(-z), j = (-1)^s (eq. 4.7); None when degenerate."""
+        if self.degenerate:
+            return None
+        return (-1) ** self.stable + (-1) ** self.stable_reversed
+
+
+@dataclass
+class SteadySet:
+    """All SLSMs of a system, plus the degenerate cases the paper names."""
+
+    p: int
+    lines: list = field(default_factory=list)
+    all_steady: bool = False          # v = 0 identically (e.g. Suslov with Ia = rho a)
+    positive_dimensional: bool = False  # a steady set larger than isolated lines
+
+    @property
+    def euler_characteristic(self):
+        """Return chi(S^{p-1}) = 1 + (-1)^{p+1}, the index sum of Theorem 3."""
+        return 1 + (-1) ** (self.p + 1)
+
+    @property
+    def index_sum(self):
+        """Return the sum of indices, or None if some SLSM is degenerate."""
+        if self.all_steady or any(line.degenerate for line in self.lines):
+            return None
+        return sum(line.index for line in self.lines)
+
+
+def _counts(eig, scale):
+    tol = NEUTRAL_TOL * scale
+    return int(np.sum(eig.real > tol)), int(np.sum(eig.real < -tol)), int(np.sum(np.abs(eig) <= tol))
+
+
+def steady_motions(system, seed=0) -> SteadySet:
+    """Return every real SLSM of ``system`` (an :class:`EPSSystem`), ordered deterministically.
+
+    Ordering: lines with an asymptotically stable half-line first, then by
+    index, then by the direction's coordinates, so "the first SLSM" is stable.
+    """
+    p = system.p
+    Q, D = system.Q, system.D
+    scale = max(np.abs(Q).max(), np.abs(D).max(), 1e-300)
+    result = SteadySet(p=p)
+    if np.abs(Q).max() <= 1e-12 * max(1.0, scale) and not np.any(D):
+        result.all_steady = True
+        return result
+    W = np.eye(p) if not np.any(D) else null_space(D, rcond=1e-12)
+    if W.shape[1] == 0:
+        return result
+    P = np.einsum("aij,ib,jc->abc", Q, W, W)
+    for y in real_projective_solutions(P, seed=seed):
+        result.lines.append(_describe(system, W @ y))
+    result.positive_dimensional = any(line.degenerate for line in result.lines) and \
+        system.conservative
+    result.lines.sort(key=lambda s: (not s.asymptotically_stable, -(s.index or 0),
+                                     tuple(np.round(-s.omega, 9))))
+    return result
+
+
+def linearization(system, z):
+    """Return A = dv/dz at z (eq. 4.6) and its eigenvalues."""
+    A = system.jacobian(z)
+    return A, np.linalg.eigvals(A)
+
+
+def _describe(system, z):
+    z = z / np.sqrt(system.energy(z))
+    _, eig = linearization(system, z)
+    _, eig_r = linearization(system, -z)
+    scale = max(np.abs(eig).max(), np.abs(eig_r).max(), 1e-300)
+    u, s, zeros = _counts(eig, scale)
+    ur, sr, zeros_r = _counts(eig_r, scale)
+    p = system.p
+    degenerate = zeros > 1 or zeros_r > 1
+    if sr == p - 1 and s != p - 1:
+        # point the direction along the asymptotically stable half-line
+        z, eig, eig_r = -z, eig_r, eig
+        u, s, ur, sr = ur, sr, u, s
+    return SLSM(z=z, omega=system.full_omega(z), eigenvalues=eig, unstable=u, stable=s,
+                unstable_reversed=ur, stable_reversed=sr,
+                asymptotically_stable=(s == p - 1 and p > 1), degenerate=degenerate)

@@ -1,0 +1,57 @@
+"""Read ROS 2 parameter files (``--params-file``) and ``--set NAME=VALUE`` without ROS.
+
+A ROS parameter file maps a node name (or ``/**``) to ``ros__parameters``, with
+dotted names written as nested mappings.  The result is the flat dict the
+catalog takes.
+"""
+
+from __future__ import annotations
+
+import yaml
+
+from .dynamics.errors import ModelError
+
+NODE_NAMES = ("/**", "eps_simulator", "/eps_simulator", "**")
+
+
+def flatten(tree, prefix=""):
+    """Return {'a.b': v} from {'a': {'b': v}}."""
+    out = {}
+    for key, value in tree.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict):
+            out.update(flatten(value, name + "."))
+        else:
+            out[name] = value
+    return out
+
+
+def load_params_file(path):
+    """Return the flat parameters for the simulator node from a ROS parameter file."""
+    try:
+        with open(path, encoding="utf-8") as fh:
+            doc = yaml.safe_load(fh) or {}
+    except OSError as exc:
+        raise ModelError(f"params file {path!r} cannot be read: {exc.strerror}") from None
+    except yaml.YAMLError as exc:
+        raise ModelError(f"params file {path!r} is not valid YAML: {exc}") from None
+    params = {}
+    for node in NODE_NAMES:
+        section = doc.get(node) if isinstance(doc, dict) else None
+        if isinstance(section, dict) and isinstance(section.get("ros__parameters"), dict):
+            params.update(flatten(section["ros__parameters"]))
+    if not params and isinstance(doc, dict) and doc:
+        raise ModelError(
+            f"params file {path!r} has no '/**' or 'eps_simulator' section with ros__parameters")
+    return params
+
+
+def parse_assignment(text):
+    """Return (name, value) from 'NAME=VALUE' where VALUE is YAML."""
+    name, sep, value = text.partition("=")
+    if not sep or not name:
+        raise ModelError(f"--set expects NAME=VALUE (VALUE in YAML); got {text!r}")
+    try:
+        return name.strip(), yaml.safe_load(value)
+    except yaml.YAMLError as exc:
+        raise ModelError(f"--set {name}: value is not valid YAML: {exc}") from None

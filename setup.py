@@ -1,0 +1,40 @@
+"""ament_python package eps_ros (also pip-installable; ROS wheels are the 'ros' extra)."""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = "eps_ros"
+
+ROS_WHEELS = [
+    "ros-kilted-rclpy[fastrtps]", "ros-std-msgs", "ros-geometry-msgs", "ros-nav-msgs",
+    "ros-sensor-msgs", "ros-diagnostic-msgs", "ros-std-srvs", "ros-rosgraph-msgs",
+    "ros-rcl-interfaces",
+]
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test", "test.*"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/config", glob("config/*.yaml")),
+    ],
+    install_requires=["setuptools", "numpy", "scipy", "pyyaml", "rerun-sdk"],
+    extras_require={
+        # a real ROS 2 install already provides these: never install them twice
+        "ros": ROS_WHEELS,
+        "test": ["pytest", "ruff", "colcon-core", "colcon-ros", "colcon-python-setup-py"],
+    },
+    zip_safe=True,
+    maintainer="eps_ros maintainers",
+    maintainer_email="eng@eps-ros.dev",
+    description="Euler-Poincare-Suslov nonholonomic systems live on ROS 2",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            "eps-ros = eps_ros.cli:main",
+        ],
+    },
+)
