@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import ModelError
 from .base import FixedStepMethod
 
 _EPS = np.finfo(float).eps
@@ -42,65 +43,66 @@ class GaussLegendre(FixedStepMethod):
         self.A, self.b, self.c = gauss_legendre_tableau(self.stages)
         self.order = 2 * self.stages
 
-    #: Fixed-point sweeps tried for a single state before falling back to Newton.
-    max_sweeps = 8
+    #: Fixed-point sweeps tried before falling back to Newton.
+    max_sweeps = 10
 
     def step(self, z, h):
         """Return the state one step of size h after z (one state or a batch)."""
         z = np.asarray(z, dtype=float)
-        if z.ndim == 1:
-            z1 = self._step_single(z, h)
-            if z1 is not None:
-                return z1
         batch = z.ndim == 2
         zb = z if batch else z[None, :]
+        z1 = self._sweep(zb, h)
+        if z1 is None:
+            z1 = self._newton(zb, h)
+        return z1 if batch else z1[0]
+
+    def _stage_field(self, Y):
+        B, s, p = Y.shape
+        return self.system.field_stages(Y.reshape(B * s, p)).reshape(B, s, p)
+
+    def _sweep(self, zb, h):
+        """Fixed-point iteration on the stage values: cheap, and contracts when h L is small.
+
+        Returns None when it does not contract; Newton then takes over.
+        """
+        hA = h * self.A
+        Y = zb[:, None, :] + (h * self.c)[None, :, None] * self.system.field(zb)[:, None, :]
+        tol = 2.0 * _EPS * (1.0 + np.abs(zb).max())
+        prev = np.inf
+        for _ in range(self.max_sweeps):
+            Ynew = zb[:, None, :] + hA @ self._stage_field(Y)
+            diff = np.abs(Ynew - Y).max()
+            Y = Ynew
+            if diff <= tol:
+                return zb + h * (self.b @ self._stage_field(Y))
+            if diff > 0.5 * prev:
+                return None
+            prev = diff
+        return None
+
+    def _newton(self, zb, h):
+        """Full Newton on the stage values (for steps too large for the sweep)."""
         B, p = zb.shape
         s = self.stages
         sysm = self.system
         A = self.A
-        f0 = sysm.field(zb)
-        Y = zb[:, None, :] + h * self.c[None, :, None] * f0[:, None, :]
+        Y = np.repeat(zb[:, None, :], s, axis=1)
         eye = np.eye(s * p)
         scale = 1.0 + np.abs(zb).max()
         for _ in range(self.max_newton):
-            F = sysm.field(Y.reshape(B * s, p)).reshape(B, s, p)
-            G = Y - zb[:, None, :] - h * np.einsum("ij,bjp->bip", A, F)
+            F = self._stage_field(Y)
+            G = Y - zb[:, None, :] - h * (A @ F)
             Jy = sysm.jacobian(Y.reshape(B * s, p)).reshape(B, s, p, p)
             # block (i, j) of the Newton matrix is delta_ij I - h a_ij J(Y_j)
             blocks = A[None, :, :, None, None] * Jy[:, None, :, :, :]
             jac = eye - h * blocks.transpose(0, 1, 3, 2, 4).reshape(B, s * p, s * p)
             dY = np.linalg.solve(jac, -G.reshape(B, s * p, 1)).reshape(B, s, p)
             Y += dY
-            if np.abs(dY).max() <= 4.0 * _EPS * scale:
-                break
-        F = sysm.field(Y.reshape(B * s, p)).reshape(B, s, p)
-        z1 = zb + h * np.einsum("i,bip->bp", self.b, F)
-        return z1 if batch else z1[0]
-
-
-    def _step_single(self, z, h):
-        """Fixed-point iteration on the stage values: few small numpy calls, fast at small h.
-
-        Returns None when it does not contract (large h L); Newton then takes over.
-        """
-        field = self.system.field_stages
-        hA = h * self.A
-        Y = z + np.outer(self.c * h, self.system.field(z))
-        tol = 2.0 * _EPS * (1.0 + np.abs(z).max())
-        prev = np.inf
-        for _ in range(self.max_sweeps):
-            F = field(Y)
-            Ynew = z + hA @ F
-            diff = np.abs(Ynew - Y).max()
-            Y = Ynew
-            if diff <= tol:
-                break
-            if diff > 0.5 * prev:
-                return None
-            prev = diff
-        else:
-            return None
-        return z + h * (self.b @ field(Y))
+            if np.abs(dY).max() <= 8.0 * _EPS * scale:
+                return zb + h * (self.b @ self._stage_field(Y))
+        raise ModelError(
+            f"the Gauss stage equations did not converge at dt = {h:g} "
+            f"(|omega| ~ {scale:.3g}); reduce integration.dt")
 
 
 class Gauss4(GaussLegendre):

@@ -1,0 +1,126 @@
+"""Energy conservation, convergence order and group drift of the integrators."""
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from eps_ros.dynamics import catalog
+from eps_ros.dynamics.group import quat_to_matrix
+from eps_ros.dynamics.integrators import METHODS, make_method
+from eps_ros.dynamics.simulation import Simulation
+
+CONSERVATIVE = ["suslov", "chaplygin_sleigh", "euler_top", "suslov_son", "custom"]
+
+
+def model(name):
+    params = {"system": name}
+    if name == "custom":
+        params["custom.file"] = "config/systems/heisenberg_sleigh.yaml"
+    return catalog.build(params)
+
+
+@pytest.mark.parametrize("name", CONSERVATIVE)
+def test_gauss_conserves_energy_over_1e5_steps(name):
+    sysm = model(name).system
+    rng = np.random.default_rng(7)
+    z = rng.standard_normal((4, sysm.p))
+    z /= np.sqrt(sysm.energy(z))[:, None]
+    method = make_method("gauss4", sysm)
+    z = method.integrate(z, 0.01, 100_000)
+    # 1e5 steps, each exact to rounding: drift is a random walk of ~eps per step
+    assert np.abs(sysm.energy(z) - 1.0).max() < 1e-12
+
+
+def reference(sysm, z0, T):
+    sol = solve_ivp(lambda t, z: sysm.field(z), (0, T), z0, method="DOP853",
+                    rtol=1e-13, atol=1e-15)
+    return sol.y[:, -1]
+
+
+@pytest.mark.parametrize("method,order", [("gauss4", 4), ("rk4", 4), ("gauss6", 6)])
+def test_convergence_order(method, order):
+    sysm = model("euler_top").system
+    z0 = np.array([0.3, 1.0, 0.4])
+    T = 4.0
+    ref = reference(sysm, z0, T)
+    hs = [0.2, 0.1, 0.05] if order == 4 else [0.4, 0.2, 0.1]
+    errs = []
+    for h in hs:
+        z = make_method(method, sysm).integrate(z0, h, round(T / h))
+        errs.append(np.abs(z - ref).max())
+    rates = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+    assert np.all(np.abs(rates - order) < 0.35), (errs, rates)
+
+
+def test_method_names():
+    assert set(METHODS) == {"gauss4", "gauss6", "rk4"}
+
+
+def test_batch_equals_single():
+    sysm = model("suslov_son").system
+    rng = np.random.default_rng(3)
+    Z = rng.standard_normal((5, sysm.p))
+    for name in METHODS:
+        m = make_method(name, sysm)
+        batch = m.step(Z, 0.05)
+        for k in range(5):
+            np.testing.assert_allclose(batch[k], m.step(Z[k], 0.05), rtol=1e-13, atol=1e-15)
+
+
+def test_large_step_falls_back_to_newton():
+    sysm = model("euler_top").system
+    z0 = np.array([3.0, 10.0, 4.0])
+    m = make_method("gauss4", sysm)
+    z1 = m.step(z0, 0.15)   # h L ~ 2: the fixed-point sweep cannot contract
+    assert abs(sysm.energy(z1) - sysm.energy(z0)) < 1e-12 * sysm.energy(z0)
+
+
+def attitude_reference(sysm, w0, T):
+    """Integrate omega and the rotation matrix together with tight tolerances."""
+    def rhs(t, y):
+        w, R = y[:3], y[3:].reshape(3, 3)
+        wx = np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
+        return np.concatenate([sysm.field(w), (R @ wx).ravel()])
+    sol = solve_ivp(rhs, (0, T), np.concatenate([w0, np.eye(3).ravel()]), method="DOP853",
+                    rtol=1e-13, atol=1e-15)
+    return sol.y[3:, -1].reshape(3, 3)
+
+
+def test_attitude_reconstruction_is_fourth_order():
+    m = model("euler_top")
+    w0 = np.array([0.3, 1.0, 0.4])
+    T = 4.0
+    R_ref = attitude_reference(m.system, w0, T)
+    errs = []
+    for h in (0.2, 0.1, 0.05):
+        sim = Simulation(m, method="gauss4", dt=h, initial_omega=w0)
+        sim.step(round(T / h))
+        errs.append(np.abs(quat_to_matrix(sim.pose.q) - R_ref).max())
+    rates = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+    assert np.all(np.abs(rates - 4) < 0.4), (errs, rates)
+
+
+def test_planar_pose_matches_eq_2_5_12():
+    m = model("chaplygin_sleigh")
+    sysm = m.system
+    w0 = np.array([-1.0, 0.0, 0.5])
+    T = 6.0
+
+    def rhs(t, y):
+        z, (x, yy, phi) = y[:2], y[2:]
+        u, _, w = sysm.full_omega(z)
+        return np.concatenate([sysm.field(z), [u * np.cos(phi), u * np.sin(phi), w]])
+    z0 = sysm.reduce_omega(w0)
+    sol = solve_ivp(rhs, (0, T), np.concatenate([z0, [0, 0, 0]]), method="DOP853",
+                    rtol=1e-13, atol=1e-15)
+    sim = Simulation(m, dt=0.01, initial_omega=w0)
+    sim.step(600)
+    np.testing.assert_allclose(sim.pose.values(), sol.y[2:, -1], atol=1e-8)
+
+
+@pytest.mark.parametrize("name", ["suslov", "euler_top", "suslov_son"])
+def test_group_drift_below_1e_12(name):
+    sim = Simulation(model(name), dt=0.01)
+    sim.step(20_000)
+    assert sim.pose.drift() < 1e-12
+
