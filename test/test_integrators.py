@@ -107,7 +107,7 @@ def test_planar_pose_matches_eq_2_5_12():
     T = 6.0
 
     def rhs(t, y):
-        z, (x, yy, phi) = y[:2], y[2:]
+        z, phi = y[:2], y[4]
         u, _, w = sysm.full_omega(z)
         return np.concatenate([sysm.field(z), [u * np.cos(phi), u * np.sin(phi), w]])
     z0 = sysm.reduce_omega(w0)

@@ -54,7 +54,10 @@ def check_spd(a, what) -> np.ndarray:
 
 
 class EPSSystem:
-    """An EPS system: algebra, inertia I (SPD), constraints A (full row rank), dissipation K (PSD)."""
+    """An EPS system (g, I, A, K).
+
+    Inertia I is SPD, constraints A have full row rank, dissipation K is PSD.
+    """
 
     def __init__(self, algebra: LieAlgebra, inertia, constraints=None, dissipation=None,
                  name="custom"):
@@ -74,8 +77,10 @@ class EPSSystem:
             A = _finite_matrix(A, (A.size // n, n), "constraints")
         for r, row in enumerate(A):
             if np.linalg.norm(row) <= MATRIX_TOL:
-                raise ModelError(f"constraint row {r} is zero: a constraint needs a nonzero covector")
-        if A.shape[0] and np.linalg.matrix_rank(A, tol=MATRIX_TOL * np.abs(A).max()) < A.shape[0]:
+                raise ModelError(
+                    f"constraint row {r} is zero: a constraint needs a nonzero covector")
+        rank_tol = MATRIX_TOL * (np.abs(A).max() if A.size else 1.0)
+        if A.shape[0] and np.linalg.matrix_rank(A, tol=rank_tol) < A.shape[0]:
             raise ModelError(
                 f"the {A.shape[0]} constraint rows are linearly dependent: give independent rows")
         if A.shape[0] > n - 1:
@@ -102,13 +107,13 @@ class EPSSystem:
 
     # -- precomputation -------------------------------------------------------
     def _reduce(self):
-        n, c, I = self.n, self.algebra.c, self.inertia
+        n, c, inertia = self.n, self.algebra.c, self.inertia
         # F_i(omega) = sum_jl B[i, j, l] omega_j omega_l  with  B_ijl = sum_k c_ji^k I_kl
-        B = np.einsum("jik,kl->ijl", c, I)
+        B = np.einsum("jik,kl->ijl", c, inertia)
         self.B = 0.5 * (B + B.transpose(0, 2, 1))
         self.N = np.eye(n) if self.m == 0 else null_space(self.constraints)
         N = self.N
-        self.M = N.T @ I @ N
+        self.M = N.T @ inertia @ N
         Minv_Nt = np.linalg.solve(self.M, N.T)
         self.Q = np.einsum("ai,ijl,jb,lc->abc", Minv_Nt, self.B, N, N)
         self.D = Minv_Nt @ self.dissipation @ N
@@ -121,7 +126,8 @@ class EPSSystem:
     # -- coordinates ----------------------------------------------------------
     def reduce_omega(self, omega) -> np.ndarray:
         """Return z with omega = N z; omega is first projected onto ker A (in the I-metric)."""
-        return np.linalg.solve(self.M, self.N.T @ self.inertia @ np.asarray(omega, dtype=float).T).T
+        w = np.asarray(omega, dtype=float)
+        return np.linalg.solve(self.M, self.N.T @ self.inertia @ w.T).T
 
     def full_omega(self, z) -> np.ndarray:
         """Return omega = N z (works on (p,) and (B, p))."""

@@ -21,7 +21,7 @@ def _solve(J, b):
     try:
         return np.linalg.solve(J, b[..., None])[..., 0]
     except np.linalg.LinAlgError:
-        return np.array([np.linalg.lstsq(j, v, rcond=None)[0] for j, v in zip(J, b)])
+        return np.array([np.linalg.lstsq(j, v, rcond=None)[0] for j, v in zip(J, b, strict=True)])
 
 
 def _quad(P, y):

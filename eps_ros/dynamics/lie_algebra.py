@@ -82,7 +82,7 @@ class LieAlgebra:
 
     @classmethod
     def so(cls, n: int) -> "LieAlgebra":
-        """Return so(n) with basis E_ij = e_i e_j^T - e_j e_i^T, i < j, lexicographic.
+        """Return the rotation algebra of R^n, basis E_ij = e_i e_j^T - e_j e_i^T (i < j).
 
         For n = 3 the basis is the hat map of e_x, e_y, e_z instead, so that the
         coordinates are the body angular velocity and (1.3) is Euler's (1.6).
@@ -125,7 +125,7 @@ class LieAlgebra:
                 f"structure constants violate the Jacobi identity (max residual {jac:.3g})")
 
     def jacobi_residual(self) -> np.ndarray:
-        """Return [[e_i,e_j],e_k] + cyclic, as an (n, n, n, n) array (zero for a Lie algebra)."""
+        """Return the Jacobiator [[e_i,e_j],e_k] + cyclic, (n, n, n, n); zero for a Lie algebra."""
         c = self.c
         # [[e_i, e_j], e_k] = c_ij^l c_lk^m e_m
         t = np.einsum("ijl,lkm->ijkm", c, c)

@@ -50,7 +50,8 @@ class Simulation:
         if initial_omega is None or len(initial_omega) == 0:
             self.z_initial = default_initial_z(self.system, self.steady)
         else:
-            self.z_initial = self.system.reduce_omega(self.check_omega(initial_omega, "initial.omega"))
+            w0 = self.check_omega(initial_omega, "initial.omega")
+            self.z_initial = self.system.reduce_omega(w0)
         self.reset()
 
     # -- state ----------------------------------------------------------------
@@ -119,7 +120,7 @@ class Simulation:
         return self.z
 
     def reverse(self):
-        """omega -> -omega: the paper's experiment (the steady motion changes stability)."""
+        """Omega -> -omega: the paper's experiment (the steady motion changes stability)."""
         self.set_z(-self.z)
 
     def perturb(self, delta_omega):

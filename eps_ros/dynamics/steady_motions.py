@@ -68,7 +68,8 @@ class SteadySet:
 
 def _counts(eig, scale):
     tol = NEUTRAL_TOL * scale
-    return int(np.sum(eig.real > tol)), int(np.sum(eig.real < -tol)), int(np.sum(np.abs(eig) <= tol))
+    re = eig.real
+    return int(np.sum(re > tol)), int(np.sum(re < -tol)), int(np.sum(np.abs(eig) <= tol))
 
 
 def steady_motions(system, seed=0) -> SteadySet:

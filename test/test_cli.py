@@ -1,0 +1,79 @@
+"""The eps-ros command line, run as a user would (a subprocess, the installed script)."""
+
+import csv
+import glob
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+EXE = shutil.which("eps-ros", path=os.path.dirname(sys.executable)) or "eps-ros"
+
+
+def run(*args, check=True):
+    return subprocess.run([EXE, *args], cwd=ROOT, capture_output=True, text=True, check=check,
+                          timeout=120)
+
+
+SCHEMA = {"system", "n", "p", "labels", "structure_constants", "inertia", "constraints",
+          "dissipation", "steady_motions", "index_sum", "euler_characteristic"}
+
+
+@pytest.mark.parametrize("config", sorted(glob.glob(os.path.join(ROOT, "config", "*.yaml"))))
+def test_every_shipped_config_analyzes(config):
+    doc = json.loads(run("analyze", "--params-file", config, "--json").stdout)
+    assert SCHEMA <= set(doc)
+    n, p = doc["n"], doc["p"]
+    assert len(doc["labels"]) == n and np.shape(doc["structure_constants"]) == (n, n, n)
+    assert np.shape(doc["inertia"]) == (n, n)
+    inertia = np.array(doc["inertia"])
+    for s in doc["steady_motions"]:
+        d = np.array(s["direction"])
+        assert len(d) == n and len(s["eigenvalues"]) == p
+        assert abs(0.5 * d @ inertia @ d - 1.0) < 1e-12          # energy T = 1
+        assert s["unstable"] + s["stable"] <= p
+    assert doc["euler_characteristic"] == 1 + (-1) ** (p + 1)
+
+
+def test_analyze_set_overrides_and_text_output():
+    doc = json.loads(run("analyze", "--set", "suslov.constraint=[0.3,0.5,1]", "--json").stdout)
+    a = np.array([0.3, 0.5, 1.0])
+    inertia = np.array(doc["inertia"])
+    d = np.array(doc["steady_motions"][0]["direction"])
+    assert np.abs(np.cross(d, np.cross(a, inertia @ a))).max() < 1e-12
+    text = run("analyze", "--set", "system=euler_top").stdout
+    assert "index sum 2" in text and text.count("SLSM") == 3
+
+
+def test_analyze_error_is_one_line_and_status_2():
+    res = run("analyze", "--set", "suslov.inertia=[1,0,0,0,-1,0,0,0,1]", check=False)
+    assert res.returncode == 2
+    assert "positive definite" in res.stderr and "Traceback" not in res.stderr
+
+
+def test_simulate_csv(tmp_path):
+    out = tmp_path / "traj.csv"
+    run("simulate", "--params-file", "config/chaplygin_sleigh.yaml", "--duration", "20",
+        "--output", str(out))
+    rows = list(csv.reader(out.open()))
+    assert rows[0] == ["t", "u", "v", "omega", "energy", "x", "y", "yaw"]
+    data = np.array(rows[1:], dtype=float)
+    assert len(data) == 2001 and abs(data[-1, 0] - 20.0) < 1e-9
+    np.testing.assert_allclose(data[:, 4], data[0, 4], rtol=1e-12)     # energy conserved
+    assert np.abs(data[:, 2]).max() == 0.0                            # v = 0 exactly
+    # the default start is just off the unstable half-line: the sleigh turns around
+    assert data[0, 1] * data[-1, 1] < 0
+
+
+def test_simulate_so3_columns(tmp_path):
+    out = tmp_path / "traj.csv"
+    run("simulate", "--set", "system=euler_top", "--duration", "2", "--output", str(out))
+    rows = list(csv.reader(out.open()))
+    assert rows[0][-4:] == ["qx", "qy", "qz", "qw"]
+    q = np.array(rows[-1][-4:], dtype=float)
+    assert abs(np.linalg.norm(q) - 1.0) < 1e-14
