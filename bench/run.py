@@ -1,0 +1,150 @@
+"""make bench: integrator speed and accuracy against scipy's solve_ivp, in one run.
+
+Writes bench/results/engine.json and prints a Markdown table for docs/benchmarks.md.
+Usage: python bench/run.py [--ensemble N] [--quick]
+"""
+
+import argparse
+import json
+import os
+import platform
+import time
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from eps_ros.dynamics import catalog
+from eps_ros.dynamics.integrators import make_method
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def machine():
+    import scipy
+    return {"cpu": platform.processor() or platform.machine(), "cores": os.cpu_count(),
+            "python": platform.python_version(), "numpy": np.__version__,
+            "scipy": scipy.__version__, "platform": platform.platform()}
+
+
+def reference(sysm, z0, T):
+    sol = solve_ivp(lambda t, z: sysm.field(z), (0, T), z0, method="DOP853",
+                    rtol=1e-13, atol=1e-14)
+    return sol.y[:, -1]
+
+
+def ivp(sysm, z0, T, rtol):
+    return solve_ivp(lambda t, z: sysm.field(z), (0, T), z0, method="DOP853",
+                     rtol=rtol, atol=rtol * 1e-2).y[:, -1]
+
+
+def ensemble(sysm, count, T, dt, sample):
+    rng = np.random.default_rng(0)
+    Z0 = rng.standard_normal((count, sysm.p))
+    Z0 /= np.sqrt(sysm.energy(Z0))[:, None]
+    method = make_method("gauss4", sysm)
+    t0 = time.perf_counter()
+    steps = round(T / dt)
+    dt = T / steps
+    Z = method.integrate(Z0, dt, steps)
+    batch_s = time.perf_counter() - t0
+    refs = np.array([reference(sysm, Z0[k], T) for k in range(sample)])
+    err = np.abs(Z[:sample] - refs).max()
+    # the loosest solve_ivp tolerance that is at least as accurate on the same sample
+    for rtol in (1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12):
+        ivp_err = max(np.abs(ivp(sysm, Z0[k], T, rtol) - refs[k]).max() for k in range(sample))
+        if ivp_err <= err:
+            break
+    t0 = time.perf_counter()
+    for k in range(sample):
+        ivp(sysm, Z0[k], T, rtol)
+    loop_s = (time.perf_counter() - t0) * count / sample
+    return {"count": count, "T": T, "dt": dt, "batch_s": batch_s, "batch_err": float(err),
+            "ivp_rtol": rtol, "ivp_err": float(ivp_err), "ivp_loop_s_extrapolated": loop_s,
+            "ivp_sample": sample, "speedup": loop_s / batch_s}
+
+
+def single(sysm, T, target=1e-9):
+    z0 = np.array([0.3, 1.0, 0.4])[: sysm.p]
+    z0 = z0 / np.sqrt(sysm.energy(z0))
+    ref = reference(sysm, z0, T)
+    rows = {}
+    for name in ("gauss4", "gauss6", "rk4"):
+        method = make_method(name, sysm)
+        steps = int(T / 0.2)
+        while True:
+            dt = T / steps
+            t0 = time.perf_counter()
+            z = method.integrate(z0, dt, steps)
+            el = time.perf_counter() - t0
+            err = np.abs(z - ref).max()
+            if err <= target or dt < 1e-4:
+                break
+            steps = int(steps * 1.25) + 1
+        rows[name] = {"dt": dt, "err": float(err), "s_per_sim_s": el / T}
+    for rtol in np.logspace(-8, -13, 11):
+        t0 = time.perf_counter()
+        z = ivp(sysm, z0, T, rtol)
+        el = time.perf_counter() - t0
+        err = np.abs(z - ref).max()
+        if err <= target:
+            break
+    rows["solve_ivp_DOP853"] = {"rtol": float(rtol), "err": float(err), "s_per_sim_s": el / T}
+    base = rows["solve_ivp_DOP853"]["s_per_sim_s"]
+    for r in rows.values():
+        r["ratio_vs_solve_ivp"] = r["s_per_sim_s"] / base
+    return rows
+
+
+def drift(sysm, steps, dt=0.01):
+    z0 = np.array([0.3, 1.0, 0.4])[: sysm.p]
+    out = {}
+    for name in ("gauss4", "rk4"):
+        m = make_method(name, sysm)
+        t0 = time.perf_counter()
+        z = m.integrate(z0, dt, steps)
+        out[name] = {"steps": steps, "dt": dt,
+                     "relative_drift": float(sysm.energy(z) / sysm.energy(z0) - 1.0),
+                     "us_per_step": (time.perf_counter() - t0) / steps * 1e6}
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--ensemble", type=int, default=10_000)
+    ap.add_argument("--quick", action="store_true", help="small sizes, for a smoke run")
+    args = ap.parse_args()
+    sysm = catalog.build({"system": "suslov"}).system
+    top = catalog.build({"system": "euler_top"}).system
+    q = args.quick
+    res = {"machine": machine(), "system_ensemble": "suslov (default parameters)",
+           "system_single": "euler_top (default parameters)"}
+    res["ensemble"] = ensemble(sysm, 200 if q else args.ensemble, 10.0 if q else 100.0, 0.02,
+                               sample=20 if q else 50)
+    print("ensemble", json.dumps(res["ensemble"]))
+    res["single"] = single(top, 20.0 if q else 100.0)
+    print("single", json.dumps(res["single"]))
+    res["drift"] = drift(sysm, 10_000 if q else 1_000_000)
+    print("drift", json.dumps(res["drift"]))
+    os.makedirs(os.path.join(HERE, "results"), exist_ok=True)
+    with open(os.path.join(HERE, "results", "engine.json"), "w") as fh:
+        json.dump(res, fh, indent=2)
+    e = res["ensemble"]
+    print("\n| benchmark | ours | solve_ivp (DOP853) | ratio |\n|---|---|---|---|")
+    print(f"| ensemble {e['count']} x {e['T']:g} s | gauss4 batch dt={e['dt']}: "
+          f"{e['batch_s']:.1f} s, err {e['batch_err']:.1e} | loop rtol={e['ivp_rtol']:g}: "
+          f"{e['ivp_loop_s_extrapolated']:.0f} s (from {e['ivp_sample']}), err "
+          f"{e['ivp_err']:.1e} | {e['speedup']:.0f}x faster |")
+    base = res["single"]["solve_ivp_DOP853"]
+    for name, r in res["single"].items():
+        if name == "solve_ivp_DOP853":
+            continue
+        print(f"| single, 1e-9 | {name} dt={r['dt']:.4g}: {r['s_per_sim_s'] * 1e3:.2f} ms/sim-s, "
+              f"err {r['err']:.1e} | rtol={base['rtol']:.1e}: {base['s_per_sim_s'] * 1e3:.2f} "
+              f"ms/sim-s, err {base['err']:.1e} | {r['ratio_vs_solve_ivp']:.2f}x the time |")
+    for name, r in res["drift"].items():
+        print(f"| energy drift, {r['steps']:.0e} steps dt={r['dt']} | {name}: "
+              f"{r['relative_drift']:.1e} ({r['us_per_step']:.0f} us/step) | | |")
+
+
+if __name__ == "__main__":
+    main()
