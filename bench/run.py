@@ -50,7 +50,7 @@ def ensemble(sysm, count, T, dt, sample):
     refs = np.array([reference(sysm, Z0[k], T) for k in range(sample)])
     err = np.abs(Z[:sample] - refs).max()
     # the loosest solve_ivp tolerance that is at least as accurate on the same sample
-    for rtol in (1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12):
+    for rtol in (1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12, 1e-13):
         ivp_err = max(np.abs(ivp(sysm, Z0[k], T, rtol) - refs[k]).max() for k in range(sample))
         if ivp_err <= err:
             break
@@ -112,21 +112,32 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--ensemble", type=int, default=10_000)
     ap.add_argument("--quick", action="store_true", help="small sizes, for a smoke run")
+    ap.add_argument("--only", choices=["ensemble", "single", "drift"], action="append",
+                    help="run these sections only; the others are kept from the last results")
     args = ap.parse_args()
+    only = set(args.only or ["ensemble", "single", "drift"])
     sysm = catalog.build({"system": "suslov"}).system
     top = catalog.build({"system": "euler_top"}).system
     q = args.quick
-    res = {"machine": machine(), "system_ensemble": "suslov (default parameters)",
-           "system_single": "euler_top (default parameters)"}
-    res["ensemble"] = ensemble(sysm, 200 if q else args.ensemble, 10.0 if q else 100.0, 0.02,
-                               sample=20 if q else 50)
-    print("ensemble", json.dumps(res["ensemble"]))
-    res["single"] = single(top, 20.0 if q else 100.0)
-    print("single", json.dumps(res["single"]))
-    res["drift"] = drift(sysm, 10_000 if q else 1_000_000)
-    print("drift", json.dumps(res["drift"]))
-    os.makedirs(os.path.join(HERE, "results"), exist_ok=True)
-    with open(os.path.join(HERE, "results", "engine.json"), "w") as fh:
+    path = os.path.join(HERE, "results", "engine.json")
+    res = {}
+    if only != {"ensemble", "single", "drift"} and os.path.exists(path):
+        with open(path) as fh:
+            res = json.load(fh)
+    res.update({"machine": machine(), "system_ensemble": "suslov (default parameters)",
+                "system_single": "euler_top (default parameters)"})
+    if "ensemble" in only:
+        res["ensemble"] = ensemble(sysm, 200 if q else args.ensemble, 10.0 if q else 100.0,
+                                   0.1, sample=20 if q else 50)
+        print("ensemble", json.dumps(res["ensemble"]))
+    if "single" in only:
+        res["single"] = single(top, 20.0 if q else 100.0)
+        print("single", json.dumps(res["single"]))
+    if "drift" in only:
+        res["drift"] = drift(sysm, 10_000 if q else 1_000_000)
+        print("drift", json.dumps(res["drift"]))
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    with open(path, "w") as fh:
         json.dump(res, fh, indent=2)
     e = res["ensemble"]
     print("\n| benchmark | ours | solve_ivp (DOP853) | ratio |\n|---|---|---|---|")

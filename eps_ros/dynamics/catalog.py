@@ -132,7 +132,7 @@ def suslov_son_system(n, J):
     so I_ab = 1/2 tr(E_a^T (J E_b + E_b J)).  Constraints Omega_ij = 0, 2 <= i < j <= n
     leave the p = n - 1 velocities Omega_1k.
     """
-    alg = LieAlgebra.so(n) if n != 3 else _so3_matrix_basis()
+    alg = LieAlgebra.so(n, angular_velocity=False)
     E = alg.basis
     inertia = 0.5 * np.einsum("aji,jk,bki->ab", E, J, E) + \
         0.5 * np.einsum("aji,bjk,ki->ab", E, E, J)
@@ -144,18 +144,6 @@ def suslov_son_system(n, J):
             row[k] = 1.0
             rows.append(row)
     return EPSSystem(alg, inertia, rows or None, name="suslov_son")
-
-
-def _so3_matrix_basis():
-    """Return so(3) with the E_ij basis of so(n) (used by suslov_son with n = 3)."""
-    mats, labels = [], []
-    for i in range(3):
-        for j in range(i + 1, 3):
-            m = np.zeros((3, 3))
-            m[i, j], m[j, i] = 1.0, -1.0
-            mats.append(m)
-            labels.append(f"w{i + 1}{j + 1}")
-    return LieAlgebra.from_basis(mats, labels, name="so3")
 
 
 def build(params) -> Model:

@@ -81,15 +81,16 @@ class LieAlgebra:
         return cls(c, labels=labels, basis=E, name=name)
 
     @classmethod
-    def so(cls, n: int) -> "LieAlgebra":
+    def so(cls, n: int, angular_velocity=True) -> "LieAlgebra":
         """Return the rotation algebra of R^n, basis E_ij = e_i e_j^T - e_j e_i^T (i < j).
 
-        For n = 3 the basis is the hat map of e_x, e_y, e_z instead, so that the
-        coordinates are the body angular velocity and (1.3) is Euler's (1.6).
+        For n = 3 with ``angular_velocity`` the basis is the hat map of e_x, e_y, e_z
+        instead, so that the coordinates are the body angular velocity and (1.3) is
+        Euler's (1.6).
         """
         if n < 2:
             raise ModelError(f"so(n) needs n >= 2; got {n}")
-        if n == 3:
+        if n == 3 and angular_velocity:
             return cls.from_basis([hat3(e) for e in np.eye(3)], ["wx", "wy", "wz"], name="so3")
         mats, labels = [], []
         for i in range(n):
