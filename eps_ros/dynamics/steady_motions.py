@@ -51,7 +51,6 @@ class SteadySet:
     p: int
     lines: list = field(default_factory=list)
     all_steady: bool = False          # v = 0 identically (e.g. Suslov with Ia = rho a)
-    positive_dimensional: bool = False  # a steady set larger than isolated lines
 
     @property
     def euler_characteristic(self):
@@ -91,8 +90,6 @@ def steady_motions(system, seed=0) -> SteadySet:
     P = np.einsum("aij,ib,jc->abc", Q, W, W)
     for y in real_projective_solutions(P, seed=seed):
         result.lines.append(_describe(system, W @ y))
-    result.positive_dimensional = any(line.degenerate for line in result.lines) and \
-        system.conservative
     result.lines.sort(key=lambda s: (not s.asymptotically_stable, -(s.index or 0),
                                      tuple(np.round(-s.omega, 9))))
     return result

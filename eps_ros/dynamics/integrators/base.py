@@ -12,8 +12,6 @@ class FixedStepMethod:
 
     name = ""
     order = 0
-    #: True when the method conserves every quadratic first integral (eq. 1.5).
-    conserves_quadratic_invariants = False
 
     def __init__(self, system):
         self.system = system

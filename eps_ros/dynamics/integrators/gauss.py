@@ -35,7 +35,6 @@ class GaussLegendre(FixedStepMethod):
     """s-stage Gauss-Legendre collocation with Newton iteration on the stage values."""
 
     stages = 2
-    conserves_quadratic_invariants = True
     max_newton = 12
 
     def __init__(self, system):
