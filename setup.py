@@ -20,6 +20,8 @@ setup(
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/config", glob("config/*.yaml")),
+        ("share/" + package_name + "/config/systems", glob("config/systems/*.yaml")),
+        ("share/" + package_name + "/launch", glob("launch/*.launch.xml")),
     ],
     install_requires=["setuptools", "numpy", "scipy", "pyyaml", "rerun-sdk"],
     extras_require={
@@ -35,6 +37,7 @@ setup(
     entry_points={
         "console_scripts": [
             "eps-ros = eps_ros.cli:main",
+            "simulator = eps_ros.simulator:main",
         ],
     },
 )

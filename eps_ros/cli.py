@@ -37,10 +37,7 @@ def simulation_from_args(args):
 
 
 def _dt(value):
-    dt = float(value)
-    if not 0.0 < dt <= 0.1:
-        raise ModelError(f"integration.dt must be in (0, 0.1] s; got {value}")
-    return dt
+    return catalog.check_scalar(catalog.PARAMETER_BY_NAME["integration.dt"], value)
 
 
 def _analyze(args):

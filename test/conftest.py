@@ -1,5 +1,10 @@
 """Shared fixtures: random EPS systems on several Lie algebras."""
 
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -48,3 +53,75 @@ def random_system(rng, p, algebra=None):
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)
+
+
+# -- ROS graph fixtures ----------------------------------------------------------------
+# This run's own DDS domain, discovery on localhost only: parallel runs never talk,
+# nothing leaves the machine.
+os.environ["ROS_DOMAIN_ID"] = str(1 + os.getpid() % 100)
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="session")
+def ros_install(tmp_path_factory):
+    """colcon-build the package into a fresh install space; return its package prefix."""
+    base = tmp_path_factory.mktemp("colcon")
+    colcon = Path(sys.executable).with_name("colcon")
+    subprocess.run([str(colcon), "--log-base", str(base / "log"), "build",
+                    "--paths", str(REPO), "--build-base", str(base / "build"),
+                    "--install-base", str(base / "install")],
+                   cwd=base, check=True, capture_output=True, timeout=300)
+    prefix = base / "install" / "eps_ros"
+    # the venv's ROS packages stay visible beside the new install space
+    os.environ["AMENT_PREFIX_PATH"] = os.pathsep.join(
+        [str(prefix), sys.prefix] + [p for p in os.environ.get("AMENT_PREFIX_PATH", "").split(
+            os.pathsep) if p])
+    return prefix
+
+
+@pytest.fixture(scope="session")
+def simulator_exe(ros_install):
+    """Return lib/eps_ros/simulator as `ros2 run eps_ros simulator` would find it."""
+    from ament_index_python.packages import get_package_prefix
+    exe = Path(get_package_prefix("eps_ros")) / "lib" / "eps_ros" / "simulator"
+    assert exe.is_file() and os.access(exe, os.X_OK), exe
+    return str(exe)
+
+
+@pytest.fixture(scope="session")
+def ros_context():
+    """rclpy initialised once for the probe nodes of this process."""
+    import rclpy
+    rclpy.init()
+    yield
+    rclpy.try_shutdown()
+
+
+@pytest.fixture
+def probe(ros_context):
+    from ros_graph import Probe
+    p = Probe()
+    yield p
+    p.close()
+
+
+@pytest.fixture(scope="session")
+def node_logs(tmp_path_factory):
+    return str(tmp_path_factory.mktemp("node_logs"))
+
+
+@pytest.fixture
+def start_simulator(simulator_exe, node_logs, ros_context):
+    """Return a function that starts a simulator process (stopped after the test)."""
+    from ros_graph import SimulatorProcess
+    started = []
+
+    def start(**kwargs):
+        sim = SimulatorProcess(simulator_exe, node_logs, **kwargs)
+        started.append(sim)
+        return sim
+
+    yield start
+    for sim in started:
+        sim.stop()

@@ -92,17 +92,35 @@ def _vector(params, name, length):
     return v
 
 
-def _scalar(params, name):
-    spec = PARAMETER_BY_NAME[name]
-    x = float(params[name])
-    if not math.isfinite(x):
-        raise ModelError(f"{name} must be finite; got {x}")
-    if spec.minimum is not None and (x < spec.minimum or (spec.positive and x <= spec.minimum)):
-        op = ">" if spec.positive else ">="
-        raise ModelError(f"{name} must be {op} {spec.minimum:g}; got {x:g}")
-    if spec.maximum is not None and x > spec.maximum:
-        raise ModelError(f"{name} must be <= {spec.maximum:g}; got {x:g}")
+def check_scalar(spec, value):
+    """Return ``value`` as a float, or raise ModelError saying which range it must be in."""
+    x = float(value)
+    low, high = spec.minimum, spec.maximum
+    bad = not math.isfinite(x)
+    bad = bad or (low is not None and (x < low or (spec.positive and x <= low)))
+    bad = bad or (high is not None and x > high)
+    if bad:
+        if low is not None and high is not None:
+            allowed = f"in {'(' if spec.positive else '['}{low:g}, {high:g}]"
+        elif low is not None:
+            allowed = f"{'>' if spec.positive else '>='} {low:g}"
+        else:
+            allowed = "finite"
+        raise ModelError(f"{spec.name} must be {allowed}; got {x:g}")
     return x
+
+
+def _scalar(params, name):
+    return check_scalar(PARAMETER_BY_NAME[name], params[name])
+
+
+def systems_using(name):
+    """Return the catalog systems whose model depends on parameter ``name``."""
+    prefix = name.split(".")[0]
+    if prefix == "sleigh":
+        return ("caratheodory_sleigh",) if name == "sleigh.friction" else \
+            ("chaplygin_sleigh", "caratheodory_sleigh")
+    return tuple(s for s in SYSTEMS if s == prefix)
 
 
 def sleigh_inertia(m, J0, xi, eta):

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from .errors import ModelError
-from .group import hermite_nodes, magnus4, make_pose
+from .group import MatrixPose, hermite_nodes, magnus4, make_pose
 from .integrators import make_method
 from .steady_motions import steady_motions
 
@@ -48,11 +48,15 @@ class Simulation:
         self.dt = float(dt)
         self.steady = steady if steady is not None else steady_motions(self.system)
         if initial_omega is None or len(initial_omega) == 0:
-            self.z_initial = default_initial_z(self.system, self.steady)
+            self.z_initial = self.default_z_initial()
         else:
             w0 = self.check_omega(initial_omega, "initial.omega")
             self.z_initial = self.system.reduce_omega(w0)
         self.reset()
+
+    def default_z_initial(self):
+        """Return the default start: just off the unstable half-line of the first SLSM."""
+        return default_initial_z(self.system, self.steady)
 
     # -- state ----------------------------------------------------------------
     def reset(self):
@@ -62,6 +66,30 @@ class Simulation:
         self.set_z(self.z_initial.copy())
         self.pose = make_pose(self.model.group, self.system.algebra)
         self.energy_reference = self.energy
+
+    def continue_from(self, other):
+        """Take over another Simulation's time, pose and omega (projected onto our constraints).
+
+        Used when a parameter changes but the dimension n does not: the motion goes
+        on under the new system; the energy reference restarts at the new energy.
+        """
+        if other.system.n != self.system.n:
+            raise ModelError(f"cannot continue a state of dimension {other.system.n} "
+                             f"in a system of dimension {self.system.n}")
+        self.t, self.steps = other.t, other.steps
+        if other.model.group == self.model.group and self.pose is not None:
+            if isinstance(self.pose, MatrixPose):
+                if other.pose.g.shape == self.pose.g.shape:
+                    self.pose.g = other.pose.g
+            else:
+                self.pose = other.pose
+        self.set_z(self.system.reduce_omega(other.omega))
+        self.energy_reference = self.energy
+
+    def set_integration(self, method, dt):
+        """Switch integrator and step; the state goes on unchanged."""
+        self.method = make_method(method, self.system)
+        self.dt = float(dt)
 
     def set_z(self, z):
         """Replace the reduced state (keeps t and pose)."""

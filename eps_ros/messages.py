@@ -1,0 +1,89 @@
+"""Conversions from a Simulation to ROS messages (eps/state, eps/odom, /clock, /diagnostics).
+
+The messages are allocated once per system and refilled every tick: at 1 kHz
+building fresh messages costs more than integrating.
+"""
+
+from __future__ import annotations
+
+import math
+
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from nav_msgs.msg import Odometry
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+
+def stamp(t):
+    """Return sim time t [s] as a builtin_interfaces/Time."""
+    sec = math.floor(t)
+    nanosec = int(round((t - sec) * 1e9))
+    if nanosec >= 1_000_000_000:
+        sec, nanosec = sec + 1, nanosec - 1_000_000_000
+    return Time(sec=int(sec), nanosec=nanosec)
+
+
+class StateMessages:
+    """JointState, Odometry and Clock for one system, refilled from a Simulation."""
+
+    def __init__(self, simulation, frame_id, child_frame_id):
+        self.state = JointState()
+        self.state.name = list(simulation.system.labels)
+        self.group = simulation.model.group if simulation.pose is not None else "none"
+        self.odom = Odometry() if self.group in ("so3", "se2") else None
+        self.set_frames(frame_id, child_frame_id)
+        self.clock = Clock()
+
+    def set_frames(self, frame_id, child_frame_id):
+        """Set the odometry frames."""
+        if self.odom is not None:
+            self.odom.header.frame_id = frame_id
+            self.odom.child_frame_id = child_frame_id
+
+    def fill(self, sim):
+        """Refill every message from ``sim`` (stamp = sim time)."""
+        t = stamp(sim.t)
+        omega = sim.omega.tolist()
+        self.state.header.stamp = t
+        self.state.velocity = omega
+        self.state.effort = sim.reaction.tolist()
+        self.clock.clock = t
+        odom = self.odom
+        if odom is None:
+            return
+        odom.header.stamp = t
+        pose, twist = odom.pose.pose, odom.twist.twist
+        if self.group == "so3":
+            q = pose.orientation
+            q.x, q.y, q.z, q.w = sim.pose.q
+            twist.angular.x, twist.angular.y, twist.angular.z = omega
+        else:
+            x, y, yaw = sim.pose.values()
+            pose.position.x, pose.position.y = x, y
+            q = pose.orientation
+            q.z, q.w = math.sin(0.5 * yaw), math.cos(0.5 * yaw)
+            # se(2) coordinates (u, v, omega): body-frame linear and angular velocity
+            twist.linear.x, twist.linear.y, twist.angular.z = omega
+
+
+def diagnostics(node_name, now, level, message, hardware_id, values):
+    """Return a DiagnosticArray with one status of ``values`` (a dict, printed as text)."""
+    status = DiagnosticStatus(level=level, name=f"{node_name}: simulation", message=message,
+                              hardware_id=hardware_id)
+    status.values = [KeyValue(key=k, value=_text(v)) for k, v in values.items()]
+    array = DiagnosticArray(status=[status])
+    array.header.stamp = now
+    return array
+
+
+def _text(value):
+    if isinstance(value, float):
+        return repr(value)
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return str(value)
+
+
+LEVELS = {"OK": DiagnosticStatus.OK, "WARN": DiagnosticStatus.WARN,
+          "ERROR": DiagnosticStatus.ERROR}

@@ -1,0 +1,170 @@
+"""Test harness: the simulator as a real subprocess, an rclpy probe node in this process.
+
+Nothing of ROS is mocked.  Every node runs under its own namespace on this test
+run's own ROS_DOMAIN_ID (set in conftest.py), with discovery kept on localhost.
+"""
+
+from __future__ import annotations
+
+import itertools
+import os
+import signal
+import subprocess
+import time
+
+import rclpy
+from rcl_interfaces.msg import Parameter as ParameterMsg
+from rcl_interfaces.srv import GetParameters, SetParameters
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                     reliability=ReliabilityPolicy.RELIABLE)
+_names = itertools.count()
+
+
+class SimulatorProcess:
+    """``lib/eps_ros/simulator`` started with ROS arguments; output kept in a log file."""
+
+    def __init__(self, exe, log_dir, params=None, params_file=None, namespace=None,
+                 cwd=None):
+        self.namespace = namespace or f"/t{os.getpid()}_{next(_names)}"
+        args = [exe, "--ros-args", "-r", f"__ns:={self.namespace}"]
+        if params_file:
+            args += ["--params-file", str(params_file)]
+        for name, value in (params or {}).items():
+            args += ["-p", f"{name}:={_ros_arg(value)}"]
+        self.log_path = os.path.join(log_dir, self.namespace.strip("/") + ".log")
+        self._log = open(self.log_path, "w")
+        self.proc = subprocess.Popen(args, stdout=self._log, stderr=subprocess.STDOUT,
+                                     cwd=cwd, env=dict(os.environ))
+
+    def topic(self, name):
+        """Return the absolute name of a relative topic or service."""
+        return f"{self.namespace}/{name}"
+
+    @property
+    def node(self):
+        """Return the fully qualified node name."""
+        return f"{self.namespace}/eps_simulator"
+
+    def log(self):
+        """Return what the node printed so far."""
+        self._log.flush()
+        with open(self.log_path) as fh:
+            return fh.read()
+
+    def stop(self, sig=signal.SIGINT, timeout=5.0):
+        """Send ``sig``; return (exit status, seconds to exit)."""
+        if self.proc.poll() is not None:
+            return self.proc.returncode, 0.0
+        t0 = time.monotonic()
+        self.proc.send_signal(sig)
+        try:
+            rc = self.proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            rc = self.proc.wait()
+        self._log.close()
+        return rc, time.monotonic() - t0
+
+
+def _ros_arg(value):
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (list, tuple)):
+        return "[" + ",".join(_ros_arg(v) for v in value) + "]"
+    return str(value)
+
+
+class Probe:
+    """An rclpy node in the test process that listens, calls services and sets parameters."""
+
+    def __init__(self):
+        self.node = rclpy.create_node(f"probe_{os.getpid()}_{next(_names)}")
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(self.node)
+
+    def close(self):
+        """Destroy the probe node."""
+        self.executor.remove_node(self.node)
+        self.node.destroy_node()
+
+    def listen(self, msg_type, topic, qos=10):
+        """Return an Inbox that fills while the probe spins."""
+        return Inbox(self.node, msg_type, topic, qos)
+
+    def spin(self, seconds):
+        """Spin for ``seconds``."""
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=min(0.05, max(0.0, end - time.monotonic())))
+
+    def spin_until(self, condition, timeout=15.0, what="condition"):
+        """Spin until ``condition()`` is true; fail after ``timeout`` seconds."""
+        end = time.monotonic() + timeout
+        while not condition():
+            if time.monotonic() > end:
+                raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def call(self, srv_type, name, request=None, timeout=15.0):
+        """Call a service and return its response."""
+        client = self.node.create_client(srv_type, name)
+        try:
+            self.spin_until(client.service_is_ready, timeout, f"service {name}")
+            future = client.call_async(request if request is not None else srv_type.Request())
+            self.spin_until(future.done, timeout, f"response of {name}")
+            return future.result()
+        finally:
+            self.node.destroy_client(client)
+
+    def set_parameters(self, node, values):
+        """Set parameters (a dict) one by one through ``node``/set_parameters; return results."""
+        request = SetParameters.Request()
+        request.parameters = [ParameterMsg(name=k, value=Parameter(k, value=v)
+                                           .get_parameter_value()) for k, v in values.items()]
+        return self.call(SetParameters, f"{node}/set_parameters", request).results
+
+    def set_one(self, node, name, value):
+        """Set one parameter; return its SetParametersResult."""
+        return self.set_parameters(node, {name: value})[0]
+
+    def get(self, node, *names):
+        """Return the values of parameters as python objects."""
+        request = GetParameters.Request(names=list(names))
+        values = self.call(GetParameters, f"{node}/get_parameters", request).values
+        return [Parameter.from_parameter_msg(ParameterMsg(name=n, value=v)).value
+                for n, v in zip(names, values)]
+
+
+class Inbox:
+    """Messages received on one subscription, as (arrival monotonic time, message)."""
+
+    def __init__(self, node, msg_type, topic, qos):
+        self.items = []
+        self._node = node
+        self._sub = node.create_subscription(msg_type, topic, self._receive, qos)
+
+    def _receive(self, msg):
+        self.items.append((time.monotonic(), msg))
+
+    def __len__(self):
+        return len(self.items)
+
+    def messages(self):
+        """Return the messages only."""
+        return [m for _, m in self.items]
+
+    def last(self):
+        """Return the newest message."""
+        return self.items[-1][1]
+
+    def clear(self):
+        """Forget what arrived so far."""
+        self.items.clear()
+
+    def close(self):
+        """Destroy the subscription."""
+        self._node.destroy_subscription(self._sub)

@@ -1,0 +1,286 @@
+"""The simulator node on the default system (Suslov top), through real DDS.
+
+One node process serves the module; each test brings it to a known state with
+eps/reset first.  Expected values are computed here from the description the
+node publishes (inertia, constraint) and the equations of motion (1.3)-(1.4).
+"""
+
+import json
+import math
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from nav_msgs.msg import Odometry
+from ros_graph import LATCHED, SimulatorProcess
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, String
+from std_srvs.srv import SetBool, Trigger
+
+
+@pytest.fixture(scope="module")
+def node(simulator_exe, node_logs, ros_context):
+    sim = SimulatorProcess(simulator_exe, node_logs)
+    yield sim
+    rc, _ = sim.stop()
+    assert rc == 0, sim.log()
+
+
+def stamp(msg):
+    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+
+
+def description(probe, node):
+    inbox = probe.listen(String, node.topic("eps/description"), LATCHED)
+    probe.spin_until(lambda: len(inbox) > 0, what="eps/description")
+    doc = json.loads(inbox.last().data)
+    inbox.close()
+    return doc
+
+
+def reset(probe, node):
+    response = probe.call(Trigger, node.topic("eps/reset"))
+    assert response.success, response.message
+
+
+def next_state(probe, node, after=None):
+    """Return the first eps/state message stamped after ``after`` (default: any)."""
+    inbox = probe.listen(JointState, node.topic("eps/state"))
+    probe.spin_until(lambda: any(after is None or stamp(m) > after for m in inbox.messages()),
+                     what="eps/state")
+    msg = [m for m in inbox.messages() if after is None or stamp(m) > after][0]
+    inbox.close()
+    return msg
+
+
+def suslov_reaction(inertia, a, omega):
+    """Return a*lambda from (1.3)-(1.4): I dw/dt = Iw x w + a lambda with a . dw/dt = 0."""
+    Iinv_a = np.linalg.solve(inertia, a)
+    gyro = np.linalg.solve(inertia, np.cross(inertia @ omega, omega))
+    return -a * (a @ gyro) / (a @ Iinv_a)
+
+
+def test_state_carries_labels_omega_and_the_constraint_reaction(probe, node):
+    reset(probe, node)
+    doc = description(probe, node)
+    inertia, a = np.array(doc["inertia"]), np.array(doc["constraints"][0])
+    msg = next_state(probe, node)
+    assert list(msg.name) == ["wx", "wy", "wz"] == doc["labels"]
+    omega, effort = np.array(msg.velocity), np.array(msg.effort)
+    assert omega.shape == effort.shape == (3,) and len(msg.position) == 0
+    assert abs(a @ omega) < 1e-12                                 # (a, omega) = 0, eq. 1.6
+    np.testing.assert_allclose(0.5 * omega @ inertia @ omega, 1.0, rtol=1e-9)
+    np.testing.assert_allclose(effort, suslov_reaction(inertia, a, omega), rtol=1e-9,
+                               atol=1e-12)
+
+
+def test_odom_frames_unit_quaternion_and_body_twist(probe, node):
+    odom = probe.listen(Odometry, node.topic("eps/odom"))
+    state = probe.listen(JointState, node.topic("eps/state"))
+    probe.spin_until(lambda: len(odom) > 20 and len(state) > 20, what="eps/odom")
+    by_stamp = {stamp(m): m for m in state.messages()}
+    matched = 0
+    for msg in odom.messages():
+        assert msg.header.frame_id == "odom" and msg.child_frame_id == "base_link"
+        q = msg.pose.pose.orientation
+        assert abs(math.sqrt(q.x**2 + q.y**2 + q.z**2 + q.w**2) - 1.0) < 1e-12
+        if stamp(msg) in by_stamp:
+            w = msg.twist.twist.angular
+            assert [w.x, w.y, w.z] == list(by_stamp[stamp(msg)].velocity)
+            matched += 1
+    assert matched > 10
+
+
+def test_description_matches_eps_ros_analyze(probe, node, tmp_path):
+    doc = description(probe, node)
+    cli = subprocess.run([sys.executable, "-m", "eps_ros.cli", "analyze", "--json"],
+                         capture_output=True, text=True, check=True)
+    offline = json.loads(cli.stdout)
+    assert set(doc) == set(offline) | {"revision", "recording_id", "sim_time"}
+    for key in ("system", "n", "p", "labels", "structure_constants", "inertia", "constraints",
+                "dissipation", "index_sum", "euler_characteristic"):
+        assert doc[key] == offline[key], key
+    for ours, theirs in zip(doc["steady_motions"], offline["steady_motions"]):
+        np.testing.assert_allclose(ours["direction"], theirs["direction"], rtol=1e-12)
+        assert ours["asymptotically_stable"] == theirs["asymptotically_stable"]
+    assert isinstance(doc["revision"], int) and len(doc["recording_id"]) == 36
+    assert doc["parameters"]["publish_rate"] == 100.0
+
+
+def test_reset_reverse_kick_and_pause(probe, node):
+    reset(probe, node)
+    w0 = np.array(next_state(probe, node).velocity)
+    response = probe.call(Trigger, node.topic("eps/reverse"))
+    assert response.success and "reversed" in response.message
+    t_rev = stamp(next_state(probe, node))
+    w1 = np.array(next_state(probe, node, after=t_rev).velocity)
+    # one tick of the reversed flow away from -w0
+    np.testing.assert_allclose(w1, -w0, atol=0.05)
+
+    response = probe.call(Trigger, node.topic("eps/kick"))
+    assert response.success and "kicked" in response.message
+
+    response = probe.call(SetBool, node.topic("eps/pause"), SetBool.Request(data=True))
+    assert response.success and response.message.startswith("paused")
+    probe.spin(0.3)
+    frozen = next_state(probe, node)
+    probe.spin(0.5)
+    later = next_state(probe, node)
+    assert stamp(later) == stamp(frozen) and list(later.velocity) == list(frozen.velocity)
+    response = probe.call(SetBool, node.topic("eps/pause"), SetBool.Request(data=False))
+    assert response.success and response.message.startswith("resumed")
+    assert stamp(next_state(probe, node, after=stamp(frozen))) > stamp(frozen)
+
+    reset(probe, node)
+    assert stamp(next_state(probe, node)) < 0.5
+
+
+def test_kick_is_reproducible_with_seed_and_has_the_set_magnitude(probe, node):
+    deltas = []
+    for _ in range(2):
+        reset(probe, node)
+        pause = probe.call(SetBool, node.topic("eps/pause"), SetBool.Request(data=True))
+        assert pause.success
+        before = np.array(next_state(probe, node).velocity)
+        kick = probe.call(Trigger, node.topic("eps/kick"))
+        assert kick.success
+        delta = np.array(next_state(probe, node).velocity) - before
+        # default perturbation.magnitude 0.05 relative to |omega|, on the constraint
+        np.testing.assert_allclose(np.linalg.norm(delta), 0.05 * np.linalg.norm(before),
+                                   rtol=1e-9)
+        assert abs(delta[2]) < 1e-12
+        deltas.append(delta / np.linalg.norm(delta))
+        probe.call(SetBool, node.topic("eps/pause"), SetBool.Request(data=False))
+    # the same direction after each reset: the generator is reseeded with `seed`
+    np.testing.assert_allclose(deltas[0], deltas[1], rtol=1e-9)
+
+
+def test_perturb_adds_projected_delta_and_refuses_bad_input(probe, node):
+    doc = description(probe, node)
+    inertia, a = np.array(doc["inertia"]), np.array(doc["constraints"][0])
+    reset(probe, node)
+    assert probe.call(SetBool, node.topic("eps/pause"), SetBool.Request(data=True)).success
+    probe.spin(0.2)
+    before = np.array(next_state(probe, node).velocity)
+    pub = probe.node.create_publisher(Float64MultiArray, node.topic("eps/perturb"), 10)
+    probe.spin_until(lambda: pub.get_subscription_count() > 0, what="eps/perturb subscriber")
+    delta = np.array([0.1, -0.2, 0.3])
+    pub.publish(Float64MultiArray(data=delta.tolist()))
+    probe.spin_until(lambda: not np.allclose(next_state(probe, node).velocity, before),
+                     what="perturbed state")
+    after = np.array(next_state(probe, node).velocity)
+    # projection in the kinetic metric: the change satisfies the constraint and
+    # differs from delta by a multiple of I^-1 a
+    change = after - before
+    assert abs(a @ change) < 1e-12
+    residual = change - delta
+    direction = np.linalg.solve(inertia, a)
+    np.testing.assert_allclose(np.cross(residual, direction), 0.0, atol=1e-12)
+
+    for bad, reason in (([1.0, 2.0], "must have n = 3 values"),
+                        ([float("nan"), 0.0, 0.0], "NaN or inf"),
+                        ([float("inf"), 0.0, 0.0], "NaN or inf")):
+        pub.publish(Float64MultiArray(data=bad))
+        probe.spin_until(lambda: reason in node.log(), what=f"refusal '{reason}'")
+        probe.spin(0.2)
+        np.testing.assert_array_equal(next_state(probe, node).velocity, after)
+    probe.node.destroy_publisher(pub)
+    assert probe.call(SetBool, node.topic("eps/pause"), SetBool.Request(data=False)).success
+
+
+REFUSED = [
+    ("suslov.inertia", [1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 1.0], "positive definite"),
+    ("suslov.inertia", [1.0, 2.0, 3.0], "9 values"),
+    ("suslov.inertia", [1.0, 0.0, 0.0, 0.0, float("nan"), 0.0, 0.0, 0.0, 1.0], "NaN"),
+    ("suslov.constraint", [0.0, 0.0, 0.0], "nonzero"),
+    ("integration.dt", 0.0, "integration.dt must be in (0, 0.1]"),
+    ("integration.dt", 0.5, "0.1"),
+    ("integration.method", "euler", "allowed: ['gauss4', 'gauss6', 'rk4']"),
+    ("system", "pendulum", "allowed: suslov, chaplygin_sleigh"),
+    ("sleigh.mass", -1.0, "sleigh.mass must be > 0"),          # checked though not active
+    ("suslov_son.n", 9, "9"),
+    ("initial.omega", [1.0, 0.0], "initial.omega must have n = 3 values"),
+    ("publish_rate", 0.0, "publish_rate must be in (0, 2000]"),
+    ("publish_clock", True, "read-only"),
+    ("suslov.constraint", "up", "type"),
+    ("custom.file", "/nonexistent/system.yaml", "/nonexistent/system.yaml"),
+]
+
+
+@pytest.mark.parametrize("name,value,reason", REFUSED,
+                         ids=[f"{n}={v}" for n, v, _ in REFUSED])
+def test_bad_parameter_is_refused_with_reason_and_state_kept(probe, node, name, value, reason):
+    before = description(probe, node)
+    state = next_state(probe, node)
+    result = probe.set_one(node.node, name, value)
+    assert not result.successful
+    assert reason in result.reason, result.reason
+    after = description(probe, node)
+    assert after["revision"] == before["revision"]
+    assert after["parameters"] == before["parameters"]
+    # still running the same system, time still advancing
+    later = next_state(probe, node, after=stamp(state))
+    assert list(later.name) == list(state.name)
+
+
+def test_live_constraint_change_keeps_state_projected(probe, node):
+    before = description(probe, node)
+    reset(probe, node)
+    w_old = np.array(next_state(probe, node).velocity)
+    a_new = [0.0, 0.6, 0.8]
+    result = probe.set_one(node.node, "suslov.constraint", a_new)
+    assert result.successful, result.reason
+    probe.spin_until(lambda: description(probe, node)["revision"] > before["revision"],
+                     what="new revision")
+    doc = description(probe, node)
+    np.testing.assert_allclose(doc["constraints"][0], a_new)
+    msg = next_state(probe, node)
+    w = np.array(msg.velocity)
+    assert abs(np.dot(a_new, w)) < 1e-12
+    assert stamp(msg) > 0.1                  # not restarted
+    assert "state kept, energy" in node.log()
+    np.testing.assert_allclose(w, w_old, atol=0.5)     # projected, not replaced
+    assert probe.set_one(node.node, "suslov.constraint", [0.0, 0.0, 1.0]).successful
+
+
+def test_method_and_dt_change_live(probe, node):
+    for method, dt in (("gauss6", 0.002), ("rk4", 0.0005), ("gauss4", 0.001)):
+        results = probe.set_parameters(node.node, {"integration.method": method,
+                                                   "integration.dt": dt})
+        assert all(r.successful for r in results), [r.reason for r in results]
+        doc = description(probe, node)
+        assert (doc["method"], doc["dt"]) == (method, dt)
+
+
+@pytest.mark.parametrize("factor", [1.0, 3.0])
+def test_sim_time_follows_wall_time_times_real_time_factor(probe, node, factor):
+    assert probe.set_one(node.node, "real_time_factor", factor).successful
+    inbox = probe.listen(JointState, node.topic("eps/state"))
+    probe.spin(0.5)
+    inbox.clear()
+    probe.spin(4.0)
+    (w0, m0), (w1, m1) = inbox.items[0], inbox.items[-1]
+    achieved = (stamp(m1) - stamp(m0)) / (w1 - w0)
+    assert abs(achieved / factor - 1.0) < 0.02, achieved
+    inbox.close()
+    assert probe.set_one(node.node, "real_time_factor", 1.0).successful
+
+
+def test_diagnostics_report_health_about_once_a_second(probe, node):
+    inbox = probe.listen(DiagnosticArray, "/diagnostics")
+    t0 = time.monotonic()
+    probe.spin_until(lambda: len([m for m in inbox.messages()
+                                  if m.status[0].name.startswith(node.node)]) >= 3,
+                     what="3 diagnostics")
+    ours = [m.status[0] for m in inbox.messages() if m.status[0].name.startswith(node.node)]
+    assert 1.5 < time.monotonic() - t0 < 5.0
+    values = {kv.key: kv.value for kv in ours[-1].values}
+    for key in ("energy", "energy_drift", "sim_time", "real_time_factor", "overruns",
+                "method", "dt"):
+        assert key in values, key
+    assert ours[-1].level == b"\x00" and ours[-1].hardware_id == "suslov"
+    assert abs(float(values["energy_drift"])) < 1e-12
+    assert abs(float(values["real_time_factor"]) - 1.0) < 0.05
