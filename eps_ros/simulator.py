@@ -252,8 +252,8 @@ class Simulator(Node):
             "steps": self.sim.steps,
         }
         self.pub_diagnostics.publish(diagnostics(
-            self.get_fully_qualified_name(), self.get_clock().now().to_msg(), LEVELS[level], message,
-            self.sim.model.name, values))
+            self.get_fully_qualified_name(), self.get_clock().now().to_msg(), LEVELS[level],
+            message, self.sim.model.name, values))
 
     def _publish_description(self):
         doc = describe(self.sim, parameters=dict(self.params))

@@ -1,7 +1,7 @@
 <launch>
   <!-- ros2 launch eps_ros eps.launch.xml system:=chaplygin_sleigh -->
   <arg name="system" default="suslov"
-       description="config/<system>.yaml to load: suslov, chaplygin_sleigh, caratheodory_sleigh, euler_top, suslov_son, custom"/>
+       description="which config/SYSTEM.yaml to load: suslov, chaplygin_sleigh, caratheodory_sleigh, euler_top, suslov_son, custom"/>
   <arg name="publish_rate" default="100.0" description="eps/state rate [Hz]"/>
   <arg name="real_time_factor" default="1.0" description="sim seconds per wall second"/>
   <node pkg="eps_ros" exec="simulator" name="eps_simulator" output="screen">

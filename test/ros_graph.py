@@ -51,7 +51,8 @@ class SimulatorProcess:
 
     def log(self):
         """Return what the node printed so far."""
-        self._log.flush()
+        if not self._log.closed:
+            self._log.flush()
         with open(self.log_path) as fh:
             return fh.read()
 
@@ -136,7 +137,7 @@ class Probe:
         request = GetParameters.Request(names=list(names))
         values = self.call(GetParameters, f"{node}/get_parameters", request).values
         return [Parameter.from_parameter_msg(ParameterMsg(name=n, value=v)).value
-                for n, v in zip(names, values)]
+                for n, v in zip(names, values, strict=True)]
 
 
 class Inbox:

@@ -103,7 +103,7 @@ def test_description_matches_eps_ros_analyze(probe, node, tmp_path):
     for key in ("system", "n", "p", "labels", "structure_constants", "inertia", "constraints",
                 "dissipation", "index_sum", "euler_characteristic"):
         assert doc[key] == offline[key], key
-    for ours, theirs in zip(doc["steady_motions"], offline["steady_motions"]):
+    for ours, theirs in zip(doc["steady_motions"], offline["steady_motions"], strict=True):
         np.testing.assert_allclose(ours["direction"], theirs["direction"], rtol=1e-12)
         assert ours["asymptotically_stable"] == theirs["asymptotically_stable"]
     assert isinstance(doc["revision"], int) and len(doc["recording_id"]) == 36
@@ -183,8 +183,10 @@ def test_perturb_adds_projected_delta_and_refuses_bad_input(probe, node):
     for bad, reason in (([1.0, 2.0], "must have n = 3 values"),
                         ([float("nan"), 0.0, 0.0], "NaN or inf"),
                         ([float("inf"), 0.0, 0.0], "NaN or inf")):
+        seen = node.log().count(reason)
         pub.publish(Float64MultiArray(data=bad))
-        probe.spin_until(lambda: reason in node.log(), what=f"refusal '{reason}'")
+        probe.spin_until(lambda r=reason, k=seen: node.log().count(r) > k,
+                         what=f"refusal '{reason}'")
         probe.spin(0.2)
         np.testing.assert_array_equal(next_state(probe, node).velocity, after)
     probe.node.destroy_publisher(pub)

@@ -127,7 +127,7 @@ class Simulation:
 
     @property
     def energy_drift(self):
-        """Relative energy change since the last reset."""
+        """Relative energy change since the last reset, perturbation or parameter change."""
         ref = self.energy_reference
         return (self.energy - ref) / ref if ref else 0.0
 
@@ -155,6 +155,8 @@ class Simulation:
         """Add delta-omega (n values), projected onto the constraints in the kinetic metric."""
         d = self.check_omega(delta_omega, "perturbation")
         self.set_z(self.z + self.system.reduce_omega(d))
+        # the drift measures the integrator, not what the user did
+        self.energy_reference = self.energy
 
     def is_finite(self):
         """Return False once the state has overflowed."""

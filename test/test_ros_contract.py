@@ -1,0 +1,87 @@
+"""The `ros2 run` / `ros2 launch` contract of the colcon-built package.
+
+There is no ros2 CLI or launch_ros wheel here, so the launch file is checked the
+way ros2 launch would read it: its executables must exist in the install space,
+its parameter files must exist for every system and hold only declared names, and
+the command it describes must start a node with those parameter values.
+"""
+
+import json
+import re
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pytest
+import yaml
+from ros_graph import LATCHED
+from std_msgs.msg import String
+
+from eps_ros.dynamics.catalog import SYSTEMS
+from eps_ros.node_parameters import BY_NAME
+from eps_ros.params_file import load_params_file
+
+
+@pytest.fixture(scope="module")
+def share(ros_install):
+    from ament_index_python.packages import get_package_share_directory
+    return Path(get_package_share_directory("eps_ros"))
+
+
+def test_install_space_has_executables_configs_and_launch(ros_install, share, simulator_exe):
+    assert Path(simulator_exe).parent == ros_install / "lib" / "eps_ros"
+    assert (share / "package.xml").is_file()
+    for system in SYSTEMS:
+        assert (share / "config" / f"{system}.yaml").is_file(), system
+    assert (share / "config" / "systems" / "heisenberg_sleigh.yaml").is_file()
+    assert (share / "launch" / "eps.launch.xml").is_file()
+
+
+def substitute(text, share, args):
+    text = text.replace("$(find-pkg-share eps_ros)", str(share))
+    return re.sub(r"\$\(var (\w+)\)", lambda m: str(args[m.group(1)]), text)
+
+
+def launch_nodes(share):
+    root = ET.parse(share / "launch" / "eps.launch.xml").getroot()
+    args = {a.get("name"): a.get("default") for a in root.iter("arg")}
+    return root, args, list(root.iter("node"))
+
+
+def test_launch_file_matches_installed_executables_and_parameters(ros_install, share):
+    root, args, nodes = launch_nodes(share)
+    assert args["system"] in SYSTEMS and [n.get("exec") for n in nodes] == ["simulator"]
+    for system in SYSTEMS:
+        for node in nodes:
+            assert node.get("pkg") == "eps_ros"
+            assert (ros_install / "lib" / "eps_ros" / node.get("exec")).is_file()
+            for param in node.iter("param"):
+                if param.get("from"):
+                    path = Path(substitute(param.get("from"), share, {**args,
+                                                                     "system": system}))
+                    assert path.is_file(), path
+                    names = load_params_file(path)
+                    assert set(names) <= set(BY_NAME), set(names) - set(BY_NAME)
+                else:
+                    assert param.get("name") in BY_NAME, param.get("name")
+                    value = yaml.safe_load(substitute(param.get("value"), share, args))
+                    assert isinstance(value, type(BY_NAME[param.get("name")].default))
+
+
+def test_launch_file_command_starts_the_node_with_its_parameters(probe, start_simulator,
+                                                                 share, simulator_exe):
+    root, args, (node,) = launch_nodes(share)
+    args = {**args, "system": "euler_top", "publish_rate": "250.0"}
+    params_file = None
+    overrides = {}
+    for param in node.iter("param"):
+        if param.get("from"):
+            params_file = substitute(param.get("from"), share, args)
+        else:
+            overrides[param.get("name")] = yaml.safe_load(substitute(param.get("value"),
+                                                                     share, args))
+    sim = start_simulator(params_file=params_file, params=overrides)
+    inbox = probe.listen(String, sim.topic("eps/description"), LATCHED)
+    probe.spin_until(lambda: len(inbox) > 0, timeout=30, what="eps/description")
+    assert json.loads(inbox.last().data)["system"] == "euler_top"
+    assert probe.get(sim.node, "publish_rate", "real_time_factor", "system") == \
+        [250.0, 1.0, "euler_top"]

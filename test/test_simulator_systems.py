@@ -1,0 +1,177 @@
+"""The simulator node across systems: configs, switching, physics seen on ROS, exit, faults."""
+
+import json
+import math
+import signal
+from pathlib import Path
+
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from nav_msgs.msg import Odometry
+from ros_graph import LATCHED
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, String
+from std_srvs.srv import Trigger
+
+from eps_ros.dynamics.catalog import SYSTEMS
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def stamp(msg):
+    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+
+
+def wait_description(probe, sim, revision=0):
+    inbox = probe.listen(String, sim.topic("eps/description"), LATCHED)
+    probe.spin_until(lambda: any(json.loads(m.data)["revision"] >= revision
+                                 for m in inbox.messages()), timeout=30,
+                     what=f"eps/description revision {revision} ({sim.log()})")
+    doc = json.loads(inbox.last().data)
+    inbox.close()
+    return doc
+
+
+def our_diagnostics(inbox, sim):
+    out = []
+    for msg in inbox.messages():
+        for status in msg.status:
+            if status.name.startswith(sim.node + ":"):
+                out.append((status, {kv.key: kv.value for kv in status.values}))
+    return out
+
+
+@pytest.mark.parametrize("system", SYSTEMS)
+def test_every_config_loads_with_params_file(probe, start_simulator, system, tmp_path):
+    # run elsewhere than the repository: custom.file resolves under share/eps_ros
+    sim = start_simulator(params_file=REPO / "config" / f"{system}.yaml", cwd=tmp_path)
+    doc = wait_description(probe, sim)
+    assert doc["system"] == system
+    state = probe.listen(JointState, sim.topic("eps/state"))
+    probe.spin_until(lambda: len(state) > 3, what="eps/state")
+    assert list(state.last().name) == doc["labels"]
+    assert len(state.last().velocity) == doc["n"]
+
+
+def test_live_system_switch_restarts_from_that_systems_start(probe, start_simulator):
+    sim = start_simulator()
+    wait_description(probe, sim)
+    result = probe.set_one(sim.node, "system", "chaplygin_sleigh")
+    assert result.successful, result.reason
+    doc = wait_description(probe, sim, revision=1)
+    assert doc["system"] == "chaplygin_sleigh" and doc["labels"] == ["u", "v", "omega"]
+    state = probe.listen(JointState, sim.topic("eps/state"))
+    probe.spin_until(lambda: len(state) > 0 and list(state.last().name) == doc["labels"],
+                     what="sleigh state")
+    msg = state.last()
+    assert stamp(msg) < 1.0                                          # restarted
+    assert abs(msg.velocity[1]) < 1e-12                              # the blade: v = 0
+    np.testing.assert_allclose(msg.velocity, doc["initial_omega"], atol=0.2)
+    # a system with another dimension
+    result = probe.set_parameters(sim.node, {"system": "suslov_son", "suslov_son.n": 5})
+    assert all(r.successful for r in result), [r.reason for r in result]
+    doc = wait_description(probe, sim, revision=3)
+    assert doc["n"] == 10 and doc["p"] == 4
+
+
+def test_sleigh_total_turn_seen_on_odom_is_pi_A(probe, start_simulator):
+    m, J0, xi = 1.0, 0.3, 0.4
+    sim = start_simulator(params={
+        "system": "chaplygin_sleigh", "sleigh.mass": m, "sleigh.inertia": J0, "sleigh.xi": xi,
+        # on the unstable half-line xi*u < 0, a tiny turning rate starts the reversal
+        "initial.omega": [-1.0, 0.0, 1e-9], "integration.dt": 0.01,
+        "real_time_factor": 25.0})
+    odom = probe.listen(Odometry, sim.topic("eps/odom"))
+    probe.spin_until(lambda: len(odom) > 0 and stamp(odom.last()) > 120.0, timeout=60,
+                     what="120 s of sim time")
+    msgs = odom.messages()
+    yaw = np.unwrap([2.0 * math.atan2(m.pose.pose.orientation.z, m.pose.pose.orientation.w)
+                     for m in msgs])
+    assert msgs[0].header.frame_id == "odom" and stamp(msgs[0]) < 1.0
+    assert msgs[-1].twist.twist.linear.x * xi > 0                 # it turned itself around
+    A = math.sqrt(1.0 + J0 / (m * xi**2))
+    np.testing.assert_allclose(abs(yaw[-1] - yaw[0]), math.pi * A, rtol=1e-6)
+
+
+@pytest.mark.parametrize("system", ["suslov", "euler_top", "chaplygin_sleigh"])
+def test_energy_on_diagnostics_is_constant_for_conservative_systems(probe, start_simulator,
+                                                                   system):
+    sim = start_simulator(params={"system": system, "real_time_factor": 5.0})
+    diags = probe.listen(DiagnosticArray, "/diagnostics")
+    probe.spin_until(lambda: len(our_diagnostics(diags, sim)) >= 4, timeout=30,
+                     what="4 diagnostics")
+    seen = our_diagnostics(diags, sim)
+    energies = [float(v["energy"]) for _, v in seen]
+    assert float(seen[-1][1]["sim_time"]) > 10.0
+    np.testing.assert_allclose(energies, 1.0, rtol=1e-12)
+    assert all(abs(float(v["energy_drift"])) < 1e-12 for _, v in seen)
+
+
+def test_friction_dissipates_energy(probe, start_simulator):
+    sim = start_simulator(params={"system": "caratheodory_sleigh", "real_time_factor": 5.0})
+    diags = probe.listen(DiagnosticArray, "/diagnostics")
+    probe.spin_until(lambda: len(our_diagnostics(diags, sim)) >= 3, timeout=30,
+                     what="3 diagnostics")
+    energies = [float(v["energy"]) for _, v in our_diagnostics(diags, sim)]
+    assert all(b <= a for a, b in zip(energies, energies[1:], strict=False))
+    assert energies[-1] < energies[0]
+
+
+def test_clock_carries_sim_time_when_enabled(probe, start_simulator):
+    sim = start_simulator(params={"publish_clock": True, "real_time_factor": 2.0})
+    clock = probe.listen(Clock, "/clock")
+    state = probe.listen(JointState, sim.topic("eps/state"))
+    probe.spin_until(lambda: len(clock) > 50 and len(state) > 50, what="/clock")
+    stamps = [c.clock.sec + 1e-9 * c.clock.nanosec for c in clock.messages()]
+    assert all(b >= a for a, b in zip(stamps, stamps[1:], strict=False))
+    state_stamps = {stamp(m) for m in state.messages()}
+    assert len(state_stamps & set(stamps)) > 10
+
+
+def test_no_clock_by_default(probe, start_simulator):
+    sim = start_simulator()
+    clock = probe.listen(Clock, "/clock")
+    wait_description(probe, sim)
+    probe.spin(1.0)
+    assert len(clock) == 0
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_clean_exit_on_signal(probe, start_simulator, sig):
+    sim = start_simulator(params={"publish_rate": 1000.0})
+    wait_description(probe, sim)
+    probe.spin(1.0)
+    rc, seconds = sim.stop(sig)
+    assert rc == 0 and seconds < 2.0, sim.log()
+    assert "Traceback" not in sim.log() and "Error" not in sim.log()
+
+
+def test_bad_configuration_at_start_is_a_clear_error(start_simulator):
+    sim = start_simulator(params={"suslov.inertia": [1.0, 0.0, 0.0, 0.0, -2.0, 0.0,
+                                                     0.0, 0.0, 1.0]})
+    rc = sim.proc.wait(30)
+    assert rc == 1
+    log = sim.log()
+    assert "cannot start" in log and "positive definite" in log and "Traceback" not in log
+
+
+def test_non_finite_state_halts_with_error_diagnostic_until_reset(probe, start_simulator):
+    sim = start_simulator()
+    wait_description(probe, sim)
+    diags = probe.listen(DiagnosticArray, "/diagnostics")
+    pub = probe.node.create_publisher(Float64MultiArray, sim.topic("eps/perturb"), 10)
+    probe.spin_until(lambda: pub.get_subscription_count() > 0, what="subscriber")
+    pub.publish(Float64MultiArray(data=[1e200, 1e200, 0.0]))   # energy overflows to inf
+    probe.spin_until(lambda: any(s.level == b"\x02" for s, _ in our_diagnostics(diags, sim)),
+                     what="ERROR diagnostic")
+    status = [s for s, _ in our_diagnostics(diags, sim) if s.level == b"\x02"][0]
+    assert "eps/reset" in status.message
+    state = probe.listen(JointState, sim.topic("eps/state"))
+    probe.spin(0.5)
+    assert len(state) == 0                                  # nothing published while halted
+    assert not probe.call(Trigger, sim.topic("eps/reverse")).success
+    assert probe.call(Trigger, sim.topic("eps/reset")).success
+    probe.spin_until(lambda: len(state) > 0, what="state after reset")
+    assert all(math.isfinite(v) for v in state.last().velocity)
