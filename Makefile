@@ -17,9 +17,11 @@ $(VENV)/.installed: setup.py package.xml
 	$(PY) -m pip install -q -e '.[ros,test]'
 	touch $@
 
+# make run SYSTEM=chaplygin_sleigh: any config/<system>.yaml
+SYSTEM ?= suslov
 run: venv
-	$(VENV)/bin/eps-ros analyze --params-file config/suslov.yaml
-	$(VENV)/bin/eps-ros simulate --params-file config/suslov.yaml --duration 60 --output-rate 2
+	$(VENV)/bin/eps-ros analyze --params-file config/$(SYSTEM).yaml
+	$(VENV)/bin/simulator --ros-args --params-file config/$(SYSTEM).yaml
 
 test: venv
 	$(PY) -m ruff check eps_ros test bench

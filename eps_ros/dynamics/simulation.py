@@ -44,8 +44,8 @@ class Simulation:
     def __init__(self, model, method="gauss4", dt=1e-3, initial_omega=None, steady=None):
         self.model = model
         self.system = model.system
-        self.method = make_method(method, self.system)
-        self.dt = float(dt)
+        self._t0, self._k, self.dt = 0.0, 0, float(dt)
+        self.set_integration(method, dt)
         self.steady = steady if steady is not None else steady_motions(self.system)
         if initial_omega is None or len(initial_omega) == 0:
             self.z_initial = self.default_z_initial()
@@ -61,8 +61,8 @@ class Simulation:
     # -- state ----------------------------------------------------------------
     def reset(self):
         """Return to the initial condition, t = 0 and the identity pose."""
-        self.t = 0.0
         self.steps = 0
+        self._t0, self._k = 0.0, 0
         self.set_z(self.z_initial.copy())
         self.pose = make_pose(self.model.group, self.system.algebra)
         self.energy_reference = self.energy
@@ -76,7 +76,8 @@ class Simulation:
         if other.system.n != self.system.n:
             raise ModelError(f"cannot continue a state of dimension {other.system.n} "
                              f"in a system of dimension {self.system.n}")
-        self.t, self.steps = other.t, other.steps
+        self.steps = other.steps
+        self._t0, self._k = other.t, 0
         if other.model.group == self.model.group and self.pose is not None:
             if isinstance(self.pose, MatrixPose):
                 if other.pose.g.shape == self.pose.g.shape:
@@ -89,6 +90,7 @@ class Simulation:
     def set_integration(self, method, dt):
         """Switch integrator and step; the state goes on unchanged."""
         self.method = make_method(method, self.system)
+        self._t0, self._k = self.t, 0
         self.dt = float(dt)
 
     def set_z(self, z):
@@ -109,6 +111,11 @@ class Simulation:
         if not np.all(np.isfinite(w)):
             raise ModelError(f"{what} contains NaN or inf")
         return w
+
+    @property
+    def t(self):
+        """Sim time [s]: counted in steps of dt, so it does not accumulate rounding."""
+        return self._t0 + self._k * self.dt
 
     @property
     def omega(self):
@@ -144,7 +151,7 @@ class Simulation:
                 self.pose.advance(magnus4(sysm.algebra, wa, wb, h))
             self.z, self._f = z1, f1
             self.steps += 1
-            self.t += h
+            self._k += 1
         return self.z
 
     def reverse(self):
