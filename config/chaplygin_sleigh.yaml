@@ -11,4 +11,4 @@
       omega: []
     integration:
       method: gauss4
-      dt: 0.001
+      dt: 0.01

@@ -7,6 +7,7 @@ building fresh messages costs more than integrating.
 from __future__ import annotations
 
 import math
+from array import array
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -44,10 +45,11 @@ class StateMessages:
     def fill(self, sim):
         """Refill every message from ``sim`` (stamp = sim time)."""
         t = stamp(sim.t)
-        omega = sim.omega.tolist()
+        omega, reaction = sim.sample()
         self.state.header.stamp = t
-        self.state.velocity = omega
-        self.state.effort = sim.reaction.tolist()
+        # array('d') is taken as is; a list would be checked element by element
+        self.state.velocity = array("d", omega)
+        self.state.effort = array("d", reaction)
         self.clock.clock = t
         odom = self.odom
         if odom is None:

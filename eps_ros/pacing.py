@@ -1,55 +1,64 @@
-"""Real-time pacing: how many integration steps a tick owes, without a death spiral.
+"""Real-time pacing: the sim time a tick should show, without a death spiral.
 
 Sim time follows wall time x real_time_factor from an anchor.  A tick that
-finds more steps due than ``catch_up`` ticks' worth integrates only that many,
-counts an overrun and moves the anchor, so a slow machine runs slower than
-real time instead of falling ever further behind.
+finds itself more than ``CATCH_UP_TICKS`` ticks' worth of sim time behind goes
+only that far, counts an overrun and moves the anchor, so a slow machine runs
+slower than real time instead of falling ever further behind.
 """
 
 from __future__ import annotations
 
-import math
+import time
 
-#: How many ticks' worth of steps one late tick may integrate.
+#: How many ticks' worth of sim time one late tick may integrate.
 CATCH_UP_TICKS = 4
+#: A loop further behind its schedule than this drops the missed ticks [s].
+MAX_LAG = 0.1
 
 
 class Pacer:
-    """Owe steps of ``dt`` so that sim time tracks wall time x ``real_time_factor``."""
+    """Map wall time to sim time at ``real_time_factor``, with bounded catch-up."""
 
-    def __init__(self, dt, real_time_factor, tick_period):
-        self.dt = float(dt)
+    def __init__(self, real_time_factor, tick_period):
         self.real_time_factor = float(real_time_factor)
         self.tick_period = float(tick_period)
         self.overruns = 0
         self.lost_sim_time = 0.0
-        self._wall0 = None
-        self._steps_done = 0
+        self._wall0 = self._sim0 = None
 
-    @property
-    def max_steps(self):
-        """Most steps one tick may integrate."""
-        nominal = self.real_time_factor * self.tick_period / self.dt
-        return max(1, math.ceil(CATCH_UP_TICKS * nominal))
+    def anchor(self, wall, sim_time):
+        """Restart the schedule: sim time ``sim_time`` at wall time ``wall``."""
+        self._wall0, self._sim0 = float(wall), float(sim_time)
 
-    def anchor(self, wall):
-        """Restart the schedule at ``wall`` (after a pause, a change of dt or rate)."""
-        self._wall0 = float(wall)
-        self._steps_done = 0
-
-    def due(self, wall):
-        """Return the number of steps to integrate now, and record them as done."""
+    def target(self, wall, sim_time):
+        """Return the sim time to show at ``wall``, given the sim time shown now."""
         if self._wall0 is None:
-            self.anchor(wall)
-        owed = (wall - self._wall0) * self.real_time_factor / self.dt
-        # the tiny slack keeps exact multiples of dt from rounding one step short
-        n = math.floor(owed + 1e-9) - self._steps_done
-        if n > self.max_steps:
+            self.anchor(wall, sim_time)
+        t = self._sim0 + (wall - self._wall0) * self.real_time_factor
+        limit = sim_time + CATCH_UP_TICKS * self.tick_period * self.real_time_factor
+        if t > limit:
             self.overruns += 1
-            self.lost_sim_time += (n - self.max_steps) * self.dt
-            n = self.max_steps
-            self.anchor(wall)
-            return n
-        n = max(n, 0)
-        self._steps_done += n
-        return n
+            self.lost_sim_time += t - limit
+            self.anchor(wall, limit)
+            return limit
+        return max(t, sim_time)
+
+
+def spin_at_rate(spin_once, tick, period, stopped):
+    """Call ``tick(deadline)`` every ``period()`` seconds, serving ``spin_once(timeout)`` between.
+
+    A deadline loop instead of a ROS timer: rclpy's timer skips a period whenever
+    a callback runs late, which loses ~10% of the ticks at 1 kHz here; this loop
+    runs the missed ticks back to back (up to MAX_LAG behind), each with its own
+    deadline, so every tick's sim time is on the schedule.
+    """
+    deadline = time.monotonic()
+    while not stopped():
+        now = time.monotonic()
+        if now >= deadline:
+            tick(deadline)
+            deadline += period()
+            if now - deadline > MAX_LAG:
+                deadline = now
+        else:
+            spin_once(deadline - now)

@@ -38,7 +38,7 @@ from .dynamics.integrators import make_method
 from .dynamics.simulation import Simulation
 from .messages import LEVELS, StateMessages, diagnostics
 from .node_parameters import ALL_PARAMETERS, BY_NAME, check_node_value, declare_all, read, value_of
-from .pacing import Pacer
+from .pacing import Pacer, spin_at_rate
 
 NODE_NAME = "eps_simulator"
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
@@ -107,8 +107,7 @@ class Simulator(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         rate = self.params["publish_rate"]
-        self.pacer = Pacer(self.sim.dt, self.params["real_time_factor"], 1.0 / rate)
-        self.timer = self.create_timer(1.0 / rate, self._tick, clock=self.wall)
+        self.pacer = Pacer(self.params["real_time_factor"], 1.0 / rate)
         self.create_timer(1.0, self._publish_diagnostics, clock=self.wall)
         self._window = (time.monotonic(), self.sim.t, self.pacer.overruns)
         self._publish_description()
@@ -189,25 +188,25 @@ class Simulator(Node):
             self.msgs.set_frames(params["frame_id"], params["child_frame_id"])
         if "seed" in changes:
             self.rng = np.random.default_rng(params["seed"])
-        if "publish_rate" in changes:
-            self.destroy_timer(self.timer)
-            self.timer = self.create_timer(1.0 / params["publish_rate"], self._tick,
-                                           clock=self.wall)
-        self.pacer.dt = self.sim.dt
         self.pacer.real_time_factor = params["real_time_factor"]
         self.pacer.tick_period = 1.0 / params["publish_rate"]
-        self.pacer.anchor(time.monotonic())
+        self.pacer.anchor(time.monotonic(), self.sim.t)
         self.revision += 1
         self._publish_description()
 
     # -- running --------------------------------------------------------------
-    def _tick(self):
+    @property
+    def period(self):
+        """Seconds between ticks (1 / publish_rate)."""
+        return 1.0 / self.params["publish_rate"]
+
+    def tick(self, wall):
+        """Integrate the steps due at monotonic time ``wall`` and publish the state."""
         if self.halted:
             return
         if not self.paused:
-            steps = self.pacer.due(time.monotonic())
             try:
-                self.sim.step(steps)
+                self.sim.advance_to(self.pacer.target(wall, self.sim.t))
             except ModelError as exc:
                 return self._halt(str(exc))
             if not self.sim.is_finite():
@@ -265,7 +264,7 @@ class Simulator(Node):
         self.sim.reset()
         self.rng = np.random.default_rng(self.params["seed"])
         self.halted = None
-        self.pacer.anchor(time.monotonic())
+        self.pacer.anchor(time.monotonic(), self.sim.t)
         response.success = True
         response.message = f"reset to omega = {_fmt(self.sim.omega)}, t = 0"
         return response
@@ -298,7 +297,7 @@ class Simulator(Node):
     def _on_pause(self, request, response):
         self.paused = bool(request.data)
         if not self.paused:
-            self.pacer.anchor(time.monotonic())
+            self.pacer.anchor(time.monotonic(), self.sim.t)
         response.success = True
         response.message = ("paused" if self.paused else "resumed") + f" at t = {self.sim.t:.6g}"
         return response
@@ -335,8 +334,8 @@ def main(args=None):
     executor = EventsExecutor()
     executor.add_node(node)
     try:
-        while not stop and rclpy.ok():
-            executor.spin_once(timeout_sec=0.05)
+        spin_at_rate(lambda timeout: executor.spin_once(timeout_sec=timeout), node.tick,
+                     lambda: node.period, lambda: bool(stop) or not rclpy.ok())
     except ExternalShutdownException:
         pass
     finally:

@@ -124,3 +124,36 @@ def test_group_drift_below_1e_12(name):
     sim.step(20_000)
     assert sim.pose.drift() < 1e-12
 
+
+
+def test_state_between_steps_is_interpolated_to_order_4_on_the_energy_level():
+    m = model("euler_top")
+    w0 = np.array([0.3, 1.0, 0.4])
+    sysm = m.system
+    sol = solve_ivp(lambda t, z: sysm.field(z), (0, 3.0), w0, method="DOP853", rtol=1e-13,
+                    atol=1e-14, dense_output=True)
+    sampled = Simulation(m, dt=0.01, initial_omega=w0)
+    gridded = Simulation(m, dt=0.01, initial_omega=w0)
+    energy = sampled.energy
+    for t in np.arange(0.0013, 3.0, 0.0173):
+        sampled.advance_to(t)
+        assert sampled.t == t
+        np.testing.assert_allclose(sampled.omega, sol.sol(t), atol=1e-9)
+        assert abs(sampled.energy - energy) < 1e-14
+        assert sampled.pose.drift() < 1e-15
+    # sampling does not disturb the grid: same state as whole steps, bit for bit
+    sampled.advance_to(3.0)
+    gridded.step(300)
+    assert sampled.t == gridded.t == 3.0
+    np.testing.assert_array_equal(sampled.z, gridded.z)
+    assert sampled.pose.values() == gridded.pose.values()
+
+
+def test_pose_between_steps_follows_the_reference_attitude():
+    m = model("euler_top")
+    w0 = np.array([0.3, 1.0, 0.4])
+    sim = Simulation(m, dt=0.01, initial_omega=w0)
+    for t in (0.505, 1.2345, 2.0071):
+        sim.advance_to(t)
+        R = attitude_reference(m.system, w0, t)
+        np.testing.assert_allclose(quat_to_matrix(sim.pose.q), R, atol=1e-9)

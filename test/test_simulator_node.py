@@ -231,7 +231,9 @@ def test_bad_parameter_is_refused_with_reason_and_state_kept(probe, node, name, 
 def test_live_constraint_change_keeps_state_projected(probe, node):
     before = description(probe, node)
     reset(probe, node)
-    w_old = np.array(next_state(probe, node).velocity)
+    probe.spin(0.6)
+    before_change = next_state(probe, node)
+    w_old = np.array(before_change.velocity)
     a_new = [0.0, 0.6, 0.8]
     result = probe.set_one(node.node, "suslov.constraint", a_new)
     assert result.successful, result.reason
@@ -242,7 +244,7 @@ def test_live_constraint_change_keeps_state_projected(probe, node):
     msg = next_state(probe, node)
     w = np.array(msg.velocity)
     assert abs(np.dot(a_new, w)) < 1e-12
-    assert stamp(msg) > 0.1                  # not restarted
+    assert stamp(msg) > stamp(before_change)              # not restarted
     assert "state kept, energy" in node.log()
     np.testing.assert_allclose(w, w_old, atol=0.5)     # projected, not replaced
     assert probe.set_one(node.node, "suslov.constraint", [0.0, 0.0, 1.0]).successful

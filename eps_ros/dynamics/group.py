@@ -13,35 +13,54 @@ import math
 import numpy as np
 from scipy.linalg import expm
 
-_SQRT3 = np.sqrt(3.0)
+from .kernels import bracket_kernel, linear_kernel
+
+_SQRT3 = math.sqrt(3.0)
 #: Gauss nodes on [0, 1] used by the Magnus step.
 GAUSS_NODES = (0.5 - _SQRT3 / 6.0, 0.5 + _SQRT3 / 6.0)
 
 
-def _hermite_weights():
-    """Return C (2 x 4) with [w(c1); w(c2)] = C @ [w0; h f0; w1; h f1] (cubic Hermite)."""
-    rows = []
-    for s in GAUSS_NODES:
-        rows.append([2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s,
-                     -2 * s**3 + 3 * s**2, s**3 - s**2])
-    return np.array(rows)
+def hermite_weights(s):
+    """Return the weights of (w0, h f0, w1, h f1) in the cubic Hermite at s in [0, 1]."""
+    s2, s3 = s * s, s * s * s
+    return (2 * s3 - 3 * s2 + 1, s3 - 2 * s2 + s, -2 * s3 + 3 * s2, s3 - s2)
 
 
-HERMITE = _hermite_weights()
+HERMITE = tuple(hermite_weights(c) for c in GAUSS_NODES)
 
 
-def hermite_nodes(w0, w1, f0, f1, h):
-    """Return omega at the two Gauss nodes of a step from the cubic Hermite interpolant."""
-    return HERMITE @ np.array([w0, h * f0, w1, h * f1])
+def hermite(z0, z1, f0, f1, h, s, weights=None):
+    """Return the cubic Hermite interpolant of a step (z0, f0) -> (z1, f1) at fraction s."""
+    a, b, c, d = weights or hermite_weights(s)
+    b, d = b * h, d * h
+    return [a * x + b * f + c * y + d * g for x, y, f, g in zip(z0, z1, f0, f1)]
 
 
-def magnus4(algebra, wa, wb, h):
-    """Return Omega with g(t+h) = g(t) exp(Omega) to O(h^5), for dg/dt = g xi(t).
+class MagnusStep:
+    """Omega with g(t + theta h) = g(t) exp(Omega) to O(h^5) along one step of the reduced state.
 
-    For right multiplication the commutator term has the opposite sign of the
-    usual dY/dt = A Y form: Omega = h/2 (a + b) + sqrt(3)/12 h^2 [a, b].
+    The full omega at the two Gauss nodes of [t, t + theta h] comes from the cubic
+    Hermite interpolant of the step (z0, f0) -> (z1, f1), mapped by N; then, for
+    right multiplication, Omega = k/2 (a + b) + sqrt(3)/12 k^2 [a, b] with
+    k = theta h (the commutator term has the opposite sign of the usual
+    dY/dt = A Y form).  Pure Python on generated kernels: one state, no numpy call.
     """
-    return 0.5 * h * (wa + wb) + (_SQRT3 / 12.0) * h * h * algebra.bracket(wa, wb)
+
+    def __init__(self, system):
+        self.full = linear_kernel(system.N, "full_omega")
+        self.bracket = bracket_kernel(system.algebra)
+
+    def __call__(self, z0, z1, f0, f1, h, theta=1.0):
+        """Return Omega (a tuple of n floats) for the part theta of the step z0 -> z1."""
+        if theta == 1.0:
+            wa, wb = HERMITE
+        else:
+            wa, wb = (hermite_weights(theta * c) for c in GAUSS_NODES)
+        a = self.full(hermite(z0, z1, f0, f1, h, None, wa))
+        b = self.full(hermite(z0, z1, f0, f1, h, None, wb))
+        k = theta * h
+        half, q = 0.5 * k, (_SQRT3 / 12.0) * k * k
+        return tuple(half * (u + v) + q * c for u, v, c in zip(a, b, self.bracket(a, b)))
 
 
 def quat_multiply(q, r):
@@ -99,6 +118,10 @@ class Pose:
         """Return how far the stored element is from the group (0 up to rounding)."""
         return 0.0
 
+    def copy(self):
+        """Return an independent copy."""
+        raise NotImplementedError
+
 
 class Attitude(Pose):
     """SO(3) attitude as a unit quaternion (x, y, z, w), body to world."""
@@ -118,6 +141,10 @@ class Attitude(Pose):
     def values(self):
         """Return (qx, qy, qz, qw)."""
         return self.q
+
+    def copy(self):
+        """Return an independent copy."""
+        return Attitude(self.q)
 
     def drift(self):
         """Return |1 - |q||."""
@@ -158,6 +185,10 @@ class PlanarPose(Pose):
         """Return (x, y, yaw)."""
         return (self.x, self.y, self.yaw)
 
+    def copy(self):
+        """Return an independent copy."""
+        return PlanarPose(self.x, self.y, self.yaw)
+
 
 class MatrixPose(Pose):
     """A general matrix group element g (d x d), e.g. SO(n) or a custom matrix group."""
@@ -176,6 +207,10 @@ class MatrixPose(Pose):
             # one Newton step of the polar decomposition removes the rounding drift
             g = 0.5 * g @ (3.0 * np.eye(g.shape[0]) - g.T @ g)
         self.g = g
+
+    def copy(self):
+        """Return an independent copy."""
+        return MatrixPose(self.algebra, self.g.copy())
 
     def values(self):
         """Return the entries of g, row-major."""

@@ -6,11 +6,14 @@ node, so the two integrate identically.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .errors import ModelError
-from .group import MatrixPose, hermite_nodes, magnus4, make_pose
+from .group import MagnusStep, MatrixPose, hermite, make_pose
 from .integrators import make_method
+from .kernels import energy_kernel, reaction_kernel
 from .steady_motions import steady_motions
 
 #: Relative distance of the default start from the unstable half-line.
@@ -39,13 +42,23 @@ def default_initial_z(system, steady):
 
 
 class Simulation:
-    """Integrate one model with a fixed-step method and reconstruct its pose."""
+    """Integrate one model with a fixed-step method and reconstruct its pose.
 
-    def __init__(self, model, method="gauss4", dt=1e-3, initial_omega=None, steady=None):
+    The integrator runs on a grid t_n = t0 + n dt; the state can be read at any
+    time in between (:meth:`advance_to`): omega from the cubic Hermite
+    interpolant of the step (order 4, like gauss4; rescaled onto the energy level
+    when K = 0) and the pose from a Magnus step over the part of the step done.
+    So the publish rate and dt are independent, and sim time is never rounded to dt.
+    """
+
+    def __init__(self, model, method="gauss4", dt=1e-2, initial_omega=None, steady=None):
         self.model = model
         self.system = model.system
-        self._t0, self._k, self.dt = 0.0, 0, float(dt)
-        self.set_integration(method, dt)
+        self.t, self.dt = 0.0, float(dt)
+        self._magnus = MagnusStep(self.system)
+        self._reaction1 = reaction_kernel(self.system)
+        self._energy1 = energy_kernel(self.system)
+        self.method = make_method(method, self.system)
         self.steady = steady if steady is not None else steady_motions(self.system)
         if initial_omega is None or len(initial_omega) == 0:
             self.z_initial = self.default_z_initial()
@@ -62,9 +75,8 @@ class Simulation:
     def reset(self):
         """Return to the initial condition, t = 0 and the identity pose."""
         self.steps = 0
-        self._t0, self._k = 0.0, 0
-        self.set_z(self.z_initial.copy())
-        self.pose = make_pose(self.model.group, self.system.algebra)
+        self.t = 0.0
+        self._restart(self.z_initial, make_pose(self.model.group, self.system.algebra))
         self.energy_reference = self.energy
 
     def continue_from(self, other):
@@ -76,27 +88,36 @@ class Simulation:
         if other.system.n != self.system.n:
             raise ModelError(f"cannot continue a state of dimension {other.system.n} "
                              f"in a system of dimension {self.system.n}")
-        self.steps = other.steps
-        self._t0, self._k = other.t, 0
-        if other.model.group == self.model.group and self.pose is not None:
-            if isinstance(self.pose, MatrixPose):
-                if other.pose.g.shape == self.pose.g.shape:
-                    self.pose.g = other.pose.g
-            else:
-                self.pose = other.pose
-        self.set_z(self.system.reduce_omega(other.omega))
+        self.steps, self.t = other.steps, other.t
+        pose = make_pose(self.model.group, self.system.algebra)
+        if other.model.group == self.model.group and pose is not None:
+            if not isinstance(pose, MatrixPose) or other.pose.g.shape == pose.g.shape:
+                pose = other.pose.copy()
+        self._restart(self.system.reduce_omega(other.omega), pose)
         self.energy_reference = self.energy
 
     def set_integration(self, method, dt):
-        """Switch integrator and step; the state goes on unchanged."""
+        """Switch integrator and step; the state goes on from the current time."""
         self.method = make_method(method, self.system)
-        self._t0, self._k = self.t, 0
         self.dt = float(dt)
+        self._restart(self.z, self.pose)
 
     def set_z(self, z):
-        """Replace the reduced state (keeps t and pose)."""
-        self.z = np.asarray(z, dtype=float)
-        self._f = self.system.field(self.z)
+        """Replace the reduced state at the current time (keeps t and pose)."""
+        self._restart(z, self.pose)
+
+    def _restart(self, z, pose):
+        """Start the step grid at the current time from state z and ``pose``."""
+        zt = tuple(np.asarray(z, dtype=float).tolist())
+        self._t0, self._k = self.t, 0
+        self._zn, self._fn, self._pose_n = zt, self.method.field1(zt), pose
+        self._next = None
+        self._show(zt, pose)
+
+    def _show(self, zt, pose):
+        self._zt, self.pose = zt, pose
+        # the stepping runs on tuples (generated kernels), the rest on numpy
+        self.z = np.array(zt)
 
     def check_omega(self, omega, what):
         """Return omega as an array of length n, or raise ModelError saying what is wrong."""
@@ -113,11 +134,6 @@ class Simulation:
         return w
 
     @property
-    def t(self):
-        """Sim time [s]: counted in steps of dt, so it does not accumulate rounding."""
-        return self._t0 + self._k * self.dt
-
-    @property
     def omega(self):
         """Full omega (n values), on the constraints."""
         return self.system.full_omega(self.z)
@@ -132,6 +148,10 @@ class Simulation:
         """Constraint reaction A^T lambda (n values)."""
         return self.system.reaction(self.z)
 
+    def sample(self):
+        """Return (omega, reaction) as tuples of floats: the publishers' fast path."""
+        return self._magnus.full(self._zt), self._reaction1(self._zt)
+
     @property
     def energy_drift(self):
         """Relative energy change since the last reset, perturbation or parameter change."""
@@ -139,20 +159,65 @@ class Simulation:
         return (self.energy - ref) / ref if ref else 0.0
 
     # -- evolution ------------------------------------------------------------
+    def _grid_time(self, k):
+        # counted in steps from the grid's start, so it does not accumulate rounding
+        return self._t0 + k * self.dt
+
+    def _lookahead(self):
+        """Return (z1, f1, Omega) of the step from the current grid point (computed once)."""
+        if self._next is None:
+            z1 = self.method.advance(self._zn, self.dt)
+            f1 = self.method.field1(z1)
+            omega_step = (self._magnus(self._zn, z1, self._fn, f1, self.dt)
+                          if self._pose_n is not None else None)
+            self._next = (z1, f1, omega_step)
+        return self._next
+
+    def _commit(self, steps):
+        try:
+            for _ in range(int(steps)):
+                z1, f1, omega_step = self._lookahead()
+                if omega_step is not None:
+                    self._pose_n.advance(omega_step)
+                self._zn, self._fn, self._next = z1, f1, None
+                self._k += 1
+        except (ValueError, OverflowError):
+            # math.sin(inf) and friends: the state has left the floats
+            raise ModelError(f"the state became non-finite near t = {self.t:.6g} s") from None
+        self.steps += int(steps)
+
     def step(self, steps=1):
-        """Advance by ``steps`` steps of dt; the pose follows by a Magnus step on the group."""
-        sysm, h = self.system, self.dt
-        for _ in range(int(steps)):
-            z1 = self.method.step(self.z, h)
-            f1 = sysm.field(z1)
-            if self.pose is not None:
-                # Hermite is linear: interpolate in z, then map both nodes to omega at once
-                wa, wb = sysm.full_omega(hermite_nodes(self.z, z1, self._f, f1, h))
-                self.pose.advance(magnus4(sysm.algebra, wa, wb, h))
-            self.z, self._f = z1, f1
-            self.steps += 1
-            self._k += 1
+        """Advance by ``steps`` whole steps of dt (on the grid); return z."""
+        self._commit(steps)
+        self.t = self._grid_time(self._k)
+        self._show(self._zn, self._pose_n)
         return self.z
+
+    def advance_to(self, t):
+        """Integrate up to time t (>= the current time) and show the state at t itself."""
+        k = self._k
+        while self._grid_time(k + 1) <= t:
+            k += 1
+        self._commit(k - self._k)
+        t_n = self._grid_time(self._k)
+        self.t = float(t)
+        theta = (t - t_n) / self.dt
+        if theta <= 0.0:
+            return self._show(self._zn, self._pose_n)
+        try:
+            z1, f1, _ = self._lookahead()
+            z = hermite(self._zn, z1, self._fn, f1, self.dt, theta)
+            if self.system.conservative:
+                # back onto the energy level the grid keeps to rounding
+                scale = math.sqrt(self._energy1(self._zn)[0] / self._energy1(z)[0])
+                z = tuple(scale * x for x in z)
+            pose = self._pose_n
+            if pose is not None:
+                pose = pose.copy()
+                pose.advance(self._magnus(self._zn, z1, self._fn, f1, self.dt, theta))
+        except (ValueError, OverflowError, ZeroDivisionError):
+            raise ModelError(f"the state became non-finite near t = {t:.6g} s") from None
+        self._show(z, pose)
 
     def reverse(self):
         """Omega -> -omega: the paper's experiment (the steady motion changes stability)."""
@@ -167,4 +232,4 @@ class Simulation:
 
     def is_finite(self):
         """Return False once the state has overflowed."""
-        return bool(np.all(np.isfinite(self.z)))
+        return all(map(math.isfinite, self._zt))

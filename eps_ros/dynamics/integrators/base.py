@@ -2,12 +2,19 @@
 
 from __future__ import annotations
 
+import numpy as np
+
+from ..kernels import field_kernel
+
 
 class FixedStepMethod:
     """A one-step method for dz/dt = v(z) on the reduced space (eq. 4.1).
 
     Subclasses set ``name`` (the ``integration.method`` value), ``order`` and
-    implement :meth:`step`, which must accept one state (p,) or a batch (B, p).
+    implement :meth:`step`, which accepts one state (p,) or a batch (B, p) of
+    numpy arrays, and :meth:`advance`, the same step for one state held as a
+    tuple of floats on the generated kernels of :mod:`..kernels` (the node's and
+    the single trajectory's path: no numpy call per step).
     """
 
     name = ""
@@ -15,13 +22,31 @@ class FixedStepMethod:
 
     def __init__(self, system):
         self.system = system
+        self.field1 = field_kernel(system)
 
     def step(self, z, h):
-        """Return the state one step of size h after z."""
+        """Return the state one step of size h after z (one state (p,) or a batch (B, p))."""
+        z = np.asarray(z, dtype=float)
+        if z.ndim == 1:
+            return np.array(self.advance(tuple(z.tolist()), h))
+        return self.step_batch(z, h)
+
+    def step_batch(self, Z, h):
+        """Return the batch (B, p) one step of size h after Z (numpy)."""
+        raise NotImplementedError
+
+    def advance(self, z, h):
+        """Return the state (a tuple) one step of size h after the tuple z."""
         raise NotImplementedError
 
     def integrate(self, z, h, steps):
         """Return the state after ``steps`` steps (no intermediate output)."""
+        z = np.asarray(z, dtype=float)
+        if z.ndim == 1:
+            zt, advance = tuple(z.tolist()), self.advance
+            for _ in range(int(steps)):
+                zt = advance(zt, h)
+            return np.array(zt)
         for _ in range(int(steps)):
-            z = self.step(z, h)
+            z = self.step_batch(z, h)
         return z

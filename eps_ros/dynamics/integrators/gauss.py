@@ -8,9 +8,14 @@ conservative system is kept to ~1e-15 per step.
 
 from __future__ import annotations
 
+import math
+from itertools import chain
+from operator import sub
+
 import numpy as np
 
 from ..errors import ModelError
+from ..kernels import runge_kutta_kernels
 from .base import FixedStepMethod
 
 _EPS = np.finfo(float).eps
@@ -41,19 +46,38 @@ class GaussLegendre(FixedStepMethod):
         super().__init__(system)
         self.A, self.b, self.c = gauss_legendre_tableau(self.stages)
         self.order = 2 * self.stages
+        self._stages1, self._combine1 = runge_kutta_kernels(self.A, self.b, system.p)
 
-    #: Fixed-point sweeps tried before falling back to Newton.
+    #: Fixed-point sweeps tried before falling back to Newton (numpy path, tuple path).
     max_sweeps = 10
+    max_sweeps1 = 40
 
-    def step(self, z, h):
-        """Return the state one step of size h after z (one state or a batch)."""
-        z = np.asarray(z, dtype=float)
-        batch = z.ndim == 2
-        zb = z if batch else z[None, :]
-        z1 = self._sweep(zb, h)
-        if z1 is None:
-            z1 = self._newton(zb, h)
-        return z1 if batch else z1[0]
+    def advance(self, z, h):
+        """Return the tuple state one step of size h after the tuple z.
+
+        Fixed-point iteration on the stage derivatives K_i = f(z + h sum_j a_ij K_j);
+        a sweep is a few microseconds, so many cheap sweeps beat one Newton step.
+        """
+        f = self.field1
+        K = (f(z),) * self.stages
+        tol = 2.0 * _EPS * (1.0 + max(map(abs, z)))
+        prev = math.inf
+        for _ in range(self.max_sweeps1):
+            new = tuple(map(f, self._stages1(z, K, h)))
+            diff = abs(h) * max(map(abs, map(sub, chain.from_iterable(new),
+                                              chain.from_iterable(K))))
+            K = new
+            if diff <= tol:
+                return self._combine1(z, K, h)
+            if diff > 0.5 * prev:
+                break
+            prev = diff
+        return tuple(self._newton(np.asarray(z, dtype=float)[None, :], h)[0].tolist())
+
+    def step_batch(self, Z, h):
+        """Return the batch (B, p) one step of size h after Z."""
+        Z1 = self._sweep(Z, h)
+        return self._newton(Z, h) if Z1 is None else Z1
 
     def _stage_field(self, Y):
         B, s, p = Y.shape

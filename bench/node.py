@@ -1,0 +1,166 @@
+"""make bench (node part): the simulator beside a bare rclpy publisher, same messages, same rate.
+
+For each publish rate, each publisher runs alone for the measured window while a
+subscriber in a third process records arrival times.  Reported: achieved rate,
+inter-message gaps (p50, p99, max), the real-time-factor error (sim time in the
+stamps vs wall time at the subscriber), and the publisher's CPU (utime + stime
+from /proc over the window).  Writes bench/results/node.json.
+
+Usage: python bench/node.py [--seconds 30] [--rates 100 1000]
+       (roles used internally: --bare RATE, --subscribe TOPIC SECONDS)
+"""
+
+import argparse
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+TICK = os.sysconf("SC_CLK_TCK")
+
+
+def bare(rate):
+    """Run a bare rclpy node: the same JointState + Odometry at ``rate``, same loop."""
+    import rclpy
+    from nav_msgs.msg import Odometry
+    from rclpy.experimental import EventsExecutor
+    from rclpy.signals import SignalHandlerOptions
+    from sensor_msgs.msg import JointState
+
+    from eps_ros.pacing import spin_at_rate
+
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    stop = []
+    signal.signal(signal.SIGINT, lambda *_: stop.append(1))
+    node = rclpy.create_node("bare_publisher")
+    pub_state = node.create_publisher(JointState, "eps/state", 10)
+    pub_odom = node.create_publisher(Odometry, "eps/odom", 10)
+    state, odom = JointState(name=["wx", "wy", "wz"]), Odometry()
+    odom.header.frame_id, odom.child_frame_id = "odom", "base_link"
+    clock = node.get_clock()
+
+    def tick():
+        now = clock.now().to_msg()
+        state.header.stamp = odom.header.stamp = now
+        state.velocity = [0.1, 0.2, 0.3]
+        state.effort = [0.0, 0.0, 0.1]
+        odom.pose.pose.orientation.w = 1.0
+        pub_state.publish(state)
+        pub_odom.publish(odom)
+
+    executor = EventsExecutor()
+    executor.add_node(node)
+    spin_at_rate(lambda timeout: executor.spin_once(timeout_sec=timeout), lambda _: tick(),
+                 lambda: 1.0 / rate, lambda: bool(stop))
+    node.destroy_node()
+    rclpy.try_shutdown()
+
+
+def subscribe(topic, seconds):
+    """Record (arrival, stamp) of JointState on ``topic`` for ``seconds``; print JSON."""
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+    from sensor_msgs.msg import JointState
+
+    rclpy.init()
+    node = rclpy.create_node("bench_subscriber")
+    rows = []
+    node.create_subscription(
+        JointState, topic,
+        lambda m: rows.append((time.monotonic(), m.header.stamp.sec
+                               + 1e-9 * m.header.stamp.nanosec)), 100)
+    executor = EventsExecutor()
+    executor.add_node(node)
+    while not rows:
+        executor.spin_once(timeout_sec=0.1)
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        executor.spin_once(timeout_sec=0.05)
+    json.dump(rows, sys.stdout)
+    node.destroy_node()
+    rclpy.try_shutdown()
+
+
+def cpu_seconds(pid):
+    with open(f"/proc/{pid}/stat") as fh:
+        fields = fh.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / TICK
+
+
+def measure(cmd, rate, seconds, warmup=4.0):
+    env = dict(os.environ)
+    pub = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        time.sleep(warmup)
+        sub = subprocess.Popen([sys.executable, __file__, "--subscribe", "eps/state",
+                                str(seconds)], env=env, stdout=subprocess.PIPE)
+        # the window starts when the subscriber sees its first message (~1 s discovery)
+        time.sleep(1.0)
+        c0, w0 = cpu_seconds(pub.pid), time.monotonic()
+        out, _ = sub.communicate(timeout=seconds + 60)
+        c1, w1 = cpu_seconds(pub.pid), time.monotonic()
+    finally:
+        pub.send_signal(signal.SIGINT)
+        pub.wait(10)
+    rows = np.array(json.loads(out))
+    arrival, stamps = rows[:, 0], rows[:, 1]
+    span = arrival[-1] - arrival[0]
+    gaps = np.diff(arrival) * 1e3
+    return {
+        "rate_hz": rate, "messages": len(rows), "span_s": span,
+        "achieved_hz": (len(rows) - 1) / span,
+        "held_fraction": (len(rows) - 1) / (span * rate),
+        "gap_ms": {"p50": float(np.percentile(gaps, 50)), "p99": float(np.percentile(gaps, 99)),
+                   "max": float(gaps.max())},
+        "real_time_factor_error": float((stamps[-1] - stamps[0]) / span - 1.0),
+        "cpu_percent": 100.0 * (c1 - c0) / (w1 - w0),
+    }
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=30.0)
+    parser.add_argument("--rates", type=float, nargs="+", default=[100.0, 1000.0])
+    parser.add_argument("--bare", type=float)
+    parser.add_argument("--subscribe", nargs=2)
+    args = parser.parse_args()
+    if args.bare:
+        return bare(args.bare)
+    if args.subscribe:
+        return subscribe(args.subscribe[0], float(args.subscribe[1]))
+    simulator = os.path.join(os.path.dirname(sys.executable), "simulator")
+    results = []
+    for rate in args.rates:
+        ours = measure([simulator, "--ros-args", "-p", f"publish_rate:={rate}"], rate,
+                       args.seconds)
+        base = measure([sys.executable, __file__, "--bare", str(rate)], rate, args.seconds)
+        results.append({"rate_hz": rate, "simulator": ours, "bare": base,
+                        "p99_ratio": ours["gap_ms"]["p99"] / base["gap_ms"]["p99"],
+                        "cpu_ratio": ours["cpu_percent"] / base["cpu_percent"]})
+    from run import machine
+    doc = {"machine": machine(), "seconds": args.seconds, "results": results}
+    os.makedirs(os.path.join(HERE, "results"), exist_ok=True)
+    with open(os.path.join(HERE, "results", "node.json"), "w") as fh:
+        json.dump(doc, fh, indent=2)
+    print("| rate | publisher | achieved Hz (held) | gap p50 / p99 / max [ms] | RTF error "
+          "| CPU |")
+    print("|---|---|---|---|---|---|")
+    for r in results:
+        for who in ("simulator", "bare"):
+            m = r[who]
+            rtf = f"{m['real_time_factor_error']:+.2e}" if who == "simulator" else "—"
+            print(f"| {r['rate_hz']:g} Hz | {who} | {m['achieved_hz']:.1f} "
+                  f"({100 * m['held_fraction']:.2f}%) | {m['gap_ms']['p50']:.3f} / "
+                  f"{m['gap_ms']['p99']:.3f} / {m['gap_ms']['max']:.2f} | {rtf} "
+                  f"| {m['cpu_percent']:.1f}% |")
+        print(f"| {r['rate_hz']:g} Hz | ratio | | p99 {r['p99_ratio']:.2f}× | "
+              f"| CPU {r['cpu_ratio']:.2f}× |")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

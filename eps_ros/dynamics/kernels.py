@@ -1,0 +1,109 @@
+"""Pure-Python kernels for one state of a small system: the field (4.1) and the bracket.
+
+For p <= 8 a numpy call costs more (2-5 us each here) than the arithmetic it does,
+so a single trajectory -- the node's case -- runs on straight-line Python code
+generated once per system from the coefficient tensors, the way sympy's
+``lambdify`` turns an expression into a function.  The constants are written
+with ``repr`` and are therefore exact; ``test_kernels.py`` checks every kernel
+against the numpy implementation to rounding.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def _quadratic_source(name, args, Q, D=None):
+    """Return the source of ``name(args) -> tuple``: out_a = sum Q[a,b,c] x_b y_c - D[a,b] x_b."""
+    rows = []
+    x, y = args
+    for a in range(Q.shape[0]):
+        terms = []
+        for b in range(Q.shape[1]):
+            for c in range(Q.shape[2]):
+                if Q[a, b, c] != 0.0:
+                    terms.append(f"{float(Q[a, b, c])!r} * {x}[{b}] * {y}[{c}]")
+        if D is not None:
+            terms += [f"{-float(D[a, b])!r} * {x}[{b}]" for b in range(D.shape[1])
+                      if D[a, b] != 0.0]
+        rows.append(" + ".join(terms) or "0.0")
+    params = x if x == y else f"{x}, {y}"
+    return f"def {name}({params}):\n    return ({', '.join(rows)},)\n"
+
+
+def _compile(source, name):
+    namespace = {}
+    exec(compile(source, f"<eps kernel {name}>", "exec"), namespace)  # noqa: S102
+    return namespace[name]
+
+
+def field_kernel(system):
+    """Return f(z) -> tuple: the reduced field (4.1) of ``system`` for one state (a sequence)."""
+    p = system.p
+    # symmetrise once: Q[a,b,c] z_b z_c over b <= c halves the terms
+    Q = np.zeros_like(system.Q)
+    for b in range(p):
+        Q[:, b, b] = system.Q[:, b, b]
+        for c in range(b + 1, p):
+            Q[:, b, c] = system.Q[:, b, c] + system.Q[:, c, b]
+    return _compile(_quadratic_source("field", ("z", "z"), Q, system.D), "field")
+
+
+def bracket_kernel(algebra):
+    """Return [a, b] -> tuple for one pair of algebra elements, from c_ij^k."""
+    C = np.transpose(algebra.c, (2, 0, 1))  # C[k, i, j] = c_ij^k
+    return _compile(_quadratic_source("bracket", ("a", "b"), C), "bracket")
+
+
+def linear_kernel(matrix, name="linear"):
+    """Return x -> tuple(matrix @ x) for one vector."""
+    rows = []
+    for i in range(matrix.shape[0]):
+        terms = [f"{float(matrix[i, j])!r} * x[{j}]" for j in range(matrix.shape[1])
+                 if matrix[i, j] != 0.0]
+        rows.append(" + ".join(terms) or "0.0")
+    return _compile(f"def {name}(x):\n    return ({', '.join(rows)},)\n", name)
+
+
+def runge_kutta_kernels(A, b, p):
+    """Return (stages, combine) for an s-stage Runge-Kutta tableau on p components.
+
+    ``stages(z, K, h)`` gives the s stage values z + h sum_j A_ij K_j and
+    ``combine(z, K, h)`` the new state z + h sum_j b_j K_j, where K holds the s
+    stage derivatives (tuples of p floats).
+    """
+    s = len(b)
+    ks = ", ".join(f"k{j}" for j in range(s))
+
+    def row(q, coefs):
+        terms = " + ".join(f"{float(a)!r} * k{j}[{q}]" for j, a in enumerate(coefs) if a != 0.0)
+        return f"z[{q}] + h * ({terms})" if terms else f"z[{q}]"
+
+    stage_rows = ["(" + ", ".join(row(q, A[i]) for q in range(p)) + ",)" for i in range(s)]
+    source = (f"def stages(z, K, h):\n    {ks}, = K\n"
+              f"    return ({', '.join(stage_rows)},)\n\n"
+              f"def combine(z, K, h):\n    {ks}, = K\n"
+              f"    return ({', '.join(row(q, b) for q in range(p))},)\n")
+    return _compile(source, "stages"), _compile(source, "combine")
+
+
+def reaction_kernel(system):
+    """Return z -> tuple: the constraint reaction A^T lambda = I N v(z) - F(N z), eq. (1.4).
+
+    Both terms are quadratic in z (plus the linear friction), so the reaction is
+    one more quadratic form; entries that are rounding residue of exact
+    cancellations (an unconstrained system has no reaction) are set to zero.
+    """
+    N, IN = system.N, system.inertia @ system.N
+    R2 = np.einsum("ia,abc->ibc", IN, system.Q) - np.einsum("ijl,jb,lc->ibc", system.B, N, N)
+    R1 = IN @ system.D - system.dissipation @ N       # enters with a minus sign
+    scale = max(np.abs(np.einsum("ia,abc->ibc", IN, system.Q)).max(), np.abs(R1).max(), 1.0)
+    R2[np.abs(R2) < 1e-13 * scale] = 0.0
+    R1[np.abs(R1) < 1e-13 * scale] = 0.0
+    return _compile(_quadratic_source("reaction", ("z", "z"), R2, R1), "reaction")
+
+
+def energy_kernel(system):
+    """Return z -> (T,): the kinetic energy 1/2 z.M z, eq. (1.5), for one state."""
+    return _compile(_quadratic_source("energy", ("z", "z"), 0.5 * system.M[None, :, :]),
+                    "energy")
