@@ -110,6 +110,11 @@ def measure(cmd, rate, seconds, warmup=4.0):
     rows = np.array(json.loads(out))
     arrival, stamps = rows[:, 0], rows[:, 1]
     span = arrival[-1] - arrival[0]
+    # latency only adds to (arrival - stamp): its minimum over the first and last
+    # second is the clock offset without the delivery jitter
+    offset = arrival - stamps
+    first, last = arrival < arrival[0] + 1.0, arrival > arrival[-1] - 1.0
+    drift = offset[last].min() - offset[first].min()
     gaps = np.diff(arrival) * 1e3
     return {
         "rate_hz": rate, "messages": len(rows), "span_s": span,
@@ -117,7 +122,7 @@ def measure(cmd, rate, seconds, warmup=4.0):
         "held_fraction": (len(rows) - 1) / (span * rate),
         "gap_ms": {"p50": float(np.percentile(gaps, 50)), "p99": float(np.percentile(gaps, 99)),
                    "max": float(gaps.max())},
-        "real_time_factor_error": float((stamps[-1] - stamps[0]) / span - 1.0),
+        "real_time_factor_error": float(-drift / (span - drift)),
         "cpu_percent": 100.0 * (c1 - c0) / (w1 - w0),
     }
 

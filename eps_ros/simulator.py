@@ -9,6 +9,7 @@ this module only maps parameters, services and messages onto it.
 
 from __future__ import annotations
 
+import gc
 import json
 import os
 import signal
@@ -333,9 +334,12 @@ def main(args=None):
     from rclpy.experimental import EventsExecutor
     executor = EventsExecutor()
     executor.add_node(node)
+    # the ~10^5 objects of numpy/scipy/rclpy never die: keep the collector off them
+    gc.freeze()
+    rclpy.get_default_context().on_shutdown(lambda: stop.append(True))
     try:
         spin_at_rate(lambda timeout: executor.spin_once(timeout_sec=timeout), node.tick,
-                     lambda: node.period, lambda: bool(stop) or not rclpy.ok())
+                     lambda: node.period, lambda: bool(stop))
     except ExternalShutdownException:
         pass
     finally:

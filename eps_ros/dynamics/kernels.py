@@ -66,11 +66,12 @@ def linear_kernel(matrix, name="linear"):
 
 
 def runge_kutta_kernels(A, b, p):
-    """Return (stages, combine) for an s-stage Runge-Kutta tableau on p components.
+    """Return (sweep, combine) for an s-stage Runge-Kutta tableau on p components.
 
-    ``stages(z, K, h)`` gives the s stage values z + h sum_j A_ij K_j and
-    ``combine(z, K, h)`` the new state z + h sum_j b_j K_j, where K holds the s
-    stage derivatives (tuples of p floats).
+    ``sweep(z, K, h, f)`` is one fixed-point sweep of an implicit method: it
+    returns the new stage derivatives f(z + h sum_j A_ij K_j) and the largest
+    change max |K_new - K|; ``combine(z, K, h)`` is the new state
+    z + h sum_j b_j K_j.  K holds the s stage derivatives (tuples of p floats).
     """
     s = len(b)
     ks = ", ".join(f"k{j}" for j in range(s))
@@ -79,12 +80,15 @@ def runge_kutta_kernels(A, b, p):
         terms = " + ".join(f"{float(a)!r} * k{j}[{q}]" for j, a in enumerate(coefs) if a != 0.0)
         return f"z[{q}] + h * ({terms})" if terms else f"z[{q}]"
 
-    stage_rows = ["(" + ", ".join(row(q, A[i]) for q in range(p)) + ",)" for i in range(s)]
-    source = (f"def stages(z, K, h):\n    {ks}, = K\n"
-              f"    return ({', '.join(stage_rows)},)\n\n"
+    news = ", ".join(f"n{i}" for i in range(s))
+    body = "".join(f"    n{i} = f(({', '.join(row(q, A[i]) for q in range(p))},))\n"
+                   for i in range(s))
+    diffs = ", ".join(f"abs(n{i}[{q}] - k{i}[{q}])" for i in range(s) for q in range(p))
+    source = (f"def sweep(z, K, h, f):\n    {ks}, = K\n{body}"
+              f"    return ({news},), max({diffs}, 0.0)\n\n"
               f"def combine(z, K, h):\n    {ks}, = K\n"
               f"    return ({', '.join(row(q, b) for q in range(p))},)\n")
-    return _compile(source, "stages"), _compile(source, "combine")
+    return _compile(source, "sweep"), _compile(source, "combine")
 
 
 def reaction_kernel(system):

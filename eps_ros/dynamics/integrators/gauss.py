@@ -9,8 +9,6 @@ conservative system is kept to ~1e-15 per step.
 from __future__ import annotations
 
 import math
-from itertools import chain
-from operator import sub
 
 import numpy as np
 
@@ -46,7 +44,7 @@ class GaussLegendre(FixedStepMethod):
         super().__init__(system)
         self.A, self.b, self.c = gauss_legendre_tableau(self.stages)
         self.order = 2 * self.stages
-        self._stages1, self._combine1 = runge_kutta_kernels(self.A, self.b, system.p)
+        self._sweep1, self._combine1 = runge_kutta_kernels(self.A, self.b, system.p)
 
     #: Fixed-point sweeps tried before falling back to Newton (numpy path, tuple path).
     max_sweeps = 10
@@ -58,15 +56,13 @@ class GaussLegendre(FixedStepMethod):
         Fixed-point iteration on the stage derivatives K_i = f(z + h sum_j a_ij K_j);
         a sweep is a few microseconds, so many cheap sweeps beat one Newton step.
         """
-        f = self.field1
+        f, sweep, ah = self.field1, self._sweep1, abs(h)
         K = (f(z),) * self.stages
         tol = 2.0 * _EPS * (1.0 + max(map(abs, z)))
         prev = math.inf
         for _ in range(self.max_sweeps1):
-            new = tuple(map(f, self._stages1(z, K, h)))
-            diff = abs(h) * max(map(abs, map(sub, chain.from_iterable(new),
-                                              chain.from_iterable(K))))
-            K = new
+            K, diff = sweep(z, K, h, f)
+            diff *= ah
             if diff <= tol:
                 return self._combine1(z, K, h)
             if diff > 0.5 * prev:
