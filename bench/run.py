@@ -1,7 +1,7 @@
 """make bench: integrator speed and accuracy against scipy's solve_ivp, in one run.
 
 Writes bench/results/engine.json and prints a Markdown table for docs/benchmarks.md.
-Usage: python bench/run.py [--ensemble N] [--quick]
+Usage: python bench/run.py [--ensemble N] [--quick] [--only ensemble|single|drift]
 """
 
 import argparse
@@ -37,30 +37,48 @@ def ivp(sysm, z0, T, rtol):
                      rtol=rtol, atol=rtol * 1e-2).y[:, -1]
 
 
-def ensemble(sysm, count, T, dt, sample):
+def largest_dt(method, Z0, T, refs, target, start_steps):
+    """Return (dt, err): the largest step T/N (N grown by 10%) whose final error is <= target."""
+    steps = start_steps
+    while True:
+        dt = T / steps
+        err = np.abs(method.integrate(Z0, dt, steps) - refs).max()
+        if err <= target or dt < 1e-4:
+            return dt, float(err)
+        steps = int(steps * 1.1) + 1
+
+
+def ensemble(sysm, count, T, sample, target=1e-9):
+    """Batch integrators vs a solve_ivp loop, each at its cheapest setting reaching ``target``.
+
+    The accuracy is the largest final error over ``sample`` trajectories against a
+    DOP853 reference at rtol 1e-13; the loop is timed on the sample and scaled.
+    """
     rng = np.random.default_rng(0)
     Z0 = rng.standard_normal((count, sysm.p))
     Z0 /= np.sqrt(sysm.energy(Z0))[:, None]
-    method = make_method("gauss4", sysm)
-    t0 = time.perf_counter()
-    steps = round(T / dt)
-    dt = T / steps
-    Z = method.integrate(Z0, dt, steps)
-    batch_s = time.perf_counter() - t0
     refs = np.array([reference(sysm, Z0[k], T) for k in range(sample)])
-    err = np.abs(Z[:sample] - refs).max()
-    # the loosest solve_ivp tolerance that is at least as accurate on the same sample
-    for rtol in (1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12, 1e-13):
+    out = {"count": count, "T": T, "target": target, "ivp_sample": sample, "batch": {}}
+    for rtol in np.logspace(-7, -13, 25):
         ivp_err = max(np.abs(ivp(sysm, Z0[k], T, rtol) - refs[k]).max() for k in range(sample))
-        if ivp_err <= err:
+        if ivp_err <= target:
             break
     t0 = time.perf_counter()
     for k in range(sample):
         ivp(sysm, Z0[k], T, rtol)
     loop_s = (time.perf_counter() - t0) * count / sample
-    return {"count": count, "T": T, "dt": dt, "batch_s": batch_s, "batch_err": float(err),
-            "ivp_rtol": rtol, "ivp_err": float(ivp_err), "ivp_loop_s_extrapolated": loop_s,
-            "ivp_sample": sample, "speedup": loop_s / batch_s}
+    out.update(ivp_rtol=float(rtol), ivp_err=float(ivp_err), ivp_loop_s_extrapolated=loop_s)
+    for name, start_steps in (("rk8", 200), ("gauss6", 400), ("rk4", 4000)):
+        method = make_method(name, sysm)
+        dt, _ = largest_dt(method, Z0[:sample], T, refs, target, start_steps)
+        steps = round(T / dt)
+        t0 = time.perf_counter()
+        Z = method.integrate(Z0, T / steps, steps)
+        batch_s = time.perf_counter() - t0
+        out["batch"][name] = {"dt": T / steps, "batch_s": batch_s,
+                              "err": float(np.abs(Z[:sample] - refs).max()),
+                              "speedup": loop_s / batch_s}
+    return out
 
 
 def single(sysm, T, target=1e-9):
@@ -68,19 +86,13 @@ def single(sysm, T, target=1e-9):
     z0 = z0 / np.sqrt(sysm.energy(z0))
     ref = reference(sysm, z0, T)
     rows = {}
-    for name in ("gauss4", "gauss6", "rk4"):
+    for name in ("gauss4", "gauss6", "rk4", "rk8"):
         method = make_method(name, sysm)
-        steps = int(T / 0.2)
-        while True:
-            dt = T / steps
-            t0 = time.perf_counter()
-            z = method.integrate(z0, dt, steps)
-            el = time.perf_counter() - t0
-            err = np.abs(z - ref).max()
-            if err <= target or dt < 1e-4:
-                break
-            steps = int(steps * 1.25) + 1
-        rows[name] = {"dt": dt, "err": float(err), "s_per_sim_s": el / T}
+        dt, err = largest_dt(method, z0, T, ref, target, start_steps=int(T / 0.5))
+        steps = round(T / dt)
+        t0 = time.perf_counter()
+        method.integrate(z0, T / steps, steps)
+        rows[name] = {"dt": T / steps, "err": err, "s_per_sim_s": (time.perf_counter() - t0) / T}
     for rtol in np.logspace(-8, -13, 11):
         t0 = time.perf_counter()
         z = ivp(sysm, z0, T, rtol)
@@ -116,7 +128,6 @@ def main():
                     help="run these sections only; the others are kept from the last results")
     args = ap.parse_args()
     only = set(args.only or ["ensemble", "single", "drift"])
-    sysm = catalog.build({"system": "suslov"}).system
     top = catalog.build({"system": "euler_top"}).system
     q = args.quick
     path = os.path.join(HERE, "results", "engine.json")
@@ -124,27 +135,29 @@ def main():
     if only != {"ensemble", "single", "drift"} and os.path.exists(path):
         with open(path) as fh:
             res = json.load(fh)
-    res.update({"machine": machine(), "system_ensemble": "suslov (default parameters)",
-                "system_single": "euler_top (default parameters)"})
+    res.update({"machine": machine(), "system_ensemble": "euler_top (default parameters)",
+                "system_single": "euler_top (default parameters)",
+                "system_drift": "euler_top (default parameters), a periodic orbit"})
     if "ensemble" in only:
-        res["ensemble"] = ensemble(sysm, 200 if q else args.ensemble, 10.0 if q else 100.0,
-                                   0.1, sample=20 if q else 50)
+        res["ensemble"] = ensemble(top, 200 if q else args.ensemble, 10.0 if q else 100.0,
+                                   sample=20 if q else 200)
         print("ensemble", json.dumps(res["ensemble"]))
     if "single" in only:
         res["single"] = single(top, 20.0 if q else 100.0)
         print("single", json.dumps(res["single"]))
     if "drift" in only:
-        res["drift"] = drift(sysm, 10_000 if q else 1_000_000)
+        res["drift"] = drift(top, 10_000 if q else 1_000_000)
         print("drift", json.dumps(res["drift"]))
     os.makedirs(os.path.dirname(path), exist_ok=True)
     with open(path, "w") as fh:
         json.dump(res, fh, indent=2)
     e = res["ensemble"]
     print("\n| benchmark | ours | solve_ivp (DOP853) | ratio |\n|---|---|---|---|")
-    print(f"| ensemble {e['count']} x {e['T']:g} s | gauss4 batch dt={e['dt']}: "
-          f"{e['batch_s']:.1f} s, err {e['batch_err']:.1e} | loop rtol={e['ivp_rtol']:g}: "
-          f"{e['ivp_loop_s_extrapolated']:.0f} s (from {e['ivp_sample']}), err "
-          f"{e['ivp_err']:.1e} | {e['speedup']:.0f}x faster |")
+    for name, r in e["batch"].items():
+        print(f"| ensemble {e['count']} x {e['T']:g} s to {e['target']:g} | {name} batch "
+              f"dt={r['dt']:.4g}: {r['batch_s']:.1f} s, err {r['err']:.1e} | loop "
+              f"rtol={e['ivp_rtol']:.1e}: {e['ivp_loop_s_extrapolated']:.0f} s (timed on "
+              f"{e['ivp_sample']}), err {e['ivp_err']:.1e} | {r['speedup']:.0f}x faster |")
     base = res["single"]["solve_ivp_DOP853"]
     for name, r in res["single"].items():
         if name == "solve_ivp_DOP853":

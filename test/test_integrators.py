@@ -37,13 +37,14 @@ def reference(sysm, z0, T):
     return sol.y[:, -1]
 
 
-@pytest.mark.parametrize("method,order", [("gauss4", 4), ("rk4", 4), ("gauss6", 6)])
+@pytest.mark.parametrize("method,order", [("gauss4", 4), ("rk4", 4), ("gauss6", 6), ("rk8", 8)])
 def test_convergence_order(method, order):
     sysm = model("euler_top").system
     z0 = np.array([0.3, 1.0, 0.4])
     T = 4.0
     ref = reference(sysm, z0, T)
-    hs = [0.2, 0.1, 0.05] if order == 4 else [0.4, 0.2, 0.1]
+    # step sizes in the asymptotic range, above rounding
+    hs = {4: [0.2, 0.1, 0.05], 6: [0.4, 0.2, 0.1], 8: [0.8, 0.4, 0.2]}[order]
     errs = []
     for h in hs:
         z = make_method(method, sysm).integrate(z0, h, round(T / h))
@@ -53,7 +54,7 @@ def test_convergence_order(method, order):
 
 
 def test_method_names():
-    assert set(METHODS) == {"gauss4", "gauss6", "rk4"}
+    assert set(METHODS) == {"gauss4", "gauss6", "rk4", "rk8"}
 
 
 def test_batch_equals_single():

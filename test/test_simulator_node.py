@@ -200,7 +200,7 @@ REFUSED = [
     ("suslov.constraint", [0.0, 0.0, 0.0], "nonzero"),
     ("integration.dt", 0.0, "integration.dt must be in (0, 0.1]"),
     ("integration.dt", 0.5, "0.1"),
-    ("integration.method", "euler", "allowed: ['gauss4', 'gauss6', 'rk4']"),
+    ("integration.method", "euler", "allowed: ['gauss4', 'gauss6', 'rk4', 'rk8']"),
     ("system", "pendulum", "allowed: suslov, chaplygin_sleigh"),
     ("sleigh.mass", -1.0, "sleigh.mass must be > 0"),          # checked though not active
     ("suslov_son.n", 9, "9"),
@@ -251,7 +251,7 @@ def test_live_constraint_change_keeps_state_projected(probe, node):
 
 
 def test_method_and_dt_change_live(probe, node):
-    for method, dt in (("gauss6", 0.002), ("rk4", 0.0005), ("gauss4", 0.001)):
+    for method, dt in (("gauss6", 0.002), ("rk4", 0.0005), ("rk8", 0.05), ("gauss4", 0.01)):
         results = probe.set_parameters(node.node, {"integration.method": method,
                                                    "integration.dt": dt})
         assert all(r.successful for r in results), [r.reason for r in results]

@@ -32,7 +32,7 @@ def test_bad_parameters(params, message):
 
 def test_bad_method_and_initial_omega():
     model = catalog.build({})
-    with pytest.raises(ModelError, match="allowed: \\['gauss4', 'gauss6', 'rk4'\\]"):
+    with pytest.raises(ModelError, match="allowed: \\['gauss4', 'gauss6', 'rk4', 'rk8'\\]"):
         Simulation(model, method="euler")
     with pytest.raises(ModelError, match="n = 3 values"):
         Simulation(model, initial_omega=[1.0, 2.0])

@@ -60,7 +60,8 @@ PARAMETERS = (
     Parameter("initial.omega", [], "double_array",
               "initial full omega (n values), projected onto the constraints; empty = just off "
               "the unstable half-line of the first steady motion"),
-    Parameter("integration.method", "gauss4", "string", "integrator: gauss4, gauss6, rk4"),
+    Parameter("integration.method", "gauss4", "string",
+              "integrator: gauss4, gauss6 (implicit, energy-conserving), rk4, rk8 (explicit)"),
     Parameter("integration.dt", 1e-2, "double",
               "integration step [s], in (0, 0.1]; the state is interpolated between steps",
               0.0, 0.1, True),

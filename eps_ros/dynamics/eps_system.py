@@ -120,6 +120,11 @@ class EPSSystem:
         p = self.p
         self._Qflat = self.Q.reshape(p, p * p)
         self._QflatT = np.ascontiguousarray(self._Qflat.T)
+        # Q(z, z) = sum over pairs i <= j of (Q_aij + Q_aji [i != j]) z_i z_j
+        self._pair_i, self._pair_j = np.triu_indices(p)
+        sym = self.Q + self.Q.transpose(0, 2, 1)
+        sym[:, np.arange(p), np.arange(p)] *= 0.5
+        self._Qpair = np.ascontiguousarray(sym[:, self._pair_i, self._pair_j])
         self._DT = np.ascontiguousarray(self.D.T)
         self.conservative = not np.any(self.dissipation)
 
@@ -147,8 +152,12 @@ class EPSSystem:
         z = np.asarray(z, dtype=float)
         if z.ndim == 1:
             return self._Qflat @ np.outer(z, z).ravel() - self.D @ z
-        zz = (z[:, :, None] * z[:, None, :]).reshape(z.shape[0], -1)
-        return zz @ self._Qflat.T - z @ self.D.T
+        # component-major: p(p+1)/2 long products instead of B tiny outer products
+        zT = z.T
+        out = self._Qpair @ (zT[self._pair_i] * zT[self._pair_j])
+        if not self.conservative:
+            out -= self.D @ zT
+        return out.T
 
     def field_stages(self, Y):
         """Return the field at a small stack of states (s, p); the integrators' inner loop."""

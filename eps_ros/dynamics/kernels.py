@@ -111,3 +111,18 @@ def energy_kernel(system):
     """Return z -> (T,): the kinetic energy 1/2 z.M z, eq. (1.5), for one state."""
     return _compile(_quadratic_source("energy", ("z", "z"), 0.5 * system.M[None, :, :]),
                     "energy")
+
+
+def explicit_rk_kernel(A, b, p):
+    """Return advance(z, h, f) -> tuple: one step of an explicit Runge-Kutta tableau, unrolled."""
+    s = len(b)
+
+    def combo(q, coefs):
+        terms = " + ".join(f"{float(a)!r} * k{j}[{q}]" for j, a in enumerate(coefs) if a != 0.0)
+        return f"z[{q}] + h * ({terms})" if terms else f"z[{q}]"
+
+    lines = ["def advance(z, h, f):", "    k0 = f(z)"]
+    for i in range(1, s):
+        lines.append(f"    k{i} = f(({', '.join(combo(q, A[i, :i]) for q in range(p))},))")
+    lines.append(f"    return ({', '.join(combo(q, b) for q in range(p))},)")
+    return _compile("\n".join(lines) + "\n", "advance")

@@ -6,13 +6,13 @@ advances one state (p,) or a batch (B, p) by one step.  ``METHODS`` maps the
 """
 
 from .base import FixedStepMethod
+from .explicit import RK4, RK8, ExplicitRungeKutta
 from .gauss import Gauss4, Gauss6, GaussLegendre
-from .rk4 import RK4
 
-METHODS = {cls.name: cls for cls in (Gauss4, Gauss6, RK4)}
+METHODS = {cls.name: cls for cls in (Gauss4, Gauss6, RK4, RK8)}
 
-__all__ = ["FixedStepMethod", "GaussLegendre", "Gauss4", "Gauss6", "RK4", "METHODS",
-           "make_method"]
+__all__ = ["FixedStepMethod", "GaussLegendre", "Gauss4", "Gauss6", "ExplicitRungeKutta", "RK4",
+           "RK8", "METHODS", "make_method"]
 
 
 def make_method(name, system) -> FixedStepMethod:

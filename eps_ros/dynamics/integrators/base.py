@@ -19,6 +19,8 @@ class FixedStepMethod:
 
     name = ""
     order = 0
+    #: Batch rows integrated together by :meth:`integrate`.
+    chunk = 1024
 
     def __init__(self, system):
         self.system = system
@@ -47,6 +49,12 @@ class FixedStepMethod:
             for _ in range(int(steps)):
                 zt = advance(zt, h)
             return np.array(zt)
-        for _ in range(int(steps)):
-            z = self.step_batch(z, h)
-        return z
+        # a cache-sized chunk at a time: arrays of ~10^4 states cost more in fresh
+        # memory than in arithmetic
+        out = np.empty_like(z)
+        for start in range(0, z.shape[0], self.chunk):
+            zc = z[start:start + self.chunk]
+            for _ in range(int(steps)):
+                zc = self.step_batch(zc, h)
+            out[start:start + self.chunk] = zc
+        return out

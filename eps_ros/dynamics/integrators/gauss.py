@@ -46,8 +46,8 @@ class GaussLegendre(FixedStepMethod):
         self.order = 2 * self.stages
         self._sweep1, self._combine1 = runge_kutta_kernels(self.A, self.b, system.p)
 
-    #: Fixed-point sweeps tried before falling back to Newton (numpy path, tuple path).
-    max_sweeps = 10
+    #: Fixed-point sweeps tried before falling back to Newton (batch path, tuple path).
+    max_sweeps = 40
     max_sweeps1 = 40
 
     def advance(self, z, h):
@@ -80,20 +80,25 @@ class GaussLegendre(FixedStepMethod):
         return self.system.field_stages(Y.reshape(B * s, p)).reshape(B, s, p)
 
     def _sweep(self, zb, h):
-        """Fixed-point iteration on the stage values: cheap, and contracts when h L is small.
+        """Fixed-point iteration on the stage derivatives: cheap, contracts when h L is small.
 
-        Returns None when it does not contract; Newton then takes over.
+        Stage-major layout (s, B, p), so each sweep is one matrix product with A
+        and one batched field call over all s * B stage values.  Returns None when
+        it does not contract; Newton then takes over.
         """
-        hA = h * self.A
-        Y = zb[:, None, :] + (h * self.c)[None, :, None] * self.system.field(zb)[:, None, :]
-        tol = 2.0 * _EPS * (1.0 + np.abs(zb).max())
+        B, p = zb.shape
+        s, field = self.stages, self.system.field
+        hA, hb = h * self.A, h * self.b
+        K = np.broadcast_to(field(zb), (s, B, p))
+        tol = 2.0 * _EPS * (1.0 + np.abs(zb).max()) / abs(h)
         prev = np.inf
         for _ in range(self.max_sweeps):
-            Ynew = zb[:, None, :] + hA @ self._stage_field(Y)
-            diff = np.abs(Ynew - Y).max()
-            Y = Ynew
+            Y = zb + (hA @ K.reshape(s, B * p)).reshape(s, B, p)
+            new = field(Y.reshape(s * B, p)).reshape(s, B, p)
+            diff = np.abs(new - K).max()
+            K = new
             if diff <= tol:
-                return zb + h * (self.b @ self._stage_field(Y))
+                return zb + (hb @ K.reshape(s, B * p)).reshape(B, p)
             if diff > 0.5 * prev:
                 return None
             prev = diff
