@@ -29,6 +29,7 @@ test: venv
 
 bench: venv
 	$(PY) bench/run.py
+	$(PY) bench/node.py
 
 lint: venv
 	$(PY) -m ruff check eps_ros test bench

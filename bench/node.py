@@ -122,7 +122,7 @@ def measure(cmd, rate, seconds, warmup=4.0):
         "held_fraction": (len(rows) - 1) / (span * rate),
         "gap_ms": {"p50": float(np.percentile(gaps, 50)), "p99": float(np.percentile(gaps, 99)),
                    "max": float(gaps.max())},
-        "real_time_factor_error": float(-drift / (span - drift)),
+        "real_time_factor_error": float(-drift / span),
         "cpu_percent": 100.0 * (c1 - c0) / (w1 - w0),
     }
 

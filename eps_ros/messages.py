@@ -47,10 +47,10 @@ class StateMessages:
         t = stamp(sim.t)
         omega, reaction = sim.sample()
         self.state.header.stamp = t
+        self.clock.clock = t
         # array('d') is taken as is; a list would be checked element by element
         self.state.velocity = array("d", omega)
         self.state.effort = array("d", reaction)
-        self.clock.clock = t
         odom = self.odom
         if odom is None:
             return

@@ -207,7 +207,7 @@ class Simulator(Node):
             return
         if not self.paused:
             try:
-                self.sim.advance_to(self.pacer.target(wall, self.sim.t))
+                self.sim.advance_to(self.pacer.target(wall, self.sim.t), latest_step=True)
             except ModelError as exc:
                 return self._halt(str(exc))
             if not self.sim.is_finite():

@@ -142,6 +142,12 @@ def test_state_between_steps_is_interpolated_to_order_4_on_the_energy_level():
         np.testing.assert_allclose(sampled.omega, sol.sol(t), atol=1e-9)
         assert abs(sampled.energy - energy) < 1e-14
         assert sampled.pose.drift() < 1e-15
+    # latest_step: a call that completes a step shows that step, at its own time
+    other = Simulation(m, dt=0.01, initial_omega=w0)
+    other.advance_to(0.0137, latest_step=True)
+    assert other.t == 0.01
+    other.advance_to(0.0161, latest_step=True)            # no step completed: interpolated
+    assert other.t == 0.0161
     # sampling does not disturb the grid: same state as whole steps, bit for bit
     sampled.advance_to(3.0)
     gridded.step(300)

@@ -7,7 +7,7 @@ from conftest import random_system
 from eps_ros.dynamics.catalog import build
 from eps_ros.dynamics.group import GAUSS_NODES, MagnusStep
 from eps_ros.dynamics.integrators import METHODS
-from eps_ros.dynamics.kernels import bracket_kernel, field_kernel, reaction_kernel
+from eps_ros.dynamics.kernels import field_kernel, reaction_kernel
 
 
 def systems(rng):
@@ -21,14 +21,6 @@ def test_field_kernel_equals_numpy_field(rng):
         f = field_kernel(sysm)
         for z in rng.standard_normal((20, sysm.p)):
             np.testing.assert_allclose(f(tuple(z)), sysm.field(z), rtol=1e-13, atol=1e-14)
-
-
-def test_bracket_kernel_equals_structure_constants(rng):
-    for sysm in systems(rng):
-        br = bracket_kernel(sysm.algebra)
-        a, b = rng.standard_normal((2, sysm.n))
-        np.testing.assert_allclose(br(a, b), sysm.algebra.bracket(a, b), rtol=1e-13,
-                                   atol=1e-14)
 
 
 @pytest.mark.parametrize("method", sorted(METHODS))

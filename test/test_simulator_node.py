@@ -288,3 +288,16 @@ def test_diagnostics_report_health_about_once_a_second(probe, node):
     assert ours[-1].level == b"\x00" and ours[-1].hardware_id == "suslov"
     assert abs(float(values["energy_drift"])) < 1e-12
     assert abs(float(values["real_time_factor"]) - 1.0) < 0.05
+
+
+def test_publish_rate_changes_live(probe, node):
+    inbox = probe.listen(JointState, node.topic("eps/state"))
+    for rate in (250.0, 100.0):
+        assert probe.set_one(node.node, "publish_rate", rate).successful
+        probe.spin(0.5)
+        inbox.clear()
+        probe.spin(2.0)
+        (w0, _), (w1, _) = inbox.items[0], inbox.items[-1]
+        achieved = (len(inbox) - 1) / (w1 - w0)
+        assert abs(achieved / rate - 1.0) < 0.1, achieved
+    inbox.close()

@@ -175,3 +175,36 @@ def test_non_finite_state_halts_with_error_diagnostic_until_reset(probe, start_s
     assert probe.call(Trigger, sim.topic("eps/reset")).success
     probe.spin_until(lambda: len(state) > 0, what="state after reset")
     assert all(math.isfinite(v) for v in state.last().velocity)
+
+
+def test_default_start_reverses_within_a_minute(probe, start_simulator):
+    sim = start_simulator()                                  # no arguments at all
+    doc = wait_description(probe, sim)
+    stable = np.array(doc["steady_motions"][0]["direction"])  # the asymptotically stable half-line
+    assert doc["steady_motions"][0]["asymptotically_stable"]
+    state = probe.listen(JointState, sim.topic("eps/state"))
+
+    def cosine(msg):
+        w = np.array(msg.velocity)
+        return w @ stable / np.linalg.norm(w) / np.linalg.norm(stable)
+
+    probe.spin_until(lambda: len(state) > 0, what="eps/state")
+    assert cosine(state.messages()[0]) < -0.99             # starts on the unstable half-line
+    probe.spin_until(lambda: cosine(state.last()) > 0.9999, timeout=60.0,
+                     what="the reversal onto the stable half-line")
+    assert stamp(state.last()) < 60.0
+
+
+def test_overrun_is_bounded_counted_and_reported(probe, start_simulator):
+    # 100x real time at dt = 1e-4: far more steps than a tick can do
+    sim = start_simulator(params={"real_time_factor": 100.0, "integration.dt": 0.0001,
+                                  "integration.method": "gauss6"})
+    diags = probe.listen(DiagnosticArray, "/diagnostics")
+    probe.spin_until(lambda: any(s.level == b"\x01" for s, _ in our_diagnostics(diags, sim)),
+                     timeout=30, what="WARN diagnostic")
+    status, values = [(s, v) for s, v in our_diagnostics(diags, sim) if s.level == b"\x01"][-1]
+    assert "overruns" in status.message and int(values["overruns"]) > 0
+    assert float(values["lost_sim_time"]) > 0.0
+    assert 0.0 < float(values["real_time_factor"]) < 100.0
+    # the node stays responsive: a service answers promptly
+    assert probe.call(Trigger, sim.topic("eps/reverse"), timeout=5.0).success

@@ -13,7 +13,7 @@ import math
 import numpy as np
 from scipy.linalg import expm
 
-from .kernels import bracket_kernel, linear_kernel
+from .kernels import linear_kernel, magnus_kernel
 
 _SQRT3 = math.sqrt(3.0)
 #: Gauss nodes on [0, 1] used by the Magnus step.
@@ -24,9 +24,6 @@ def hermite_weights(s):
     """Return the weights of (w0, h f0, w1, h f1) in the cubic Hermite at s in [0, 1]."""
     s2, s3 = s * s, s * s * s
     return (2 * s3 - 3 * s2 + 1, s3 - 2 * s2 + s, -2 * s3 + 3 * s2, s3 - s2)
-
-
-HERMITE = tuple(hermite_weights(c) for c in GAUSS_NODES)
 
 
 def hermite(z0, z1, f0, f1, h, s, weights=None):
@@ -48,19 +45,11 @@ class MagnusStep:
 
     def __init__(self, system):
         self.full = linear_kernel(system.N, "full_omega")
-        self.bracket = bracket_kernel(system.algebra)
+        self._magnus = magnus_kernel(system.N, system.algebra)
 
     def __call__(self, z0, z1, f0, f1, h, theta=1.0):
         """Return Omega (a tuple of n floats) for the part theta of the step z0 -> z1."""
-        if theta == 1.0:
-            wa, wb = HERMITE
-        else:
-            wa, wb = (hermite_weights(theta * c) for c in GAUSS_NODES)
-        a = self.full(hermite(z0, z1, f0, f1, h, None, wa))
-        b = self.full(hermite(z0, z1, f0, f1, h, None, wb))
-        k = theta * h
-        half, q = 0.5 * k, (_SQRT3 / 12.0) * k * k
-        return tuple(half * (u + v) + q * c for u, v, c in zip(a, b, self.bracket(a, b)))
+        return self._magnus(z0, z1, f0, f1, h, theta)
 
 
 def quat_multiply(q, r):

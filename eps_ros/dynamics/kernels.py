@@ -1,4 +1,4 @@
-"""Pure-Python kernels for one state of a small system: the field (4.1) and the bracket.
+"""Pure-Python kernels for one state of a small system: field (4.1), reaction, Magnus step.
 
 For p <= 8 a numpy call costs more (2-5 us each here) than the arithmetic it does,
 so a single trajectory -- the node's case -- runs on straight-line Python code
@@ -9,6 +9,8 @@ against the numpy implementation to rounding.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -47,12 +49,6 @@ def field_kernel(system):
         for c in range(b + 1, p):
             Q[:, b, c] = system.Q[:, b, c] + system.Q[:, c, b]
     return _compile(_quadratic_source("field", ("z", "z"), Q, system.D), "field")
-
-
-def bracket_kernel(algebra):
-    """Return [a, b] -> tuple for one pair of algebra elements, from c_ij^k."""
-    C = np.transpose(algebra.c, (2, 0, 1))  # C[k, i, j] = c_ij^k
-    return _compile(_quadratic_source("bracket", ("a", "b"), C), "bracket")
 
 
 def linear_kernel(matrix, name="linear"):
@@ -126,3 +122,37 @@ def explicit_rk_kernel(A, b, p):
         lines.append(f"    k{i} = f(({', '.join(combo(q, A[i, :i]) for q in range(p))},))")
     lines.append(f"    return ({', '.join(combo(q, b) for q in range(p))},)")
     return _compile("\n".join(lines) + "\n", "advance")
+
+
+def magnus_kernel(N, algebra):
+    """Return magnus(z0, z1, f0, f1, h, theta) -> tuple: the Magnus step of group.MagnusStep.
+
+    With a, b the cubic Hermite values of the step (z0, f0) -> (z1, f1) of length h
+    at the Gauss nodes theta c1, theta c2, and A = N a, B = N b, the result is
+    k/2 (A + B) + sqrt(3)/12 k^2 [A, B], k = theta h (the fourth-order Magnus
+    term for right multiplication over the part theta of the step).
+    """
+    n, p = N.shape
+    c1, c2 = 0.5 - math.sqrt(3.0) / 6.0, 0.5 + math.sqrt(3.0) / 6.0
+    lines = ["def magnus(z0, z1, f0, f1, h, theta):", "    k = theta * h"]
+    for w, c in (("p", c1), ("r", c2)):
+        # cubic Hermite weights at s = theta c (see group.hermite_weights)
+        lines += [f"    s = theta * {c!r}", "    s2 = s * s", "    s3 = s2 * s",
+                  f"    {w}0 = 2.0 * s3 - 3.0 * s2 + 1.0", f"    {w}1 = (s3 - 2.0 * s2 + s) * h",
+                  f"    {w}2 = 3.0 * s2 - 2.0 * s3", f"    {w}3 = (s3 - s2) * h"]
+    lines += ["    half = 0.5 * k", f"    q = {math.sqrt(3.0) / 12.0!r} * k * k"]
+    for j in range(p):
+        lines.append(f"    a{j} = p0 * z0[{j}] + p1 * f0[{j}] + p2 * z1[{j}] + p3 * f1[{j}]")
+        lines.append(f"    b{j} = r0 * z0[{j}] + r1 * f0[{j}] + r2 * z1[{j}] + r3 * f1[{j}]")
+    for name, src in (("A", "a"), ("B", "b")):
+        for i in range(n):
+            terms = " + ".join(f"{float(N[i, j])!r} * {src}{j}" for j in range(p)
+                               if N[i, j] != 0.0)
+            lines.append(f"    {name}{i} = {terms or '0.0'}")
+    rows = []
+    for k in range(n):
+        br = " + ".join(f"{float(algebra.c[i, j, k])!r} * A{i} * B{j}" for i in range(n)
+                        for j in range(n) if algebra.c[i, j, k] != 0.0)
+        rows.append(f"half * (A{k} + B{k})" + (f" + q * ({br})" if br else ""))
+    lines.append(f"    return ({', '.join(rows)},)")
+    return _compile("\n".join(lines) + "\n", "magnus")

@@ -193,17 +193,24 @@ class Simulation:
         self._show(self._zn, self._pose_n)
         return self.z
 
-    def advance_to(self, t):
-        """Integrate up to time t (>= the current time) and show the state at t itself."""
+    def advance_to(self, t, latest_step=False):
+        """Integrate up to time t (>= the current time) and show the state at t itself.
+
+        With ``latest_step``, a call that completed a step shows that step (at its
+        own time, <= t) instead of interpolating: the cheap choice when steps are
+        at least as frequent as the calls.
+        """
         k = self._k
         while self._grid_time(k + 1) <= t:
             k += 1
+        stepped = k > self._k
         self._commit(k - self._k)
         t_n = self._grid_time(self._k)
-        self.t = float(t)
         theta = (t - t_n) / self.dt
-        if theta <= 0.0:
+        if theta <= 0.0 or (latest_step and stepped):
+            self.t = t_n if theta > 0.0 else float(t)
             return self._show(self._zn, self._pose_n)
+        self.t = float(t)
         try:
             z1, f1, _ = self._lookahead()
             z = hermite(self._zn, z1, self._fn, f1, self.dt, theta)
