@@ -50,7 +50,8 @@ def spin_at_rate(spin_once, tick, period, stopped):
     A deadline loop instead of a ROS timer: rclpy's timer skips a period whenever
     a callback runs late, which loses ~10% of the ticks at 1 kHz here; this loop
     runs the missed ticks back to back (up to MAX_LAG behind), each with its own
-    deadline, so every tick's sim time is on the schedule.
+    deadline, so every tick's sim time is on the schedule; between late ticks the
+    executor is still served, so an overloaded node keeps answering.
     """
     deadline = time.monotonic()
     while not stopped():
@@ -58,7 +59,11 @@ def spin_at_rate(spin_once, tick, period, stopped):
         if now >= deadline:
             tick(deadline)
             deadline += period()
-            if now - deadline > MAX_LAG:
-                deadline = now
+            after = time.monotonic()
+            if after - deadline > MAX_LAG:
+                deadline = after
+            if after >= deadline:
+                # behind schedule: still serve services, parameters and timers
+                spin_once(0.0)
         else:
             spin_once(deadline - now)

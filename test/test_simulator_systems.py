@@ -84,9 +84,15 @@ def test_sleigh_total_turn_seen_on_odom_is_pi_A(probe, start_simulator):
         "initial.omega": [-1.0, 0.0, 1e-9], "integration.dt": 0.01,
         "real_time_factor": 25.0})
     odom = probe.listen(Odometry, sim.topic("eps/odom"))
+    # at 25x real time the start is over before discovery: restart once we listen
+    probe.spin_until(lambda: len(odom) > 0, what="eps/odom")
+    assert probe.call(Trigger, sim.topic("eps/reset")).success
+    odom.clear()
     probe.spin_until(lambda: len(odom) > 0 and stamp(odom.last()) > 120.0, timeout=60,
                      what="120 s of sim time")
     msgs = odom.messages()
+    start = max(k for k, m in enumerate(msgs) if stamp(m) < 0.5)
+    msgs = msgs[start:]
     yaw = np.unwrap([2.0 * math.atan2(m.pose.pose.orientation.z, m.pose.pose.orientation.w)
                      for m in msgs])
     assert msgs[0].header.frame_id == "odom" and stamp(msgs[0]) < 1.0
