@@ -119,7 +119,8 @@ def measure(cmd, rate, seconds, warmup=4.0):
     return {
         "rate_hz": rate, "messages": len(rows), "span_s": span,
         "achieved_hz": (len(rows) - 1) / span,
-        "held_fraction": (len(rows) - 1) / (span * rate),
+        # messages that arrived / messages published over the stamps' own span
+        "held_fraction": (len(rows) - 1) / ((stamps[-1] - stamps[0]) * rate),
         "gap_ms": {"p50": float(np.percentile(gaps, 50)), "p99": float(np.percentile(gaps, 99)),
                    "max": float(gaps.max())},
         "real_time_factor_error": float(-drift / span),

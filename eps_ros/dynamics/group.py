@@ -73,7 +73,7 @@ def _sinc_half(angle):
 
 def quat_exp(v):
     """Return the unit quaternion of the rotation by the vector v (angle |v|)."""
-    x, y, z = (float(c) for c in v)
+    x, y, z = v
     angle = math.sqrt(x * x + y * y + z * z)
     k = _sinc_half(angle)
     return (k * x, k * y, k * z, math.cos(0.5 * angle))
@@ -122,10 +122,10 @@ class Attitude(Pose):
 
     def advance(self, omega_step):
         """Right-multiply by exp of the body rotation vector omega_step."""
-        q = quat_multiply(self.q, quat_exp(omega_step))
+        x, y, z, w = quat_multiply(self.q, quat_exp(omega_step))
         # renormalising removes only rounding: both factors are unit quaternions
-        norm = math.sqrt(sum(c * c for c in q))
-        self.q = tuple(c / norm for c in q)
+        k = 1.0 / math.sqrt(x * x + y * y + z * z + w * w)
+        self.q = (k * x, k * y, k * z, k * w)
 
     def values(self):
         """Return (qx, qy, qz, qw)."""

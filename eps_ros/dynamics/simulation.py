@@ -115,9 +115,8 @@ class Simulation:
         self._show(zt, pose)
 
     def _show(self, zt, pose):
-        self._zt, self.pose = zt, pose
         # the stepping runs on tuples (generated kernels), the rest on numpy
-        self.z = np.array(zt)
+        self._zt, self.pose = zt, pose
 
     def check_omega(self, omega, what):
         """Return omega as an array of length n, or raise ModelError saying what is wrong."""
@@ -132,6 +131,11 @@ class Simulation:
         if not np.all(np.isfinite(w)):
             raise ModelError(f"{what} contains NaN or inf")
         return w
+
+    @property
+    def z(self):
+        """Reduced state (p values) at the current time."""
+        return np.array(self._zt)
 
     @property
     def omega(self):
