@@ -133,12 +133,16 @@ def sleigh_inertia(m, J0, xi, eta):
 
 
 def son_default_mass_tensor(n):
-    """Return a fixed SPD, fully asymmetric mass tensor for SO(n) (eigenvectors off-axis)."""
-    d = np.diag(1.0 + 0.5 * np.arange(n))
-    # one fixed rotation mixes the axes so the constraints are not along eigenvectors
+    """Return a fixed SPD, fully asymmetric mass tensor for SO(n) (eigenvectors off-axis).
+
+    Eigenvalues 0.25 * 2^k, mixed by a fixed rotation so that no constraint lies
+    along an eigenvector; from the default start the reversal takes ~20 s of sim
+    time for n = 3..6 (a flatter J makes it minutes).
+    """
+    d = np.diag(0.25 * 2.0 ** np.arange(n))
     rot = np.eye(n)
     for i in range(n - 1):
-        c, s = np.cos(0.3 + 0.2 * i), np.sin(0.3 + 0.2 * i)
+        c, s = np.cos(0.7 + 0.1 * i), np.sin(0.7 + 0.1 * i)
         g = np.eye(n)
         g[i, i], g[i, i + 1], g[i + 1, i], g[i + 1, i + 1] = c, -s, s, c
         rot = rot @ g
