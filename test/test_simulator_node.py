@@ -301,3 +301,22 @@ def test_publish_rate_changes_live(probe, node):
         achieved = (len(inbox) - 1) / (w1 - w0)
         assert abs(achieved / rate - 1.0) < 0.1, achieved
     inbox.close()
+
+
+def test_parameters_are_declared_with_descriptors(probe, node):
+    from rcl_interfaces.srv import DescribeParameters, ListParameters
+
+    from eps_ros.node_parameters import ALL_PARAMETERS
+    names = probe.call(ListParameters, f"{node.node}/list_parameters").result.names
+    assert {p.name for p in ALL_PARAMETERS} <= set(names)
+    request = DescribeParameters.Request(names=["integration.dt", "publish_clock",
+                                                "suslov_son.n", "initial.omega"])
+    dt, clock, son_n, omega0 = probe.call(DescribeParameters,
+                                          f"{node.node}/describe_parameters",
+                                          request).descriptors
+    assert "integration step" in dt.description and not dt.read_only
+    assert (dt.floating_point_range[0].from_value, dt.floating_point_range[0].to_value) == \
+        (0.0, 0.1)
+    assert clock.read_only
+    assert (son_n.integer_range[0].from_value, son_n.integer_range[0].to_value) == (3, 8)
+    assert omega0.type == 8 and "projected onto the constraints" in omega0.description
