@@ -5,9 +5,9 @@ import pytest
 from conftest import random_system
 
 from eps_ros.dynamics.catalog import build
-from eps_ros.dynamics.group import GAUSS_NODES, MagnusStep
+from eps_ros.dynamics.group import MagnusStep
 from eps_ros.dynamics.integrators import METHODS
-from eps_ros.dynamics.kernels import field_kernel, reaction_kernel
+from eps_ros.dynamics.kernels import GAUSS_NODES, field_kernel, reaction_kernel
 
 
 def systems(rng):

@@ -15,10 +15,6 @@ from scipy.linalg import expm
 
 from .kernels import linear_kernel, magnus_kernel
 
-_SQRT3 = math.sqrt(3.0)
-#: Gauss nodes on [0, 1] used by the Magnus step.
-GAUSS_NODES = (0.5 - _SQRT3 / 6.0, 0.5 + _SQRT3 / 6.0)
-
 
 def hermite_weights(s):
     """Return the weights of (w0, h f0, w1, h f1) in the cubic Hermite at s in [0, 1]."""

@@ -14,6 +14,9 @@ import math
 
 import numpy as np
 
+#: The two Gauss nodes on [0, 1], where the Magnus step samples omega.
+GAUSS_NODES = (0.5 - math.sqrt(3.0) / 6.0, 0.5 + math.sqrt(3.0) / 6.0)
+
 
 def _quadratic_source(name, args, Q, D=None):
     """Return the source of ``name(args) -> tuple``: out_a = sum Q[a,b,c] x_b y_c - D[a,b] x_b."""
@@ -133,7 +136,7 @@ def magnus_kernel(N, algebra):
     term for right multiplication over the part theta of the step).
     """
     n, p = N.shape
-    c1, c2 = 0.5 - math.sqrt(3.0) / 6.0, 0.5 + math.sqrt(3.0) / 6.0
+    c1, c2 = GAUSS_NODES
     lines = ["def magnus(z0, z1, f0, f1, h, theta):", "    k = theta * h"]
     for w, c in (("p", c1), ("r", c2)):
         # cubic Hermite weights at s = theta c (see group.hermite_weights)
