@@ -76,10 +76,9 @@ def declare_all(node):
 def read(node, name):
     """Return the value of a declared parameter, [] for an unset array."""
     try:
-        value = node.get_parameter(name).value
+        return value_of(node.get_parameter(name))
     except ParameterUninitializedException:
         return []
-    return list(value) if BY_NAME[name].kind == "double_array" else value
 
 
 def value_of(param):

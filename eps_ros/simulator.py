@@ -181,9 +181,7 @@ class Simulator(Node):
         elif {"integration.method", "integration.dt"} & set(changes):
             sim.set_integration(params["integration.method"], params["integration.dt"])
         if "initial.omega" in changes and sim is old:
-            omega0 = params["initial.omega"]
-            sim.z_initial = (sim.system.reduce_omega(sim.check_omega(omega0, "initial.omega"))
-                             if len(omega0) else sim.default_z_initial())
+            sim.set_initial(params["initial.omega"])
             sim.reset()
         if {"frame_id", "child_frame_id"} & set(changes):
             self.msgs.set_frames(params["frame_id"], params["child_frame_id"])
@@ -287,7 +285,7 @@ class Simulator(Node):
         if self._refuse_if_halted(response):
             return response
         sysm = self.sim.system
-        direction = sysm.full_omega(sysm.reduce_omega(self.rng.standard_normal(sysm.n)))
+        direction = sysm.project(self.rng.standard_normal(sysm.n))
         scale = self.params["perturbation.magnitude"] * max(np.linalg.norm(self.sim.omega), 1e-12)
         delta = scale * direction / np.linalg.norm(direction)
         self.sim.perturb(delta)

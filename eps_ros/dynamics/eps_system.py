@@ -118,14 +118,11 @@ class EPSSystem:
         self.Q = np.einsum("ai,ijl,jb,lc->abc", Minv_Nt, self.B, N, N)
         self.D = Minv_Nt @ self.dissipation @ N
         p = self.p
-        self._Qflat = self.Q.reshape(p, p * p)
-        self._QflatT = np.ascontiguousarray(self._Qflat.T)
-        # Q(z, z) = sum over pairs i <= j of (Q_aij + Q_aji [i != j]) z_i z_j
-        self._pair_i, self._pair_j = np.triu_indices(p)
+        # Q(z, z) = sum over pairs i <= j of Q_pairs[:, k] z_i z_j (both orders summed)
+        self.pairs = np.triu_indices(p)
         sym = self.Q + self.Q.transpose(0, 2, 1)
         sym[:, np.arange(p), np.arange(p)] *= 0.5
-        self._Qpair = np.ascontiguousarray(sym[:, self._pair_i, self._pair_j])
-        self._DT = np.ascontiguousarray(self.D.T)
+        self.Q_pairs = np.ascontiguousarray(sym[:, self.pairs[0], self.pairs[1]])
         self.conservative = not np.any(self.dissipation)
 
     # -- coordinates ----------------------------------------------------------
@@ -149,20 +146,13 @@ class EPSSystem:
     # -- the reduced field (4.1) ---------------------------------------------
     def field(self, z) -> np.ndarray:
         """Return dz/dt = Q(z, z) - D z for one state (p,) or a batch (B, p)."""
-        z = np.asarray(z, dtype=float)
-        if z.ndim == 1:
-            return self._Qflat @ np.outer(z, z).ravel() - self.D @ z
         # component-major: p(p+1)/2 long products instead of B tiny outer products
-        zT = z.T
-        out = self._Qpair @ (zT[self._pair_i] * zT[self._pair_j])
+        zT = np.asarray(z, dtype=float).T
+        i, j = self.pairs
+        out = self.Q_pairs @ (zT[i] * zT[j])
         if not self.conservative:
             out -= self.D @ zT
         return out.T
-
-    def field_stages(self, Y):
-        """Return the field at a small stack of states (s, p); the integrators' inner loop."""
-        s, p = Y.shape
-        return (Y[:, :, None] * Y[:, None, :]).reshape(s, p * p) @ self._QflatT - Y @ self._DT
 
     def jacobian(self, z) -> np.ndarray:
         """Return dv/dz, eq. (4.6): (p, p) for one state, (B, p, p) for a batch."""

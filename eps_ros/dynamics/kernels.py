@@ -42,15 +42,17 @@ def _compile(source, name):
     return namespace[name]
 
 
+def _step_combination(q, coefs):
+    """Return the source of z[q] + h * sum_j coefs[j] k_j[q] (zero coefficients left out)."""
+    terms = " + ".join(f"{float(a)!r} * k{j}[{q}]" for j, a in enumerate(coefs) if a != 0.0)
+    return f"z[{q}] + h * ({terms})" if terms else f"z[{q}]"
+
+
 def field_kernel(system):
     """Return f(z) -> tuple: the reduced field (4.1) of ``system`` for one state (a sequence)."""
-    p = system.p
-    # symmetrise once: Q[a,b,c] z_b z_c over b <= c halves the terms
+    # the system's pair tensor: Q[a,b,c] z_b z_c over b <= c only
     Q = np.zeros_like(system.Q)
-    for b in range(p):
-        Q[:, b, b] = system.Q[:, b, b]
-        for c in range(b + 1, p):
-            Q[:, b, c] = system.Q[:, b, c] + system.Q[:, c, b]
+    Q[:, system.pairs[0], system.pairs[1]] = system.Q_pairs
     return _compile(_quadratic_source("field", ("z", "z"), Q, system.D), "field")
 
 
@@ -72,13 +74,8 @@ def runge_kutta_kernels(A, b, p):
     change max |K_new - K|; ``combine(z, K, h)`` is the new state
     z + h sum_j b_j K_j.  K holds the s stage derivatives (tuples of p floats).
     """
-    s = len(b)
+    s, row = len(b), _step_combination
     ks = ", ".join(f"k{j}" for j in range(s))
-
-    def row(q, coefs):
-        terms = " + ".join(f"{float(a)!r} * k{j}[{q}]" for j, a in enumerate(coefs) if a != 0.0)
-        return f"z[{q}] + h * ({terms})" if terms else f"z[{q}]"
-
     news = ", ".join(f"n{i}" for i in range(s))
     body = "".join(f"    n{i} = f(({', '.join(row(q, A[i]) for q in range(p))},))\n"
                    for i in range(s))
@@ -114,12 +111,7 @@ def energy_kernel(system):
 
 def explicit_rk_kernel(A, b, p):
     """Return advance(z, h, f) -> tuple: one step of an explicit Runge-Kutta tableau, unrolled."""
-    s = len(b)
-
-    def combo(q, coefs):
-        terms = " + ".join(f"{float(a)!r} * k{j}[{q}]" for j, a in enumerate(coefs) if a != 0.0)
-        return f"z[{q}] + h * ({terms})" if terms else f"z[{q}]"
-
+    s, combo = len(b), _step_combination
     lines = ["def advance(z, h, f):", "    k0 = f(z)"]
     for i in range(1, s):
         lines.append(f"    k{i} = f(({', '.join(combo(q, A[i, :i]) for q in range(p))},))")

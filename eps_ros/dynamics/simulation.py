@@ -60,16 +60,16 @@ class Simulation:
         self._energy1 = energy_kernel(self.system)
         self.method = make_method(method, self.system)
         self.steady = steady if steady is not None else steady_motions(self.system)
+        self.set_initial(initial_omega)
+        self.reset()
+
+    def set_initial(self, initial_omega):
+        """Set the initial condition used by :meth:`reset` (empty/None = the default start)."""
         if initial_omega is None or len(initial_omega) == 0:
-            self.z_initial = self.default_z_initial()
+            self.z_initial = default_initial_z(self.system, self.steady)
         else:
             w0 = self.check_omega(initial_omega, "initial.omega")
             self.z_initial = self.system.reduce_omega(w0)
-        self.reset()
-
-    def default_z_initial(self):
-        """Return the default start: just off the unstable half-line of the first SLSM."""
-        return default_initial_z(self.system, self.steady)
 
     # -- state ----------------------------------------------------------------
     def reset(self):

@@ -77,7 +77,7 @@ class GaussLegendre(FixedStepMethod):
 
     def _stage_field(self, Y):
         B, s, p = Y.shape
-        return self.system.field_stages(Y.reshape(B * s, p)).reshape(B, s, p)
+        return self.system.field(Y.reshape(B * s, p)).reshape(B, s, p)
 
     def _sweep(self, zb, h):
         """Fixed-point iteration on the stage derivatives: cheap, contracts when h L is small.
