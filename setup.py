@@ -38,6 +38,7 @@ setup(
         "console_scripts": [
             "eps-ros = eps_ros.cli:main",
             "simulator = eps_ros.simulator:main",
+            "monitor = eps_ros.monitor:main",
         ],
     },
 )

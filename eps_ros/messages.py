@@ -69,13 +69,22 @@ class StateMessages:
             twist.linear.x, twist.linear.y, twist.angular.z = omega
 
 
-def diagnostics(node_name, now, level, message, hardware_id, values):
-    """Return a DiagnosticArray with one status of ``values`` (a dict, printed as text)."""
-    status = DiagnosticStatus(level=level, name=f"{node_name}: simulation", message=message,
+def diagnostic_status(name, level, message, hardware_id, values):
+    """Return a DiagnosticStatus; ``level`` 'OK', 'WARN' or 'ERROR', ``values`` a dict.
+
+    Values become text: floats as ``repr`` (round-trips exactly), booleans as
+    true/false, the rest with ``str``.
+    """
+    status = DiagnosticStatus(level=LEVELS[level], name=name, message=message,
                               hardware_id=hardware_id)
     status.values = [KeyValue(key=k, value=_text(v)) for k, v in values.items()]
-    array = DiagnosticArray(status=[status])
-    array.header.stamp = now
+    return status
+
+
+def diagnostics(stamp_msg, *statuses):
+    """Return a DiagnosticArray of ``statuses`` stamped ``stamp_msg``."""
+    array = DiagnosticArray(status=list(statuses))
+    array.header.stamp = stamp_msg
     return array
 
 

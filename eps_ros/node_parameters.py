@@ -1,8 +1,9 @@
-"""The simulator's ROS parameters: the catalog's physics plus the node's own settings.
+"""The nodes' ROS parameters: the catalog's physics, the simulator's and the monitor's settings.
 
-One table (:data:`NODE_PARAMETERS` after the catalog's) gives every name, default,
-range and description; :func:`declare_all` turns it into declared parameters with
-descriptors, so ``ros2 param describe`` shows the same text as the README.
+One table per node (:data:`ALL_PARAMETERS` for the simulator: the catalog's and
+:data:`NODE_PARAMETERS`; :data:`MONITOR_PARAMETERS`) gives every name, default,
+range and description; :func:`declare_all` turns a table into declared parameters
+with descriptors, so ``ros2 param describe`` shows the same text as the README.
 """
 
 from __future__ import annotations
@@ -29,10 +30,19 @@ NODE_PARAMETERS = (
               0, 2**31 - 1),
 )
 
+MONITOR_PARAMETERS = (
+    Parameter("angle_tolerance", 0.05, "double",
+              "a motion is near a steady half-line when its kinetic-energy angle to it is "
+              "below this [rad], in (0, 0.5]", 0.0, 0.5, True),
+    Parameter("dwell_time", 0.0, "double",
+              "sim seconds a motion must stay near a half-line before it counts, in [0, 3600]",
+              0.0, 3600.0),
+)
+
 READ_ONLY = frozenset({"publish_clock"})
 
 ALL_PARAMETERS = PARAMETERS + NODE_PARAMETERS
-BY_NAME = {p.name: p for p in ALL_PARAMETERS}
+BY_NAME = {p.name: p for p in ALL_PARAMETERS + MONITOR_PARAMETERS}
 
 _TYPES = {
     "bool": RosParameter.Type.BOOL,
@@ -57,14 +67,14 @@ def descriptor(spec):
     return d
 
 
-def declare_all(node):
-    """Declare every parameter on ``node``; an empty array default is declared typed but unset.
+def declare_all(node, specs=ALL_PARAMETERS):
+    """Declare the parameters ``specs`` on ``node``; an empty array default is typed but unset.
 
     rclpy infers the type of an empty list as a byte array, so the array parameters
     whose default is "empty" (``initial.omega``, ``suslov_son.mass_tensor``) are
     declared by type and read back as [] while unset.
     """
-    for spec in ALL_PARAMETERS:
+    for spec in specs:
         default = spec.default
         if spec.kind == "double_array" and len(default) == 0:
             default = _TYPES["double_array"]

@@ -9,24 +9,19 @@ this module only maps parameters, services and messages onto it.
 
 from __future__ import annotations
 
-import gc
 import json
 import os
-import signal
 import sys
 import time
 import uuid
 
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
@@ -37,8 +32,9 @@ from .dynamics.description import describe
 from .dynamics.errors import ModelError
 from .dynamics.integrators import make_method
 from .dynamics.simulation import Simulation
-from .messages import LEVELS, StateMessages, diagnostics
+from .messages import StateMessages, diagnostic_status, diagnostics
 from .node_parameters import ALL_PARAMETERS, BY_NAME, check_node_value, declare_all, read, value_of
+from .node_runner import run_node
 from .pacing import Pacer, spin_at_rate
 
 NODE_NAME = "eps_simulator"
@@ -250,8 +246,9 @@ class Simulator(Node):
             "steps": self.sim.steps,
         }
         self.pub_diagnostics.publish(diagnostics(
-            self.get_fully_qualified_name(), self.get_clock().now().to_msg(), LEVELS[level],
-            message, self.sim.model.name, values))
+            self.get_clock().now().to_msg(),
+            diagnostic_status(f"{self.get_fully_qualified_name()}: simulation", level,
+                              message, self.sim.model.name, values)))
 
     def _publish_description(self):
         doc = describe(self.sim, parameters=dict(self.params))
@@ -317,34 +314,11 @@ def _fmt(v):
 
 def main(args=None):
     """Run the node until SIGINT or SIGTERM; exit status 0, 1 on a bad configuration."""
-    # our own handlers: rclpy's would shut the context down under a running callback
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    stop = []
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: stop.append(True))
-    try:
-        node = Simulator()
-    except ModelError as exc:
-        print(f"[{NODE_NAME}] cannot start: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 1
-    # the events executor costs ~30% less CPU at 1 kHz; its spin() ignores signals
-    from rclpy.experimental import EventsExecutor
-    executor = EventsExecutor()
-    executor.add_node(node)
-    # the ~10^5 objects of numpy/scipy/rclpy never die: keep the collector off them
-    gc.freeze()
-    rclpy.get_default_context().on_shutdown(lambda: stop.append(True))
-    try:
+    def loop(executor, node, stopped):
         spin_at_rate(lambda timeout: executor.spin_once(timeout_sec=timeout), node.tick,
-                     lambda: node.period, lambda: bool(stop))
-    except ExternalShutdownException:
-        pass
-    finally:
-        executor.remove_node(node)
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+                     lambda: node.period, stopped)
+
+    return run_node(Simulator, NODE_NAME, args, loop)
 
 
 if __name__ == "__main__":

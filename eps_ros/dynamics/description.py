@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+#: Version of the document's layout; readers (the monitor) refuse others.
+SCHEMA = "eps_ros/description/1"
+
 
 def _eig_pairs(eig):
     order = np.lexsort((-eig.imag, -eig.real))
@@ -11,10 +14,17 @@ def _eig_pairs(eig):
 
 
 def steady_motion_entry(line):
-    """Return one SLSM as a JSON-ready dict (direction at energy T = 1)."""
+    """Return one SLSM as a JSON-ready dict (direction at energy T = 1).
+
+    ``eigenvalues`` are those of (4.6) on the half-line along ``direction``,
+    ``eigenvalues_reversed`` on the opposite one; ``stability`` names both halves
+    in that order (:func:`steady_motions.half_stability`).
+    """
     return {
         "direction": [float(x) for x in line.omega],
         "eigenvalues": _eig_pairs(line.eigenvalues),
+        "eigenvalues_reversed": _eig_pairs(line.eigenvalues_reversed),
+        "stability": list(line.stability),
         "unstable": line.unstable,
         "stable": line.stable,
         "index": line.index,
@@ -28,6 +38,7 @@ def describe(simulation, parameters=None):
     sysm = simulation.system
     steady = simulation.steady
     doc = {
+        "schema": SCHEMA,
         "system": simulation.model.name,
         "n": sysm.n,
         "p": sysm.p,

@@ -21,6 +21,9 @@ from .homotopy import real_projective_solutions
 #: Eigenvalues with |Re| below this (relative to the spectrum's scale) count as neutral.
 NEUTRAL_TOL = 1e-8
 
+#: The stability of one half-line, from the spectrum of (4.6) there (see :func:`half_stability`).
+STABILITIES = ("asymptotically_stable", "stable", "unstable", "neutral")
+
 
 @dataclass
 class SLSM:
@@ -29,6 +32,7 @@ class SLSM:
     z: np.ndarray                    # reduced direction, energy T = 1
     omega: np.ndarray                # full omega = N z
     eigenvalues: np.ndarray          # of A = dv/dz at z (complex, p of them)
+    eigenvalues_reversed: np.ndarray  # of A at -z
     unstable: int                    # u(z): Re > 0
     stable: int                      # s(z): Re < 0
     unstable_reversed: int           # u(-z)
@@ -42,6 +46,33 @@ class SLSM:
         if self.degenerate:
             return None
         return (-1) ** self.stable + (-1) ** self.stable_reversed
+
+    @property
+    def stability(self):
+        """Return the stability of the half-line through z and of the one through -z."""
+        p = self.z.size
+        return (half_stability(self.unstable, self.stable, p, self.degenerate),
+                half_stability(self.unstable_reversed, self.stable_reversed, p,
+                               self.degenerate))
+
+
+def half_stability(unstable, stable, p, degenerate):
+    """Return one of :data:`STABILITIES` for a half-line with u, s eigenvalue counts.
+
+    One eigenvalue of (4.6) is always 0 (along the line itself); the other p - 1
+    decide.  ``unstable``: some Re > 0 (Lyapunov's first method).
+    ``asymptotically_stable``: all p - 1 have Re < 0.  ``stable``: none has
+    Re > 0 and none is 0 (purely imaginary pairs: spectrally stable, like the
+    Euler top's extreme axes).  ``neutral``: a further zero eigenvalue (the line
+    is not isolated; the linearisation decides nothing).
+    """
+    if unstable > 0:
+        return "unstable"
+    if p > 1 and stable == p - 1:
+        return "asymptotically_stable"
+    if degenerate or p <= 1:
+        return "neutral"
+    return "stable"
 
 
 @dataclass
@@ -114,6 +145,7 @@ def _describe(system, z):
         # point the direction along the asymptotically stable half-line
         z, eig, eig_r = -z, eig_r, eig
         u, s, ur, sr = ur, sr, u, s
-    return SLSM(z=z, omega=system.full_omega(z), eigenvalues=eig, unstable=u, stable=s,
+    return SLSM(z=z, omega=system.full_omega(z), eigenvalues=eig, eigenvalues_reversed=eig_r,
+                unstable=u, stable=s,
                 unstable_reversed=ur, stable_reversed=sr,
                 asymptotically_stable=(s == p - 1 and p > 1), degenerate=degenerate)

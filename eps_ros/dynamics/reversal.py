@@ -1,0 +1,420 @@
+"""The reversal phenomenon as events: which SLSM half-line a motion is near, and when it turns.
+
+Theorem 2: on a straight line of steady motions (4.3) the half-line through z and
+the one through -z have opposite stability (u(z) = s(-z)), so a motion put on the
+unstable half leaves it and, typically, arrives on the other, asymptotically
+stable half of the same line (1.7): the reversal.  :class:`ReversalDetector`
+follows a stream of states (and poses) of one described system and reports
+
+- ``unstable_steady``: the motion is within ``angle_tolerance`` of an unstable half;
+- ``departure``: it has left that neighbourhood;
+- ``reversal``: it arrived on the opposite half of the same line, asymptotically stable;
+- ``flip``: the same, but that half is not asymptotically stable (Euler top's middle axis);
+- ``transition``: it arrived near a different line;
+- ``stability_changed``: a new description changed the stability of the half it is near.
+
+Distances are angles in the kinetic-energy metric,
+``angle(w, d) = arccos(w.I.d / sqrt(w.I.w d.I.d))``, so they do not depend on the
+energy and, for the Suslov top and the Chaplygin sleigh, equal the phase of the
+closed-form solution (docs/monitor.md).  Everything here is plain numpy: the
+monitor node feeds it messages, tests feed it a :class:`Simulation`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .description import SCHEMA
+from .eps_system import EPSSystem
+from .errors import ModelError
+from .lie_algebra import LieAlgebra
+from .steady_motions import STABILITIES
+
+#: Event kinds, in the order of the docs.
+KINDS = ("unstable_steady", "departure", "reversal", "flip", "transition", "stability_changed")
+#: Groups whose pose arrives on eps/odom, and what the arrival events measure there.
+POSE_MEASURE = {"se2": "heading_change", "so3": "axis_turn"}
+#: Arrival events whose values need the pose at departure and at arrival.
+ARRIVALS = ("reversal", "flip", "transition")
+#: States after an arrival without a matching pose before it is reported without one.
+POSE_WAIT_STATES = 2
+
+
+class DescriptionError(ModelError):
+    """An eps/description document that cannot be monitored (malformed, unknown schema)."""
+
+
+@dataclass(frozen=True, eq=False)
+class HalfLine:
+    """One half of an SLSM: ``sign`` * ``direction`` of the description's line ``line``."""
+
+    line: int
+    sign: int                 # +1 along the description's direction, -1 opposite
+    direction: np.ndarray     # full omega at energy T = 1 on this half
+    stability: str
+    eigenvalues: np.ndarray   # of (4.6) at the energy-1 point (complex)
+
+    @property
+    def half(self):
+        """Return '+1' or '-1', as the event values spell it."""
+        return "+1" if self.sign > 0 else "-1"
+
+    @property
+    def key(self):
+        """Return (line, sign): what identifies the half within one description."""
+        return (self.line, self.sign)
+
+
+class SteadyLines:
+    """The SLSM half-lines of one described system and the kinetic-energy metric.
+
+    Built from the eps/description document (:func:`description.describe`); the
+    system itself is rebuilt from its structure constants, inertia, constraints
+    and dissipation so that the linearisation can be evaluated at any energy.
+    """
+
+    def __init__(self, system, halves, name, group, labels, revision=0, recording_id="",
+                 all_steady=False):
+        self.system = system
+        self.halves = tuple(halves)
+        self.name, self.group, self.labels = name, group, tuple(labels)
+        self.revision, self.recording_id = revision, recording_id
+        self.all_steady = all_steady
+        self.inertia = system.inertia
+        self.n = system.n
+        # rows I d / sqrt(d.I.d) of the lines' + halves: w.I.d_hat for every line at once
+        plus = [h for h in self.halves if h.sign > 0]
+        self._lines = plus
+        self._metric_rows = np.array([self.inertia @ h.direction /
+                                      math.sqrt(h.direction @ self.inertia @ h.direction)
+                                      for h in plus]).reshape(len(plus), self.n)
+        self._by_key = {(h.line, h.sign): h for h in self.halves}
+
+    @classmethod
+    def from_description(cls, doc):
+        """Return the SteadyLines of a parsed description, or raise DescriptionError."""
+        if not isinstance(doc, dict):
+            raise DescriptionError("the description is not a JSON object")
+        if doc.get("schema") != SCHEMA:
+            raise DescriptionError(f"unknown description schema {doc.get('schema')!r}; "
+                                   f"this monitor reads {SCHEMA!r}")
+        try:
+            labels = [str(x) for x in doc["labels"]]
+            algebra = LieAlgebra(doc["structure_constants"], labels, name=str(doc["system"]))
+            system = EPSSystem(algebra, doc["inertia"], doc["constraints"] or None,
+                               doc["dissipation"], name=str(doc["system"]))
+            halves = []
+            for k, entry in enumerate(doc["steady_motions"]):
+                d = np.asarray(entry["direction"], dtype=float)
+                if d.shape != (system.n,) or not np.all(np.isfinite(d)) or not d.any():
+                    raise DescriptionError(f"steady_motions[{k}].direction must be {system.n} "
+                                           "finite numbers, not all zero")
+                stabilities = entry["stability"]
+                for sign, stability, key in ((1, stabilities[0], "eigenvalues"),
+                                             (-1, stabilities[1], "eigenvalues_reversed")):
+                    if stability not in STABILITIES:
+                        raise DescriptionError(f"steady_motions[{k}].stability {stability!r} "
+                                               f"is not one of {', '.join(STABILITIES)}")
+                    eig = np.array([complex(re, im) for re, im in entry[key]])
+                    halves.append(HalfLine(k, sign, sign * d, stability, eig))
+            revision = doc["revision"] if "revision" in doc else 0
+            if isinstance(revision, bool) or not isinstance(revision, int):
+                raise DescriptionError(f"revision must be an integer; got {revision!r}")
+            return cls(system, halves, str(doc["system"]), str(doc.get("group", "none")),
+                       labels, revision, str(doc.get("recording_id", "")),
+                       bool(doc.get("all_steady", False)))
+        except DescriptionError:
+            raise
+        except ModelError as exc:
+            raise DescriptionError(f"the described system is invalid: {exc}") from None
+        except KeyError as exc:
+            raise DescriptionError(f"the description lacks {exc.args[0]!r}") from None
+        except (TypeError, ValueError, IndexError) as exc:
+            raise DescriptionError(f"the description is malformed ({exc})") from None
+
+    # -- geometry ------------------------------------------------------------
+    @property
+    def trackable(self):
+        """Return True when some half-line is isolated (not ``neutral``)."""
+        return not self.all_steady and any(h.stability != "neutral" for h in self.halves)
+
+    def half(self, line, sign):
+        """Return the HalfLine ``(line, sign)``."""
+        return self._by_key[(line, sign)]
+
+    def same_physics(self, other):
+        """Return True when ``other`` has the same system and lines (a node setting changed)."""
+        a, b = self.system, other.system
+        if self.labels != other.labels or len(self.halves) != len(other.halves):
+            return False
+        if not all(np.array_equal(x, y) for x, y in (
+                (a.algebra.c, b.algebra.c), (a.inertia, b.inertia),
+                (a.constraints, b.constraints), (a.dissipation, b.dissipation))):
+            return False
+        return all(h.key == g.key and h.stability == g.stability and
+                   np.array_equal(h.direction, g.direction)
+                   for h, g in zip(self.halves, other.halves))
+
+    def energy(self, omega):
+        """Return T = 1/2 w.I.w, eq. (1.5)."""
+        return 0.5 * float(omega @ self.inertia @ omega)
+
+    def angle(self, omega, half):
+        """Return the kinetic-energy angle between omega and a half-line (accurate near 0)."""
+        d = half.direction / math.sqrt(half.direction @ self.inertia @ half.direction)
+        along = float(omega @ self.inertia @ d)
+        perp = omega - along * d
+        return math.atan2(math.sqrt(max(float(perp @ self.inertia @ perp), 0.0)), along)
+
+    def nearest(self, omega):
+        """Return (half, angle, energy) of the half-line nearest omega, or None at rest."""
+        if not self._lines:
+            return None
+        two_t = float(omega @ self.inertia @ omega)
+        if not two_t > 0.0:
+            return None
+        cosines = self._metric_rows @ omega
+        k = int(np.argmax(np.abs(cosines)))
+        half = self._lines[k] if cosines[k] >= 0 else self.half(self._lines[k].line, -1)
+        return half, self.angle(omega, half), 0.5 * two_t
+
+    def e_folding_time(self, half, energy):
+        """Return 1 / max Re of the spectrum of (4.6) at the point of ``half`` with energy T.
+
+        For K = 0 the field is homogeneous quadratic and the spectrum scales with
+        sqrt(T); with friction it does not, so the Jacobian is evaluated at that point.
+        """
+        z = self.system.reduce_omega(half.direction * math.sqrt(energy))
+        rate = float(np.linalg.eigvals(self.system.jacobian(z)).real.max())
+        return 1.0 / rate if rate > 0.0 else math.inf
+
+
+@dataclass
+class Event:
+    """One monitor event; ``values`` are the kind's extra keys, in order."""
+
+    kind: str
+    t: float
+    half: HalfLine
+    angle: float
+    energy: float
+    revision: int
+    values: dict = field(default_factory=dict)
+
+    @property
+    def level(self):
+        """Return 'WARN' for an unstable motion or a change towards instability, else 'OK'."""
+        warn = self.kind == "unstable_steady" or (
+            self.kind == "stability_changed" and self.values.get("new") == "unstable")
+        return "WARN" if warn else "OK"
+
+
+@dataclass
+class _Origin:
+    half: HalfLine
+    t: float
+    pose: object = None      # the pose at t, once its eps/odom message is in
+
+
+@dataclass
+class _Queued:
+    event: Event
+    origin: _Origin = None   # set while an arrival waits for its pose
+    states_waited: int = 0
+
+
+def rotation_matrix(q):
+    """Return the rotation matrix of a unit quaternion (x, y, z, w), body to world."""
+    x, y, z, w = q
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def angle_between(a, b):
+    """Return the angle between two vectors (atan2 form: accurate near 0 and pi)."""
+    return math.atan2(float(np.linalg.norm(np.cross(a, b))), float(a @ b))
+
+
+class ReversalDetector:
+    """Turn a stream of (sim time, omega) and poses of one system into :class:`Event` s.
+
+    ``observe_state`` and ``observe_pose`` return the events they complete, in
+    the order they happened.  An arrival needs the pose at departure and at
+    arrival (eps/odom is a separate topic whose message for a tick comes just
+    after the state), so it and the events after it are held until the pose of
+    its sim time is in, at most :data:`POSE_WAIT_STATES` further states.  Sim
+    time running backwards (eps/reset) restarts tracking.
+    """
+
+    def __init__(self, lines, angle_tolerance=0.05, dwell_time=0.0):
+        self.angle_tolerance = float(angle_tolerance)
+        self.dwell_time = float(dwell_time)
+        self.lines = lines
+        self._restart()
+        self._yaw = None           # unwrapped yaw of the last E(2) pose
+        self._poses = deque(maxlen=64)
+
+    def _restart(self):
+        self.near = None           # the HalfLine the motion is near (dwell done)
+        self._candidate = None     # (HalfLine, since) while dwelling
+        self.origin = None         # _Origin after a departure, until an arrival
+        self._queue = deque()      # events not yet returned (an arrival may wait for a pose)
+        self._last_t = None
+        self._changed_from = None  # stability of the half near before a physics change
+        self.last = None           # (half, angle, energy) of the latest state
+
+    # -- input ----------------------------------------------------------------
+    def set_lines(self, lines):
+        """Follow a new description revision.
+
+        Same system and lines (only a node setting such as the publish rate
+        changed): tracking goes on.  Same labels but other physics (a parameter
+        change that kept the state): the half the motion was near is re-found
+        from the next state, which reports ``stability_changed`` if its stability
+        differs; a transit under way is dropped (its line may be gone).
+        Otherwise (another system, a restarted simulator): tracking restarts.
+        """
+        old, self.lines = self.lines, lines
+        if old.labels != lines.labels or old.recording_id != lines.recording_id:
+            self._restart()
+            self._yaw = None
+            self._poses.clear()
+        elif old.same_physics(lines):
+            for name in ("near", "origin"):
+                item = getattr(self, name)
+                if isinstance(item, _Origin):
+                    item.half = lines.half(*item.half.key)
+                elif item is not None:
+                    setattr(self, name, lines.half(*item.key))
+            self._candidate = None
+        else:
+            self._changed_from = self.near.stability if self.near is not None else None
+            self.near, self._candidate, self.origin = None, None, None
+            self._queue.clear()
+
+    def observe_state(self, t, omega):
+        """Take one state at sim time t; return the events now complete (maybe none)."""
+        t = float(t)
+        if self._last_t is not None and t < self._last_t:
+            self._restart()
+        self._last_t = t
+        for item in self._queue:
+            if item.origin is not None:
+                item.states_waited += 1
+                if item.states_waited > POSE_WAIT_STATES:
+                    self._measure(item, None)
+        self._track(t, np.asarray(omega, dtype=float))
+        return self._drain()
+
+    def _track(self, t, omega):
+        found = self.lines.nearest(omega) if self.lines.trackable else None
+        self.last = found
+        changed_from, self._changed_from = self._changed_from, None
+        if found is None:
+            return
+        half, angle, energy = found
+        tol = self.angle_tolerance
+        if changed_from is not None and angle < tol and half.stability != changed_from:
+            self._emit("stability_changed", t, half, angle, energy,
+                       old=changed_from, new=half.stability)
+        if self.near is not None:
+            away = self.lines.angle(omega, self.near)
+            if away < tol:
+                return
+            if self.near.stability == "unstable":
+                self._emit("departure", t, self.near, away, energy)
+                self.origin = _Origin(self.near, t, self._pose_at(t))
+            self.near = None
+        if angle >= tol or half.stability == "neutral":
+            self._candidate = None
+            return
+        if self._candidate is None or self._candidate[0].key != half.key:
+            self._candidate = (half, t)
+        if t - self._candidate[1] < self.dwell_time:
+            return
+        self.near, self._candidate = half, None
+        if self.origin is not None:
+            self._arrive(t, half, angle, energy)
+        if half.stability == "unstable":
+            self._emit("unstable_steady", t, half, angle, energy,
+                       e_folding_time=self.lines.e_folding_time(half, energy))
+
+    def observe_pose(self, t, pose):
+        """Take the pose at sim time t (E(2): yaw [rad]; SO(3): quaternion x, y, z, w)."""
+        t = float(t)
+        if self.lines.group == "se2":
+            yaw = float(pose)
+            if self._yaw is None:
+                self._yaw = yaw
+            else:
+                # successive odometry messages turn by far less than pi
+                self._yaw += math.remainder(yaw - self._yaw, 2.0 * math.pi)
+            value = self._yaw
+        else:
+            value = rotation_matrix(pose)
+        self._poses.append((t, value))
+        if self.origin is not None and self.origin.pose is None and t >= self.origin.t:
+            self.origin.pose = value
+        for item in self._queue:
+            if item.origin is not None and t >= item.event.t:
+                self._measure(item, value)
+        return self._drain()
+
+    # -- events ---------------------------------------------------------------
+    def _emit(self, kind, t, half, angle, energy, origin=None, **values):
+        event = Event(kind, t, half, angle, energy, self.lines.revision, values)
+        self._queue.append(_Queued(event, origin))
+        return event
+
+    def _drain(self):
+        out = []
+        while self._queue and self._queue[0].origin is None:
+            out.append(self._queue.popleft().event)
+        return out
+
+    def _arrive(self, t, half, angle, energy):
+        origin, self.origin = self.origin, None
+        if half.line == origin.half.line:
+            if half.sign == origin.half.sign:
+                return           # back where it left from: no turn to report
+            kind = "reversal" if half.stability == "asymptotically_stable" else "flip"
+        else:
+            kind = "transition"
+        values = dict(duration=t - origin.t, from_line=origin.half.line,
+                      from_half=origin.half.half)
+        if self.lines.group not in POSE_MEASURE:
+            self._emit(kind, t, half, angle, energy, **values)
+            return
+        self._emit(kind, t, half, angle, energy, origin=origin, **values)
+        pose = self._pose_at(t)
+        if pose is not None and origin.pose is not None:
+            self._measure(self._queue[-1], pose)
+
+    def _pose_at(self, t):
+        for stamp, value in reversed(self._poses):
+            if stamp == t:
+                return value
+            if stamp < t:
+                break
+        return None
+
+    def _measure(self, item, pose):
+        """Add heading_change / axis_turn to a held arrival and release it."""
+        event, origin = item.event, item.origin
+        item.origin = None
+        if origin.pose is None or pose is None:
+            return
+        if self.lines.group == "se2":
+            event.values["heading_change"] = pose - origin.pose
+        else:
+            # the body-fixed direction of each line (its + half), carried into space
+            d_from = self.lines.half(origin.half.line, 1).direction
+            d_to = self.lines.half(event.half.line, 1).direction
+            event.values["axis_turn"] = angle_between(origin.pose @ d_from, pose @ d_to)

@@ -1,0 +1,274 @@
+"""The ``eps_monitor`` node: the reversal phenomenon as events on the ROS graph.
+
+It knows the system only from ``eps/description`` (transient_local, so it may
+start before or after the simulator) and follows every new revision; it
+listens to ``eps/state`` and, where the group has a pose, ``eps/odom``, and
+publishes one DiagnosticStatus per event on ``eps/events`` (stamped with the
+sim time of the state that triggered it) and its health on ``/diagnostics``.
+The detection is :class:`eps_ros.dynamics.reversal.ReversalDetector`; this
+module maps messages onto it and its events onto messages.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from collections import Counter
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+
+from .dynamics.errors import ModelError
+from .dynamics.reversal import POSE_MEASURE, DescriptionError, ReversalDetector, SteadyLines
+from .messages import diagnostic_status, diagnostics, stamp
+from .node_parameters import MONITOR_PARAMETERS, check_node_value, declare_all, read
+from .node_runner import run_node
+
+NODE_NAME = "eps_monitor"
+LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                     reliability=ReliabilityPolicy.RELIABLE)
+#: States and events are never dropped by a queue that is too short (1 kHz bursts).
+STREAM = QoSProfile(depth=1000, history=HistoryPolicy.KEEP_LAST,
+                    reliability=ReliabilityPolicy.RELIABLE)
+#: /diagnostics turns WARN when no state arrived for this long [s].
+SILENCE = 2.0
+#: At most this many distinct reasons for ignoring input are logged; the rest are counted.
+MAX_LOGGED_REASONS = 32
+
+
+def seconds(header_stamp):
+    """Return a builtin_interfaces/Time as float seconds."""
+    return header_stamp.sec + 1e-9 * header_stamp.nanosec
+
+
+def sentence(event, system):
+    """Return the one readable line that describes ``event`` (logged and sent as message)."""
+    v, where = event.values, f"half {event.half.half} of steady line {event.half.line}"
+    if event.kind == "unstable_steady":
+        return (f"{system} is near the unstable {where} (angle {event.angle:.3g} rad); "
+                f"it leaves with e-folding time {v['e_folding_time']:.4g} s")
+    if event.kind == "departure":
+        return f"{system} left the unstable {where} at t = {event.t:.6g} s"
+    if event.kind == "stability_changed":
+        return f"the {where} that {system} is near changed from {v['old']} to {v['new']}"
+    came = (f"{v['duration']:.4g} s after leaving half {v['from_half']} of line "
+            f"{v['from_line']}")
+    if "heading_change" in v:
+        came += f"; the heading turned {v['heading_change']:+.4g} rad"
+    if "axis_turn" in v:
+        came += f"; the body axis swung {v['axis_turn']:.4g} rad in space"
+    verb = {"reversal": "reversed onto the asymptotically stable",
+            "flip": f"flipped onto the {event.half.stability}",
+            "transition": f"moved to the {event.half.stability}"}[event.kind]
+    return f"{system} {verb} {where}, {came}"
+
+
+def event_values(event):
+    """Return the KeyValue contents of an event (DESIGN.md "Monitor"), in order."""
+    values = {
+        "kind": event.kind,
+        "sim_time": event.t,
+        "revision": event.revision,
+        "line": event.half.line,
+        "half": event.half.half,
+        "stability": event.half.stability,
+        "angle": event.angle,
+        "energy": event.energy,
+    }
+    values.update(event.values)
+    return values
+
+
+class MonitorNode(Node):
+    """Watch the simulator's state and report stability-reversal events."""
+
+    def __init__(self):
+        super().__init__(NODE_NAME)
+        declare_all(self, MONITOR_PARAMETERS)
+        self.params = {spec.name: read(self, spec.name) for spec in MONITOR_PARAMETERS}
+        for name, value in self.params.items():
+            check_node_value(name, value)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.lines = None
+        self.previous_labels = None
+        self.detector = None
+        self.states = 0
+        self.events = 0
+        self.ignored = Counter()
+        self._logged = set()
+        self._last_state_wall = None
+        self._started = time.monotonic()
+
+        self.pub_events = self.create_publisher(DiagnosticArray, "eps/events", STREAM)
+        self.pub_diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self.create_subscription(String, "eps/description", self._on_description, LATCHED)
+        self.create_subscription(JointState, "eps/state", self._on_state, STREAM)
+        self._odom = None
+        self.create_timer(1.0, self._publish_diagnostics,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.get_logger().info(
+            f"waiting for eps/description; angle_tolerance {self.params['angle_tolerance']:g} "
+            f"rad, dwell_time {self.params['dwell_time']:g} s")
+
+    # -- parameters -----------------------------------------------------------
+    def _on_set_parameters(self, request):
+        changes = {p.name: p.value for p in request if p.name in self.params}
+        try:
+            for name, value in changes.items():
+                check_node_value(name, value)
+        except ModelError as exc:
+            self.get_logger().error(f"parameter change refused: {exc}")
+            return SetParametersResult(successful=False, reason=str(exc))
+        self.params.update({k: float(v) for k, v in changes.items()})
+        if self.detector is not None:
+            self.detector.angle_tolerance = self.params["angle_tolerance"]
+            self.detector.dwell_time = self.params["dwell_time"]
+        return SetParametersResult(successful=True)
+
+    # -- input ----------------------------------------------------------------
+    def _ignore(self, what, reason):
+        """Count an input that cannot be used; log each distinct reason once."""
+        self.ignored[what] += 1
+        if reason not in self._logged and len(self._logged) < MAX_LOGGED_REASONS:
+            self._logged.add(reason)
+            self.get_logger().warning(f"ignoring {what}: {reason} (logged once, counted on "
+                                      "/diagnostics)")
+
+    def _on_description(self, msg):
+        try:
+            doc = json.loads(msg.data)
+        except (ValueError, RecursionError) as exc:
+            return self._ignore("description", f"eps/description is not JSON ({exc})")
+        try:
+            lines = SteadyLines.from_description(doc)
+        except DescriptionError as exc:
+            return self._ignore("description", str(exc))
+        except RecursionError:
+            return self._ignore("description", "eps/description is nested too deeply")
+        old = self.lines
+        if old is not None and old.recording_id == lines.recording_id and \
+                lines.revision <= old.revision:
+            return               # a repeat of what we follow
+        if self.detector is None:
+            self.detector = ReversalDetector(lines, self.params["angle_tolerance"],
+                                             self.params["dwell_time"])
+        else:
+            self.detector.set_lines(lines)
+        self.previous_labels = old.labels if old is not None else None
+        self.lines = lines
+        self._follow_odom(lines.group in POSE_MEASURE)
+        stabilities = "; ".join(f"line {h.line} half {h.half}: {h.stability}"
+                                for h in lines.halves)
+        note = stabilities if lines.trackable else \
+            "no isolated steady line (every motion is steady or the spectra are degenerate): " \
+            "no events"
+        self.get_logger().info(f"{lines.name} revision {lines.revision}: {note}")
+
+    def _follow_odom(self, wanted):
+        if wanted and self._odom is None:
+            self._odom = self.create_subscription(Odometry, "eps/odom", self._on_odom, STREAM)
+        elif not wanted and self._odom is not None:
+            self.destroy_subscription(self._odom)
+            self._odom = None
+
+    def _on_state(self, msg):
+        self.states += 1
+        self._last_state_wall = time.monotonic()
+        lines = self.lines
+        if lines is None:
+            return self._ignore("state", "eps/state arrived before any eps/description")
+        names = tuple(msg.name)
+        if names != lines.labels:
+            if names == self.previous_labels:
+                self.ignored["stale_state"] += 1   # in flight across a system switch
+                return None
+            return self._ignore("state", f"eps/state names {list(names)} are not the "
+                                         f"description's labels {list(lines.labels)}")
+        omega = np.array(msg.velocity, dtype=float)
+        if omega.shape != (lines.n,):
+            return self._ignore("state", f"eps/state velocity has {omega.size} values; "
+                                         f"{lines.name} has n = {lines.n}")
+        if not np.all(np.isfinite(omega)):
+            return self._ignore("state", "eps/state velocity contains NaN or inf")
+        self._publish(self.detector.observe_state(seconds(msg.header.stamp), omega),
+                      msg.header.stamp)
+        return None
+
+    def _on_odom(self, msg):
+        if self.detector is None:
+            return None
+        q = msg.pose.pose.orientation
+        quaternion = (q.x, q.y, q.z, q.w)
+        if not all(map(math.isfinite, quaternion)):
+            return self._ignore("pose", "eps/odom orientation contains NaN or inf")
+        pose = 2.0 * math.atan2(q.z, q.w) if self.lines.group == "se2" else quaternion
+        t = seconds(msg.header.stamp)
+        self._publish(self.detector.observe_pose(t, pose), None)
+        return None
+
+    # -- output ---------------------------------------------------------------
+    def _publish(self, events, header_stamp):
+        for event in events:
+            self.events += 1
+            text = sentence(event, self.lines.name)
+            status = diagnostic_status(f"{self.get_name()}: {event.kind}", event.level, text,
+                                       self.lines.name, event_values(event))
+            # the triggering state's own stamp where we have it: exact, no float round trip
+            when = header_stamp if header_stamp is not None and \
+                seconds(header_stamp) == event.t else stamp(event.t)
+            self.pub_events.publish(diagnostics(when, status))
+            # rclpy ties one call site to one severity: two calls
+            if event.level == "WARN":
+                self.get_logger().warning(text)
+            else:
+                self.get_logger().info(text)
+
+    def _publish_diagnostics(self):
+        now = time.monotonic()
+        silent = now - (self._last_state_wall or self._started)
+        values = {"system": "", "revision": -1}
+        if self.lines is None:
+            level, message = "WARN", "waiting for eps/description"
+        else:
+            values.update(system=self.lines.name, revision=self.lines.revision)
+            last = self.detector.last
+            if last is not None:
+                half, angle, energy = last
+                values.update(line=half.line, half=half.half, angle=angle,
+                              stability=half.stability, energy=energy,
+                              near=self.detector.near is not None)
+            if silent > SILENCE:
+                level, message = "WARN", f"no eps/state for {silent:.1f} s"
+            elif not self.lines.trackable:
+                level, message = "OK", "no isolated steady line: nothing to report"
+            else:
+                level, message = "OK", "tracking"
+        values.update(events=self.events, states=self.states,
+                      ignored_states=self.ignored["state"],
+                      ignored_descriptions=self.ignored["description"],
+                      ignored_poses=self.ignored["pose"],
+                      stale_states=self.ignored["stale_state"],
+                      angle_tolerance=self.params["angle_tolerance"],
+                      dwell_time=self.params["dwell_time"])
+        self.pub_diagnostics.publish(diagnostics(
+            self.get_clock().now().to_msg(),
+            diagnostic_status(f"{self.get_fully_qualified_name()}: tracking", level, message,
+                              values["system"], values)))
+
+
+def main(args=None):
+    """Run the monitor until SIGINT or SIGTERM; exit status 0, 1 on a bad parameter."""
+    return run_node(MonitorNode, NODE_NAME, args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,63 @@
+"""Start, spin and stop a node process the same way for the simulator and the monitor.
+
+rclpy's own signal handlers shut the context down under a running callback, so
+SIGINT and SIGTERM only set a flag here and the loop ends at the next turn;
+the process exits 0 (1 when the node cannot be built from its parameters).
+"""
+
+from __future__ import annotations
+
+import gc
+import signal
+import sys
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.signals import SignalHandlerOptions
+
+from .dynamics.errors import ModelError
+
+#: Longest wait of the default loop, so a signal is seen within it [s].
+SPIN_TIMEOUT = 0.1
+
+
+def run_node(make_node, name, args=None, loop=None):
+    """Build the node with ``make_node()``, spin it until a signal; return the exit status.
+
+    ``loop(executor, node, stopped)`` replaces the default loop (``spin_once``
+    until ``stopped()``); the simulator passes its deadline loop.
+    """
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = []
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.append(True))
+    try:
+        node = make_node()
+    except ModelError as exc:
+        print(f"[{name}] cannot start: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 1
+    # the events executor costs ~30% less CPU at 1 kHz; its spin() ignores signals
+    from rclpy.experimental import EventsExecutor
+    executor = EventsExecutor()
+    executor.add_node(node)
+    # the ~10^5 objects of numpy/scipy/rclpy never die: keep the collector off them
+    gc.freeze()
+    rclpy.get_default_context().on_shutdown(lambda: stop.append(True))
+
+    def stopped():
+        return bool(stop)
+
+    try:
+        if loop is None:
+            while not stopped():
+                executor.spin_once(timeout_sec=SPIN_TIMEOUT)
+        else:
+            loop(executor, node, stopped)
+    except ExternalShutdownException:
+        pass
+    finally:
+        executor.remove_node(node)
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

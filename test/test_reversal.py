@@ -1,0 +1,207 @@
+"""The reversal detector on engine trajectories, against closed forms derived in docs/monitor.md.
+
+No ROS here: a Simulation feeds the detector the way the monitor node does
+(state, then the pose of the same sim time).  The node tests repeat the key
+checks through DDS.
+"""
+
+import json
+import math
+
+import numpy as np
+import pytest
+from scipy.special import ellipk
+
+from eps_ros.dynamics import catalog
+from eps_ros.dynamics.description import SCHEMA, describe
+from eps_ros.dynamics.reversal import DescriptionError, ReversalDetector, SteadyLines
+from eps_ros.dynamics.simulation import Simulation
+
+TOL = 0.05
+
+
+def run(params, seconds, tolerance=TOL, dt=0.01):
+    """Simulate ``seconds`` and return (events, SteadyLines) as the monitor would see them."""
+    sim = Simulation(catalog.build(params), dt=dt, initial_omega=params.get("initial.omega"))
+    lines = SteadyLines.from_description(json.loads(json.dumps(describe(sim))))
+    detector = ReversalDetector(lines, tolerance)
+    events = []
+    for _ in range(int(round(seconds / dt))):
+        events += detector.observe_state(sim.t, sim.omega)
+        if lines.group == "se2":
+            events += detector.observe_pose(sim.t, math.remainder(sim.pose.yaw, 2 * math.pi))
+        elif lines.group == "so3":
+            events += detector.observe_pose(sim.t, sim.pose.q)
+        sim.step()
+    return events, lines
+
+
+def kinds(events):
+    return [e.kind for e in events]
+
+
+def test_description_names_the_stability_of_both_halves():
+    doc = describe(Simulation(catalog.build({"system": "euler_top"})))
+    assert doc["schema"] == SCHEMA
+    assert [m["stability"] for m in doc["steady_motions"]] == [
+        ["stable", "stable"], ["stable", "stable"], ["unstable", "unstable"]]
+    for m in doc["steady_motions"]:
+        # K = 0: the field is quadratic, so the spectrum at -z is minus that at z (Theorem 2)
+        plus = np.sort_complex([complex(*e) for e in m["eigenvalues"]])
+        minus = np.sort_complex([-complex(*e) for e in m["eigenvalues_reversed"]])
+        np.testing.assert_allclose(plus, minus, atol=1e-12)
+    doc = describe(Simulation(catalog.build({"system": "suslov"})))
+    assert doc["steady_motions"][0]["stability"] == ["asymptotically_stable", "unstable"]
+
+
+def suslov_rate(inertia, energy):
+    """K of chi' = K sin(chi), a = e3, I12 = 0 (docs/monitor.md): the unstable eigenvalue."""
+    I1, I2, I13, I23 = inertia[0, 0], inertia[1, 1], inertia[0, 2], inertia[1, 2]
+    return math.sqrt(2 * energy * (I13**2 / I1 + I23**2 / I2) / (I1 * I2))
+
+
+@pytest.mark.parametrize("inertia", [
+    [2.0, 0.0, 1.0, 0.0, 3.0, 0.8, 1.0, 0.8, 4.0],          # the catalog's default
+    [1.0, 0.0, 0.0, 0.0, 2.0, 0.7, 0.0, 0.7, 3.0],          # I13 = 0
+    [1.5, 0.0, -0.4, 0.0, 1.2, 0.3, -0.4, 0.3, 2.5],
+])
+def test_suslov_reversal_duration_and_e_folding_time_are_the_closed_form(inertia):
+    events, lines = run({"system": "suslov", "suslov.inertia": inertia}, 60.0)
+    assert kinds(events) == ["unstable_steady", "departure", "reversal"]
+    unstable, departure, reversal = events
+    rate = suslov_rate(np.array(inertia).reshape(3, 3), unstable.energy)
+    np.testing.assert_allclose(unstable.values["e_folding_time"], 1.0 / rate, rtol=1e-10)
+    # chi' = K sin chi: t = ln(tan(chi2/2) / tan(chi1/2)) / K, chi the kinetic angle
+    expected = math.log(1.0 / (math.tan(departure.angle / 2) * math.tan(reversal.angle / 2)))
+    np.testing.assert_allclose(reversal.values["duration"], expected / rate, rtol=1e-7)
+    assert departure.angle >= TOL > reversal.angle
+    assert reversal.half.stability == "asymptotically_stable"
+    assert (reversal.values["from_line"], reversal.values["from_half"]) == (0, departure.half.half)
+    assert reversal.half.sign == -departure.half.sign and "axis_turn" in reversal.values
+
+
+SLEIGHS = [(0.4, 0.0), (0.4, 0.15), (-0.4, 0.0), (-0.3, -0.2)]
+
+
+@pytest.mark.parametrize("xi,eta", SLEIGHS)
+def test_sleigh_heading_change_is_A_times_the_swept_phase(xi, eta):
+    m, J0 = 1.0, 0.3
+    # on the unstable half-line (xi u < 0) with a tiny turning rate
+    events, _ = run({"system": "chaplygin_sleigh", "sleigh.xi": xi, "sleigh.eta": eta,
+                     "initial.omega": [-math.copysign(1.0, xi), 0.0, 1e-6]}, 60.0)
+    assert kinds(events) == ["unstable_steady", "departure", "reversal"]
+    _, departure, reversal = events
+    A = math.sqrt(1.0 + J0 / (m * xi**2))
+    # phi' / psi' = -A: the heading is linear in the kinetic angle (docs/monitor.md)
+    turned = A * (math.pi - departure.angle - reversal.angle)
+    np.testing.assert_allclose(abs(reversal.values["heading_change"]), turned, rtol=1e-7)
+    assert abs(abs(reversal.values["heading_change"]) - math.pi * A) <= A * 2.2 * TOL
+    # e-folding: the eigenvalue m xi u0 / (J0 + m xi^2) at u0 = sqrt(2T/m), xi u0 < 0
+    u0 = math.sqrt(2 * events[0].energy / m)
+    np.testing.assert_allclose(events[0].values["e_folding_time"],
+                               (J0 + m * xi**2) / (m * abs(xi) * u0), rtol=1e-9)
+
+
+def test_friction_sleigh_e_folding_time_is_the_corrected_polynomial_root():
+    m, J0, xi, k = 1.0, 0.3, 0.4, 5.0
+    events, _ = run({"system": "caratheodory_sleigh", "sleigh.friction": k,
+                     "initial.omega": [-1.0, 0.0, 1e-6]}, 30.0)
+    assert kinds(events) == ["unstable_steady", "departure", "reversal"]
+    u0 = -math.sqrt(2 * events[0].energy / m)
+    # lambda^2 J0/m + lambda k (J0 + m xi^2)/m^2 + xi u0 k/m (docs/paper_notes.md, item 2)
+    roots = np.roots([J0 / m, k * (J0 + m * xi**2) / m**2, xi * u0 * k / m])
+    np.testing.assert_allclose(events[0].values["e_folding_time"], 1.0 / roots.real.max(),
+                               rtol=1e-9)
+
+
+def euler_half_period(inertia, omega):
+    """T/2 of the Euler top's omega(t) (Landau-Lifshitz, Mechanics, section 37)."""
+    I1, I2, I3 = inertia
+    h = 0.5 * np.sum(inertia * omega**2)
+    M2 = np.sum((inertia * omega) ** 2)
+    if M2 > 2 * h * I2:
+        lam = math.sqrt((I3 - I2) * (M2 - 2 * h * I1) / (I1 * I2 * I3))
+        k2 = (I2 - I1) * (2 * h * I3 - M2) / ((I3 - I2) * (M2 - 2 * h * I1))
+    else:
+        lam = math.sqrt((I2 - I1) * (2 * h * I3 - M2) / (I1 * I2 * I3))
+        k2 = (I3 - I2) * (M2 - 2 * h * I1) / ((I2 - I1) * (2 * h * I3 - M2))
+    return 2 * ellipk(k2) / lam
+
+
+def test_euler_top_middle_axis_flips_every_half_period_and_never_reverses():
+    omega0 = np.array([0.01, 1.0, 0.01])
+    events, lines = run({"system": "euler_top", "initial.omega": omega0.tolist()}, 80.0)
+    assert "reversal" not in kinds(events)
+    flips = [e for e in events if e.kind == "flip"]
+    departures = [e for e in events if e.kind == "departure"]
+    assert len(flips) >= 3 and all(f.half.stability == "unstable" for f in flips)
+    assert [f.half.sign for f in flips] == [(-1) ** (k + 1) for k in range(len(flips))]
+    half = euler_half_period(np.array([1.0, 2.0, 3.0]), omega0)
+    np.testing.assert_allclose(np.diff([d.t for d in departures]), half, atol=0.011)
+
+
+def test_euler_top_near_the_long_axis_reports_nothing():
+    events, _ = run({"system": "euler_top", "initial.omega": [0.02, 0.02, 1.0]}, 60.0)
+    assert events == []
+
+
+def test_starting_near_the_stable_half_reports_nothing():
+    d = describe(Simulation(catalog.build({"system": "suslov"})))["steady_motions"][0]
+    start = np.array(d["direction"]) + np.array([0.01, 0.01, 0.0])
+    events, _ = run({"system": "suslov", "initial.omega": start.tolist()}, 30.0)
+    assert events == []
+
+
+def test_nearest_half_and_its_kinetic_angle():
+    sim = Simulation(catalog.build({"system": "suslov"}))
+    lines = SteadyLines.from_description(describe(sim))
+    I = lines.inertia  # noqa: E741 (the paper's name)
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        w = sim.system.project(rng.standard_normal(3))
+        half, angle, energy = lines.nearest(w)
+        d = half.direction
+        arccos = math.acos(w @ I @ d / math.sqrt((w @ I @ w) * (d @ I @ d)))
+        assert abs(angle - arccos) < 1e-12 and angle <= math.pi / 2 + 1e-12
+        assert energy == pytest.approx(0.5 * w @ I @ w)
+    # accurate where arccos is not: 1e-9 rad off the line
+    d = lines.halves[0].direction
+    perp = sim.system.project(np.cross(d, [0, 0, 1.0]))
+    perp -= (perp @ I @ d) / (d @ I @ d) * d
+    w = d + 1e-9 * perp / math.sqrt(perp @ I @ perp) * math.sqrt(d @ I @ d)
+    assert lines.nearest(w)[1] == pytest.approx(1e-9, rel=1e-6)
+    assert lines.nearest(np.zeros(3)) is None
+
+
+def good_description():
+    return json.loads(json.dumps(describe(Simulation(catalog.build({"system": "suslov"})))))
+
+
+@pytest.mark.parametrize("edit,reason", [
+    (lambda d: d.pop("schema"), "unknown description schema"),
+    (lambda d: d.update(schema="eps_ros/description/99"), "unknown description schema"),
+    (lambda d: d.pop("inertia"), "lacks 'inertia'"),
+    (lambda d: d.update(inertia=[[1, 0, 0], [0, -1, 0], [0, 0, 1]]), "positive definite"),
+    (lambda d: d["steady_motions"][0].update(stability=["wobbly", "stable"]), "wobbly"),
+    (lambda d: d["steady_motions"][0].update(direction=[1.0, "x", 0.0]), "malformed"),
+    (lambda d: d["steady_motions"][0].update(direction=[0.0, 0.0]), "direction must be 3"),
+    (lambda d: d.update(revision="3"), "revision must be an integer"),
+    (lambda d: d.update(structure_constants=[[1, 2], [3, 4]]), "invalid"),
+])
+def test_malformed_descriptions_are_refused_with_the_reason(edit, reason):
+    doc = good_description()
+    edit(doc)
+    with pytest.raises(DescriptionError, match=reason):
+        SteadyLines.from_description(doc)
+    with pytest.raises(DescriptionError, match="not a JSON object"):
+        SteadyLines.from_description([1, 2])
+
+
+def test_all_steady_system_is_not_trackable():
+    # Suslov with a along an eigenvector of I: every omega is steady (after eq. 1.7)
+    doc = json.loads(json.dumps(describe(Simulation(catalog.build(
+        {"system": "suslov", "suslov.inertia": [1, 0, 0, 0, 2, 0, 0, 0, 3]})))))
+    lines = SteadyLines.from_description(doc)
+    assert doc["all_steady"] and not lines.trackable
+    detector = ReversalDetector(lines)
+    assert detector.observe_state(0.0, [1.0, 0.0, 0.0]) == []
