@@ -80,13 +80,22 @@ def ros_install(tmp_path_factory):
     return prefix
 
 
-@pytest.fixture(scope="session")
-def simulator_exe(ros_install):
-    """Return lib/eps_ros/simulator as `ros2 run eps_ros simulator` would find it."""
+def installed_executable(name):
+    """Return lib/eps_ros/<name> as `ros2 run eps_ros <name>` would find it."""
     from ament_index_python.packages import get_package_prefix
-    exe = Path(get_package_prefix("eps_ros")) / "lib" / "eps_ros" / "simulator"
+    exe = Path(get_package_prefix("eps_ros")) / "lib" / "eps_ros" / name
     assert exe.is_file() and os.access(exe, os.X_OK), exe
     return str(exe)
+
+
+@pytest.fixture(scope="session")
+def simulator_exe(ros_install):
+    return installed_executable("simulator")
+
+
+@pytest.fixture(scope="session")
+def monitor_exe(ros_install):
+    return installed_executable("monitor")
 
 
 @pytest.fixture(scope="session")
@@ -111,17 +120,34 @@ def node_logs(tmp_path_factory):
     return str(tmp_path_factory.mktemp("node_logs"))
 
 
+def _starter(process_class, exe, node_logs):
+    started = []
+
+    def start(**kwargs):
+        proc = process_class(exe, node_logs, **kwargs)
+        started.append(proc)
+        return proc
+
+    return start, started
+
+
 @pytest.fixture
 def start_simulator(simulator_exe, node_logs, ros_context):
     """Return a function that starts a simulator process (stopped after the test)."""
     from ros_graph import SimulatorProcess
-    started = []
-
-    def start(**kwargs):
-        sim = SimulatorProcess(simulator_exe, node_logs, **kwargs)
-        started.append(sim)
-        return sim
-
+    start, started = _starter(SimulatorProcess, simulator_exe, node_logs)
     yield start
     for sim in started:
         sim.stop()
+
+
+@pytest.fixture
+def start_monitor(monitor_exe, node_logs, ros_context):
+    """Return a function that starts a monitor process; after the test it must exit 0 on SIGINT."""
+    from ros_graph import MonitorProcess
+    start, started = _starter(MonitorProcess, monitor_exe, node_logs)
+    yield start
+    for mon in started:
+        rc, seconds = mon.stop()
+        assert rc == 0 and seconds < 2.0, mon.log()
+        assert "Traceback" not in mon.log(), mon.log()

@@ -24,8 +24,10 @@ LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
 _names = itertools.count()
 
 
-class SimulatorProcess:
-    """``lib/eps_ros/simulator`` started with ROS arguments; output kept in a log file."""
+class NodeProcess:
+    """An installed executable (``lib/eps_ros/<exe>``) started with ROS arguments; output logged."""
+
+    node_name = "node"
 
     def __init__(self, exe, log_dir, params=None, params_file=None, namespace=None,
                  cwd=None):
@@ -35,7 +37,8 @@ class SimulatorProcess:
             args += ["--params-file", str(params_file)]
         for name, value in (params or {}).items():
             args += ["-p", f"{name}:={_ros_arg(value)}"]
-        self.log_path = os.path.join(log_dir, self.namespace.strip("/") + ".log")
+        self.log_path = os.path.join(
+            log_dir, f"{self.namespace.strip('/')}-{self.node_name}-{next(_names)}.log")
         self._log = open(self.log_path, "w")
         self.proc = subprocess.Popen(args, stdout=self._log, stderr=subprocess.STDOUT,
                                      cwd=cwd, env=dict(os.environ))
@@ -47,7 +50,7 @@ class SimulatorProcess:
     @property
     def node(self):
         """Return the fully qualified node name."""
-        return f"{self.namespace}/eps_simulator"
+        return f"{self.namespace}/{self.node_name}"
 
     def log(self):
         """Return what the node printed so far."""
@@ -69,6 +72,18 @@ class SimulatorProcess:
             rc = self.proc.wait()
         self._log.close()
         return rc, time.monotonic() - t0
+
+
+class SimulatorProcess(NodeProcess):
+    """The ``eps_simulator`` node."""
+
+    node_name = "eps_simulator"
+
+
+class MonitorProcess(NodeProcess):
+    """The ``eps_monitor`` node."""
+
+    node_name = "eps_monitor"
 
 
 def _ros_arg(value):

@@ -1,0 +1,126 @@
+"""Helpers for the monitor's DDS tests: its events and diagnostics as plain Python."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from nav_msgs.msg import Odometry
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from ros_graph import LATCHED
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+
+#: eps/events and eps/state as the monitor publishes / reads them: reliable, deep.
+STREAM = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def stamp(msg):
+    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+
+
+@dataclass
+class Event:
+    """One status of eps/events."""
+
+    stamp: float
+    name: str
+    level: int
+    message: str
+    hardware_id: str
+    values: dict
+
+    @property
+    def kind(self):
+        return self.values["kind"]
+
+    def f(self, key):
+        return float(self.values[key])
+
+
+def events_of(inbox, revision=None):
+    out = []
+    for msg in inbox.messages():
+        for s in msg.status:
+            values = {kv.key: kv.value for kv in s.values}
+            if revision is None or int(values["revision"]) == revision:
+                out.append(Event(stamp(msg), s.name, s.level[0], s.message, s.hardware_id,
+                                 values))
+    return out
+
+
+def kinds(events):
+    return [e.kind for e in events]
+
+
+class Watch:
+    """A probe's subscriptions on one simulator/monitor namespace."""
+
+    def __init__(self, probe, namespace, state=True, odom=False):
+        self.probe, self.ns = probe, namespace
+        self.events = probe.listen(DiagnosticArray, f"{namespace}/eps/events", STREAM)
+        self.diagnostics = probe.listen(DiagnosticArray, "/diagnostics")
+        self.state = probe.listen(JointState, f"{namespace}/eps/state", STREAM) if state else None
+        self.odom = probe.listen(Odometry, f"{namespace}/eps/odom", STREAM) if odom else None
+
+    def description(self, revision=0):
+        inbox = self.probe.listen(String, f"{self.ns}/eps/description", LATCHED)
+        self.probe.spin_until(lambda: any(json.loads(m.data)["revision"] >= revision
+                                          for m in inbox.messages()), timeout=30,
+                              what=f"eps/description revision {revision}")
+        doc = json.loads(inbox.last().data)
+        inbox.close()
+        return doc
+
+    def tracking(self, monitor):
+        """Return the values of the monitor's latest ``tracking`` status, or None."""
+        for msg in reversed(self.diagnostics.messages()):
+            for s in msg.status:
+                if s.name == f"{monitor.node}: tracking":
+                    return dict(level=s.level[0], message=s.message,
+                                **{kv.key: kv.value for kv in s.values})
+        return None
+
+    def wait_tracking(self, monitor, system=None, revision=None, timeout=20.0):
+        """Spin until the monitor reports states of ``system`` at ``revision``."""
+        def ready():
+            t = self.tracking(monitor)
+            return t is not None and int(t["states"]) > 0 and t["message"] == "tracking" and \
+                (system is None or t["system"] == system) and \
+                (revision is None or int(t["revision"]) == revision)
+        self.probe.spin_until(ready, timeout, f"{monitor.node} tracking ({monitor.log()})")
+        return self.tracking(monitor)
+
+    def wait_events(self, expected, revision, timeout=60.0, monitor=None):
+        """Spin until the events of ``revision`` begin with the kinds ``expected``."""
+        def ready():
+            return kinds(events_of(self.events, revision))[:len(expected)] == list(expected)
+        self.probe.spin_until(ready, timeout,
+                              f"events {expected} (have {kinds(events_of(self.events))}; "
+                              f"{monitor.log() if monitor else ''})")
+        return events_of(self.events, revision)
+
+    def state_at(self, t):
+        """Return the eps/state message stamped t."""
+        return next(m for m in self.state.messages() if stamp(m) == t)
+
+    def odom_at(self, t):
+        return next(m for m in self.odom.messages() if stamp(m) == t)
+
+
+def kinetic_angle(w, d, inertia):
+    w, d = np.asarray(w, dtype=float), np.asarray(d, dtype=float)
+    c = w @ inertia @ d / math.sqrt((w @ inertia @ w) * (d @ inertia @ d))
+    return math.acos(max(-1.0, min(1.0, c)))
+
+
+def quaternion_matrix(q):
+    x, y, z, w = q.x, q.y, q.z, q.w
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
