@@ -104,11 +104,11 @@ class Watch:
         return events_of(self.events, revision)
 
     def state_at(self, t):
-        """Return the eps/state message stamped t."""
-        return next(m for m in self.state.messages() if stamp(m) == t)
+        """Return the latest eps/state message stamped t (a restart repeats stamps)."""
+        return next(m for m in reversed(self.state.messages()) if stamp(m) == t)
 
     def odom_at(self, t):
-        return next(m for m in self.odom.messages() if stamp(m) == t)
+        return next(m for m in reversed(self.odom.messages()) if stamp(m) == t)
 
 
 def kinetic_angle(w, d, inertia):

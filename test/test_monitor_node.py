@@ -154,3 +154,135 @@ def test_suslov_quiet_on_the_stable_half_then_reverse_swings_the_axis(probe, sta
     asymptotic = math.acos(np.clip(e1 @ (R_end @ e1), -1, 1))
     bound = math.sqrt(A * B) / b * (departure.f("angle") + reversal.f("angle") + 2 * eps)
     assert abs(turn - asymptotic) <= bound, (turn, asymptotic, bound)
+
+
+def friction_sleigh_heading(m, J0, xi, eta, k, w_d, until_angle, inertia, stable):
+    """Integrate (3.2) as printed with phi' = omega by scipy until the angle to ``stable`` < until.
+
+    Returns (heading change, |omega| at the end).  k = inf is the Chaplygin sleigh (2.5).
+    """
+    J = J0 + m * (xi**2 + eta**2)
+    lhs = np.array([[1.0, 0.0, -eta], [0.0, 1.0, xi], [-eta, xi, J / m]])
+
+    def field(_, y):
+        u, v, w = y[:3]
+        rhs = [w * v + xi * w * w, -w * u + eta * w * w - k / m * v, -w * (xi * u + eta * v)]
+        return np.concatenate([np.linalg.solve(lhs, rhs), [w]])
+
+    def arrived(_, y):
+        return kinetic_angle(y[:3], stable, inertia) - until_angle
+    arrived.terminal, arrived.direction = True, -1
+    sol = solve_ivp(field, (0.0, 1e3), np.concatenate([w_d, [0.0]]), method="DOP853",
+                    rtol=1e-12, atol=1e-12, events=arrived)
+    assert sol.status == 1
+    y = sol.y_events[0][0]
+    return y[3], abs(y[2])
+
+
+# (xi, eta, friction k or None for the Chaplygin sleigh)
+SLEIGHS = [(0.4, 0.0, None), (0.4, 0.15, None), (-0.4, 0.0, None), (-0.3, -0.2, None),
+           (0.4, 0.0, 2.0), (0.4, 0.0, 20.0)]
+
+
+def test_sleigh_heading_change_is_pi_A_within_the_tolerance_bound(probe, start_simulator,
+                                                                 start_monitor):
+    m, J0 = 1.0, 0.3
+    sim = start_simulator(params={"system": "chaplygin_sleigh", "publish_rate": RATE,
+                                  "real_time_factor": RTF})
+    mon = start_monitor(namespace=sim.namespace)
+    watch = Watch(probe, sim.namespace)
+    for xi, eta, k in SLEIGHS:
+        system = "chaplygin_sleigh" if k is None else "caratheodory_sleigh"
+        params = {"system": system, "sleigh.xi": xi, "sleigh.eta": eta}
+        if k is not None:
+            params["sleigh.friction"] = k
+        # on the unstable half-line (xi u < 0), a tiny turning rate starts the reversal
+        revision, doc = restart_at(probe, sim, watch, mon,
+                                   [-math.copysign(1.0, xi), 0.0, 1e-6], **params)
+        events = watch.wait_events(["unstable_steady", "departure", "reversal"], revision,
+                                   monitor=mon)
+        check_common(events, system, revision)
+        unstable, departure, reversal = events[:3]
+        heading = reversal.f("heading_change")
+        A = math.sqrt(1.0 + J0 / (m * xi**2))
+        u0 = math.sqrt(2 * unstable.f("energy") / m)
+        if k is None:
+            # phi = -A psi + const with psi the kinetic angle: exact (docs/monitor.md)
+            turned = A * (math.pi - departure.f("angle") - reversal.f("angle"))
+            np.testing.assert_allclose(abs(heading), turned, rtol=1e-6)
+            # the paper's pi A from t = -inf to +inf, less the two tails inside the tolerance
+            assert 0 < math.pi * A - abs(heading) <= A * (2 * TOL + 0.01), (xi, eta, heading)
+            rate = m * abs(xi) * u0 / (J0 + m * xi**2)
+        else:
+            inertia, stable = np.array(doc["inertia"]), np.array(
+                doc["steady_motions"][0]["direction"])
+            w_d = np.array(watch.state_at(departure.stamp).velocity)
+            reference, w_end = friction_sleigh_heading(m, J0, xi, eta, k, w_d, TOL, inertia,
+                                                       stable)
+            assert abs(heading - reference) <= w_end * SPACING + 1e-6, (k, heading, reference)
+            # the corrected characteristic polynomial (docs/paper_notes.md, item 2), xi u0 < 0
+            roots = np.roots([J0 / m, k * (J0 + m * xi**2) / m**2, -abs(xi) * u0 * k / m])
+            rate = roots.real.max()
+        np.testing.assert_allclose(unstable.f("e_folding_time"), 1.0 / rate, rtol=1e-9)
+
+
+def euler_half_period(inertia, omega):
+    """T/2 of the Euler top's omega(t) (Landau and Lifshitz, Mechanics, section 37)."""
+    I1, I2, I3 = inertia
+    h = 0.5 * np.sum(inertia * omega**2)
+    M2 = np.sum((inertia * omega) ** 2)
+    from scipy.special import ellipk
+    if M2 > 2 * h * I2:
+        lam = math.sqrt((I3 - I2) * (M2 - 2 * h * I1) / (I1 * I2 * I3))
+        k2 = (I2 - I1) * (2 * h * I3 - M2) / ((I3 - I2) * (M2 - 2 * h * I1))
+    else:
+        lam = math.sqrt((I2 - I1) * (2 * h * I3 - M2) / (I1 * I2 * I3))
+        k2 = (I3 - I2) * (M2 - 2 * h * I1) / ((I2 - I1) * (2 * h * I3 - M2))
+    return 2 * ellipk(k2) / lam
+
+
+def test_euler_top_flips_at_the_middle_axis_and_is_quiet_at_the_long_one(probe, start_simulator,
+                                                                         start_monitor):
+    sim = start_simulator(params={"system": "euler_top", "publish_rate": RATE,
+                                  "real_time_factor": 20.0})
+    spacing = 20.0 / RATE
+    mon = start_monitor(namespace=sim.namespace)
+    watch = Watch(probe, sim.namespace, state=False)
+    omega0 = np.array([0.01, 1.0, 0.01])
+    revision, _ = restart_at(probe, sim, watch, mon, omega0)
+    expected = ["unstable_steady", "departure", "flip", "unstable_steady", "departure", "flip",
+                "unstable_steady", "departure"]
+    events = watch.wait_events(expected, revision, monitor=mon)
+    check_common(events, "euler_top", revision)
+    assert "reversal" not in kinds(events)
+    flips = [e for e in events if e.kind == "flip"]
+    assert [f.values["half"] for f in flips[:2]] == ["-1", "+1"]
+    assert all(f.values["stability"] == "unstable" and "axis_turn" in f.values for f in flips)
+    departures = [e.stamp for e in events if e.kind == "departure"]
+    half_period = euler_half_period(np.array([1.0, 2.0, 3.0]), omega0)
+    np.testing.assert_allclose(np.diff(departures), half_period, atol=2 * spacing)
+    revision, _ = restart_at(probe, sim, watch, mon, [0.02, 0.02, 1.0])
+    probe.spin(2.5)                                   # 50 s of sim time around the long axis
+    assert events_of(watch.events, revision) == []
+    assert watch.tracking(mon)["stability"] == "stable"
+
+
+def test_suslov_son_reverses_with_p_3(probe, start_simulator, start_monitor):
+    sim = start_simulator(params={"system": "suslov_son", "publish_rate": RATE,
+                                  "real_time_factor": RTF})
+    mon = start_monitor(namespace=sim.namespace)
+    watch = Watch(probe, sim.namespace)
+    doc0 = watch.description()
+    assert (doc0["n"], doc0["p"]) == (6, 3)
+    revision, doc = restart_at(probe, sim, watch, mon, doc0["initial_omega"])
+    events = watch.wait_events(["unstable_steady", "departure", "reversal"], revision,
+                               monitor=mon)
+    check_common(events, "suslov_son", revision)
+    _, departure, reversal = events[:3]
+    assert "axis_turn" not in reversal.values and "heading_change" not in reversal.values
+    offline = Simulation(catalog.build({"system": "suslov_son"}),
+                         initial_omega=list(watch.state_at(departure.stamp).velocity))
+    stable, inertia = np.array(doc["steady_motions"][0]["direction"]), np.array(doc["inertia"])
+    while kinetic_angle(offline.omega, stable, inertia) >= TOL:
+        offline.step()
+    assert abs(reversal.f("duration") - offline.t) <= SPACING + 1e-9
