@@ -43,6 +43,9 @@ STREAM = QoSProfile(depth=1000, history=HistoryPolicy.KEEP_LAST,
 SILENCE = 2.0
 #: At most this many distinct reasons for ignoring input are logged; the rest are counted.
 MAX_LOGGED_REASONS = 32
+#: States that do not match the description are normal for a moment (a new simulator's
+#: first states overtake its latched description); only this long a run is a problem [s].
+UNMATCHED_GRACE = 1.0
 
 
 def seconds(header_stamp):
@@ -99,8 +102,8 @@ class MonitorNode(Node):
             check_node_value(name, value)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.lines = None
-        self.previous_labels = None
         self.detector = None
+        self._unmatched_since = None
         self.states = 0
         self.events = 0
         self.ignored = Counter()
@@ -143,6 +146,18 @@ class MonitorNode(Node):
             self.get_logger().warning(f"ignoring {what}: {reason} (logged once, counted on "
                                       "/diagnostics)")
 
+    def _unmatched(self, names):
+        """Count a state the current description does not cover; warn if that goes on."""
+        self.ignored["unmatched_state"] += 1
+        now = time.monotonic()
+        if self._unmatched_since is None:
+            self._unmatched_since = now
+        elif now - self._unmatched_since > UNMATCHED_GRACE:
+            labels = list(self.lines.labels) if self.lines is not None else None
+            self._ignore("state", f"eps/state names {list(names)} do not match the "
+                                  f"description's labels {labels} (for over "
+                                  f"{UNMATCHED_GRACE:g} s)")
+
     def _on_description(self, msg):
         try:
             doc = json.loads(msg.data)
@@ -152,8 +167,6 @@ class MonitorNode(Node):
             lines = SteadyLines.from_description(doc)
         except DescriptionError as exc:
             return self._ignore("description", str(exc))
-        except RecursionError:
-            return self._ignore("description", "eps/description is nested too deeply")
         old = self.lines
         if old is not None and old.recording_id == lines.recording_id and \
                 lines.revision <= old.revision:
@@ -163,8 +176,8 @@ class MonitorNode(Node):
                                              self.params["dwell_time"])
         else:
             self.detector.set_lines(lines)
-        self.previous_labels = old.labels if old is not None else None
         self.lines = lines
+        self._unmatched_since = None
         self._follow_odom(lines.group in POSE_MEASURE)
         stabilities = "; ".join(f"line {h.line} half {h.half}: {h.stability}"
                                 for h in lines.halves)
@@ -184,15 +197,10 @@ class MonitorNode(Node):
         self.states += 1
         self._last_state_wall = time.monotonic()
         lines = self.lines
-        if lines is None:
-            return self._ignore("state", "eps/state arrived before any eps/description")
         names = tuple(msg.name)
-        if names != lines.labels:
-            if names == self.previous_labels:
-                self.ignored["stale_state"] += 1   # in flight across a system switch
-                return None
-            return self._ignore("state", f"eps/state names {list(names)} are not the "
-                                         f"description's labels {list(lines.labels)}")
+        if lines is None or names != lines.labels:
+            return self._unmatched(names)
+        self._unmatched_since = None
         omega = np.array(msg.velocity, dtype=float)
         if omega.shape != (lines.n,):
             return self._ignore("state", f"eps/state velocity has {omega.size} values; "
@@ -256,7 +264,7 @@ class MonitorNode(Node):
                       ignored_states=self.ignored["state"],
                       ignored_descriptions=self.ignored["description"],
                       ignored_poses=self.ignored["pose"],
-                      stale_states=self.ignored["stale_state"],
+                      unmatched_states=self.ignored["unmatched_state"],
                       angle_tolerance=self.params["angle_tolerance"],
                       dwell_time=self.params["dwell_time"])
         self.pub_diagnostics.publish(diagnostics(

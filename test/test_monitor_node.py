@@ -38,7 +38,9 @@ def check_common(events, system, revision):
         assert e.name == f"eps_monitor: {e.kind}" and e.hardware_id == system
         assert int(e.values["revision"]) == revision
         assert e.stamp == e.f("sim_time")
-        assert e.level == (1 if e.kind == "unstable_steady" else 0)
+        warn = e.kind == "unstable_steady" or (e.kind == "stability_changed" and
+                                               e.values["new"] == "unstable")
+        assert e.level == (1 if warn else 0)
         assert e.message and e.values["stability"] in ("asymptotically_stable", "stable",
                                                        "unstable", "neutral")
 
@@ -286,3 +288,142 @@ def test_suslov_son_reverses_with_p_3(probe, start_simulator, start_monitor):
     while kinetic_angle(offline.omega, stable, inertia) >= TOL:
         offline.step()
     assert abs(reversal.f("duration") - offline.t) <= SPACING + 1e-9
+
+
+def test_monitor_joins_late_follows_a_restarted_simulator_and_a_system_switch(
+        probe, start_simulator, start_monitor):
+    sim = start_simulator(params={"publish_rate": RATE, "real_time_factor": RTF})
+    watch = Watch(probe, sim.namespace, state=False)
+    watch.description()
+    probe.spin(1.0)
+    mon = start_monitor(namespace=sim.namespace)             # after the simulator
+    tracking = watch.wait_tracking(mon, system="suslov", revision=0)
+    assert tracking["level"] == 0 and tracking["line"] == "0"
+    # the simulator goes away: WARN after 2 s without a state, the monitor lives on
+    rc, _ = sim.stop()
+    assert rc == 0
+    probe.spin_until(lambda: watch.tracking(mon)["level"] == 1, timeout=10,
+                     what="WARN without states")
+    assert "no eps/state" in watch.tracking(mon)["message"]
+    # a new simulator (a new recording) in the same namespace, another system
+    sim2 = start_simulator(namespace=sim.namespace, params={
+        "system": "chaplygin_sleigh", "publish_rate": RATE, "real_time_factor": RTF})
+    watch.wait_tracking(mon, system="chaplygin_sleigh", revision=0)
+    # a system switch mid-run: the events carry the new revision and system
+    assert probe.set_one(sim2.node, "system", "suslov").successful
+    events = watch.wait_events(["unstable_steady", "departure", "reversal"], 1, monitor=mon)
+    check_common(events, "suslov", 1)
+    assert "axis_turn" in events[2].values
+    assert probe.set_one(sim2.node, "system", "chaplygin_sleigh").successful
+    events = watch.wait_events(["unstable_steady", "departure", "reversal"], 2, monitor=mon)
+    check_common(events, "chaplygin_sleigh", 2)
+    assert "heading_change" in events[2].values
+    assert int(watch.tracking(mon)["ignored_states"]) == 0
+
+
+def test_constraint_change_that_destabilises_the_rotation_is_reported(probe, start_simulator,
+                                                                       start_monitor):
+    sim = start_simulator(params={"publish_rate": RATE, "real_time_factor": RTF})
+    mon = start_monitor(namespace=sim.namespace)
+    watch = Watch(probe, sim.namespace)
+    doc = watch.description()
+    stable = np.array(doc["steady_motions"][0]["direction"])
+    revision, _ = restart_at(probe, sim, watch, mon, stable + [0.01, 0.01, 0.0])
+    probe.spin(1.0)
+    assert events_of(watch.events, revision) == []
+    # this plane keeps the spinning top (projected) on the new line, on its unstable half
+    # (found by a search over constraint directions; checked through the new description)
+    a_new = [0.4156, 0.6161, 0.6691]
+    assert probe.set_one(sim.node, "suslov.constraint", a_new).successful
+    new = watch.description(revision + 1)
+    inertia = np.array(new["inertia"])
+    new_stable = np.array(new["steady_motions"][0]["direction"])
+    np.testing.assert_allclose(new["constraints"][0], a_new)
+    events = watch.wait_events(["stability_changed", "unstable_steady", "departure",
+                                "reversal"], revision + 1, monitor=mon)
+    check_common(events, "suslov", revision + 1)
+    changed = events[0]
+    assert (changed.values["old"], changed.values["new"]) == ("asymptotically_stable",
+                                                              "unstable")
+    assert changed.level == 1 and changed.values["half"] == "-1"
+    # the state kept (projected onto the new plane) is on the new line's unstable half
+    kept = np.array(watch.state_at(changed.stamp).velocity)
+    assert abs(np.dot(a_new, kept)) < 1e-12
+    assert kinetic_angle(kept, -new_stable, inertia) < TOL
+    assert events[3].values["stability"] == "asymptotically_stable"
+    # and back: the rotation on the old constraint's stable half is stable again
+    assert probe.set_one(sim.node, "suslov.constraint", [0.0, 0.0, 1.0]).successful
+    probe.spin(1.0)
+    assert all(e.kind != "stability_changed" or e.values["new"] != "unstable"
+               for e in events_of(watch.events, revision + 2))
+
+
+def test_bad_states_and_descriptions_are_counted_logged_once_and_survived(probe, start_monitor):
+    import json
+    import time
+
+    from monitor_graph import STREAM
+    from ros_graph import LATCHED
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import String
+
+    from eps_ros.dynamics.description import describe
+    from eps_ros.messages import stamp as ros_stamp
+
+    mon = start_monitor()
+    watch = Watch(probe, mon.namespace, state=False)
+    pub_doc = probe.node.create_publisher(String, mon.topic("eps/description"), LATCHED)
+    pub_state = probe.node.create_publisher(JointState, mon.topic("eps/state"), STREAM)
+    probe.spin_until(lambda: pub_state.get_subscription_count() > 0 and
+                     pub_doc.get_subscription_count() > 0, what="the monitor's subscriptions")
+    sim = Simulation(catalog.build({"system": "suslov"}))
+    doc = {**describe(sim), "revision": 0, "recording_id": "flood", "sim_time": 0.0}
+    pub_doc.publish(String(data=json.dumps(doc)))
+    t = [0.0]
+
+    def state(omega, names=("wx", "wy", "wz")):
+        t[0] += 0.01
+        msg = JointState(name=list(names), velocity=[float(x) for x in omega])
+        msg.header.stamp = ros_stamp(t[0])
+        pub_state.publish(msg)
+
+    stable = np.array(doc["steady_motions"][0]["direction"])
+    for _ in range(20):
+        state(stable)
+    watch.wait_tracking(mon, system="suslov", revision=0)
+    bad_descriptions = ["{not json", json.dumps({**doc, "schema": "other/1"}),
+                        json.dumps({**doc, "inertia": [[1, 0, 0], [0, -1, 0], [0, 0, 1]]}),
+                        json.dumps({**doc, "inertia": [[1e308, 0, 0], [0, 1e308, 0],
+                                                       [0, 0, 1e308]], "revision": 5}),
+                        "[" * 20000 + "]" * 20000, json.dumps([1, 2, 3])]
+    for _ in range(2):      # depth 1, as the contract has it: let each one arrive
+        for text in bad_descriptions:
+            pub_doc.publish(String(data=text))
+            probe.spin(0.1)
+    for _ in range(100):
+        state([1.0, 2.0])
+        state([float("nan"), 0.0, 0.0])
+        state([float("inf"), 0.0, 0.0])
+        probe.spin(0.0)
+    end = time.monotonic() + 1.5
+    while time.monotonic() < end:        # a sender with other labels, for long
+        state([1.0, 0.0, 0.0], names=("a", "b", "c"))
+        probe.spin(0.01)
+    # still tracking the good description: the unstable half is reported
+    for _ in range(5):
+        state(-stable)
+    events = watch.wait_events(["unstable_steady"], 0, monitor=mon)
+    assert events[0].hardware_id == "suslov"
+
+    def counts():
+        tr = watch.tracking(mon)
+        return tr and (int(tr["ignored_states"]), int(tr["ignored_descriptions"]),
+                       int(tr["unmatched_states"]) >= 50)
+    probe.spin_until(lambda: counts() == (300, 12, True), timeout=10,
+                     what=f"ignored counts {watch.tracking(mon)}")
+    log = mon.log()
+    for reason in ("velocity has 2 values", "contains NaN or inf", "unknown description schema",
+                   "is not JSON", "positive definite", "maximum recursion depth",
+                   "not a JSON object", "do not match the description's labels"):
+        assert log.count(reason) == 1, (reason, log)
+    assert mon.proc.poll() is None

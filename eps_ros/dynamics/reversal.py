@@ -103,38 +103,44 @@ class SteadyLines:
             raise DescriptionError(f"unknown description schema {doc.get('schema')!r}; "
                                    f"this monitor reads {SCHEMA!r}")
         try:
-            labels = [str(x) for x in doc["labels"]]
-            algebra = LieAlgebra(doc["structure_constants"], labels, name=str(doc["system"]))
-            system = EPSSystem(algebra, doc["inertia"], doc["constraints"] or None,
-                               doc["dissipation"], name=str(doc["system"]))
-            halves = []
-            for k, entry in enumerate(doc["steady_motions"]):
-                d = np.asarray(entry["direction"], dtype=float)
-                if d.shape != (system.n,) or not np.all(np.isfinite(d)) or not d.any():
-                    raise DescriptionError(f"steady_motions[{k}].direction must be {system.n} "
-                                           "finite numbers, not all zero")
-                stabilities = entry["stability"]
-                for sign, stability, key in ((1, stabilities[0], "eigenvalues"),
-                                             (-1, stabilities[1], "eigenvalues_reversed")):
-                    if stability not in STABILITIES:
-                        raise DescriptionError(f"steady_motions[{k}].stability {stability!r} "
-                                               f"is not one of {', '.join(STABILITIES)}")
-                    eig = np.array([complex(re, im) for re, im in entry[key]])
-                    halves.append(HalfLine(k, sign, sign * d, stability, eig))
-            revision = doc["revision"] if "revision" in doc else 0
-            if isinstance(revision, bool) or not isinstance(revision, int):
-                raise DescriptionError(f"revision must be an integer; got {revision!r}")
-            return cls(system, halves, str(doc["system"]), str(doc.get("group", "none")),
-                       labels, revision, str(doc.get("recording_id", "")),
-                       bool(doc.get("all_steady", False)))
+            with np.errstate(all="ignore"):   # overflow is reported by the checks below
+                return cls._build(doc)
         except DescriptionError:
             raise
         except ModelError as exc:
             raise DescriptionError(f"the described system is invalid: {exc}") from None
         except KeyError as exc:
             raise DescriptionError(f"the description lacks {exc.args[0]!r}") from None
-        except (TypeError, ValueError, IndexError) as exc:
+        except (TypeError, ValueError, IndexError, ArithmeticError,
+                np.linalg.LinAlgError) as exc:
             raise DescriptionError(f"the description is malformed ({exc})") from None
+
+    @classmethod
+    def _build(cls, doc):
+        labels = [str(x) for x in doc["labels"]]
+        algebra = LieAlgebra(doc["structure_constants"], labels, name=str(doc["system"]))
+        system = EPSSystem(algebra, doc["inertia"], doc["constraints"] or None,
+                           doc["dissipation"], name=str(doc["system"]))
+        halves = []
+        for k, entry in enumerate(doc["steady_motions"]):
+            d = np.asarray(entry["direction"], dtype=float)
+            if d.shape != (system.n,) or not np.all(np.isfinite(d)) or not d.any():
+                raise DescriptionError(f"steady_motions[{k}].direction must be {system.n} "
+                                       "finite numbers, not all zero")
+            stabilities = entry["stability"]
+            for sign, stability, key in ((1, stabilities[0], "eigenvalues"),
+                                         (-1, stabilities[1], "eigenvalues_reversed")):
+                if stability not in STABILITIES:
+                    raise DescriptionError(f"steady_motions[{k}].stability {stability!r} "
+                                           f"is not one of {', '.join(STABILITIES)}")
+                eig = np.array([complex(re, im) for re, im in entry[key]])
+                halves.append(HalfLine(k, sign, sign * d, stability, eig))
+        revision = doc["revision"] if "revision" in doc else 0
+        if isinstance(revision, bool) or not isinstance(revision, int):
+            raise DescriptionError(f"revision must be an integer; got {revision!r}")
+        return cls(system, halves, str(doc["system"]), str(doc.get("group", "none")),
+                   labels, revision, str(doc.get("recording_id", "")),
+                   bool(doc.get("all_steady", False)))
 
     # -- geometry ------------------------------------------------------------
     @property
