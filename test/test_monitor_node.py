@@ -423,7 +423,7 @@ def test_bad_states_and_descriptions_are_counted_logged_once_and_survived(probe,
                      what=f"ignored counts {watch.tracking(mon)}")
     log = mon.log()
     for reason in ("velocity has 2 values", "contains NaN or inf", "unknown description schema",
-                   "is not JSON", "positive definite", "maximum recursion depth",
+                   "Expecting property name", "positive definite", "maximum recursion depth",
                    "not a JSON object", "do not match the description's labels"):
         assert log.count(reason) == 1, (reason, log)
     assert mon.proc.poll() is None
