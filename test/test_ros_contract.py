@@ -17,8 +17,11 @@ from ros_graph import LATCHED
 from std_msgs.msg import String
 
 from eps_ros.dynamics.catalog import SYSTEMS
-from eps_ros.node_parameters import BY_NAME
+from eps_ros.node_parameters import ALL_PARAMETERS, BY_NAME, MONITOR_PARAMETERS
 from eps_ros.params_file import load_params_file
+
+DECLARED = {"simulator": {p.name for p in ALL_PARAMETERS},
+            "monitor": {p.name for p in MONITOR_PARAMETERS}}
 
 
 @pytest.fixture(scope="module")
@@ -27,8 +30,10 @@ def share(ros_install):
     return Path(get_package_share_directory("eps_ros"))
 
 
-def test_install_space_has_executables_configs_and_launch(ros_install, share, simulator_exe):
+def test_install_space_has_executables_configs_and_launch(ros_install, share, simulator_exe,
+                                                          monitor_exe):
     assert Path(simulator_exe).parent == ros_install / "lib" / "eps_ros"
+    assert Path(monitor_exe).parent == ros_install / "lib" / "eps_ros"
     assert (share / "package.xml").is_file()
     for system in SYSTEMS:
         assert (share / "config" / f"{system}.yaml").is_file(), system
@@ -49,7 +54,10 @@ def launch_nodes(share):
 
 def test_launch_file_matches_installed_executables_and_parameters(ros_install, share):
     root, args, nodes = launch_nodes(share)
-    assert args["system"] in SYSTEMS and [n.get("exec") for n in nodes] == ["simulator"]
+    assert args["system"] in SYSTEMS
+    assert [n.get("exec") for n in nodes] == ["simulator", "monitor"]
+    # the monitor can be left out: <node if="$(var monitor)">, default true
+    assert nodes[1].get("if") == "$(var monitor)" and args["monitor"] == "true"
     for system in SYSTEMS:
         for node in nodes:
             assert node.get("pkg") == "eps_ros"
@@ -60,17 +68,16 @@ def test_launch_file_matches_installed_executables_and_parameters(ros_install, s
                                                                      "system": system}))
                     assert path.is_file(), path
                     names = load_params_file(path)
-                    assert set(names) <= set(BY_NAME), set(names) - set(BY_NAME)
+                    declared = DECLARED[node.get("exec")]
+                    assert set(names) <= declared, set(names) - declared
                 else:
-                    assert param.get("name") in BY_NAME, param.get("name")
+                    assert param.get("name") in DECLARED[node.get("exec")], param.get("name")
                     value = yaml.safe_load(substitute(param.get("value"), share, args))
                     assert isinstance(value, type(BY_NAME[param.get("name")].default))
 
 
-def test_launch_file_command_starts_the_node_with_its_parameters(probe, start_simulator,
-                                                                 share, simulator_exe):
-    root, args, (node,) = launch_nodes(share)
-    args = {**args, "system": "euler_top", "publish_rate": "250.0"}
+def launch_command(node, share, args):
+    """Return (params file, overrides) of one launch <node>, substituted as ros2 launch would."""
     params_file = None
     overrides = {}
     for param in node.iter("param"):
@@ -79,9 +86,20 @@ def test_launch_file_command_starts_the_node_with_its_parameters(probe, start_si
         else:
             overrides[param.get("name")] = yaml.safe_load(substitute(param.get("value"),
                                                                      share, args))
+    return params_file, overrides
+
+
+def test_launch_file_command_starts_the_nodes_with_their_parameters(
+        probe, start_simulator, start_monitor, share):
+    root, args, (sim_node, mon_node) = launch_nodes(share)
+    args = {**args, "system": "euler_top", "publish_rate": "250.0", "angle_tolerance": "0.08"}
+    params_file, overrides = launch_command(sim_node, share, args)
     sim = start_simulator(params_file=params_file, params=overrides)
+    params_file, overrides = launch_command(mon_node, share, args)
+    mon = start_monitor(namespace=sim.namespace, params_file=params_file, params=overrides)
     inbox = probe.listen(String, sim.topic("eps/description"), LATCHED)
     probe.spin_until(lambda: len(inbox) > 0, timeout=30, what="eps/description")
     assert json.loads(inbox.last().data)["system"] == "euler_top"
     assert probe.get(sim.node, "publish_rate", "real_time_factor", "system") == \
         [250.0, 1.0, "euler_top"]
+    assert probe.get(mon.node, "angle_tolerance", "dwell_time") == [0.08, 0.0]
