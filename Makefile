@@ -17,14 +17,15 @@ $(VENV)/.installed: setup.py package.xml
 	$(PY) -m pip install -q -e '.[ros,test]'
 	touch $@
 
-# make run SYSTEM=chaplygin_sleigh: any config/<system>.yaml
+# make run SYSTEM=chaplygin_sleigh: any config/<system>.yaml; ROS_ARGS go to both nodes,
+# e.g. make run ROS_ARGS="-p real_time_factor:=5.0 -r __ns:=/robot1"
 SYSTEM ?= suslov
+ROS_ARGS ?=
 run: venv
-	$(VENV)/bin/eps-ros analyze --params-file config/$(SYSTEM).yaml
-	$(VENV)/bin/simulator --ros-args --params-file config/$(SYSTEM).yaml
+	$(VENV)/bin/eps-ros run --params-file config/$(SYSTEM).yaml --ros-args $(ROS_ARGS)
 
 test: venv
-	$(PY) -m ruff check eps_ros test bench
+	$(PY) -m ruff check eps_ros test bench examples
 	$(PY) -m pytest -q test
 
 bench: venv
@@ -32,7 +33,7 @@ bench: venv
 	$(PY) bench/node.py
 
 lint: venv
-	$(PY) -m ruff check eps_ros test bench
+	$(PY) -m ruff check eps_ros test bench examples
 
 clean:
 	rm -rf build install log .pytest_cache

@@ -91,17 +91,33 @@ def _simulate(args):
     return 0
 
 
+def _run(args):
+    from .launcher import run_nodes
+    if not args.params_file:
+        raise ModelError("eps-ros run needs --params-file (e.g. config/suslov.yaml)")
+    _analyze(args)
+    sys.stdout.flush()
+    return run_nodes(args.params_file, args.ros_args)
+
+
 def build_parser():
     """Return the argument parser of ``eps-ros``."""
     ap = argparse.ArgumentParser(prog="eps-ros", description=__doc__)
     sub = ap.add_subparsers(dest="command", required=True)
     for name, helptext in (("analyze", "steady motions, stability and indices of a system"),
-                           ("simulate", "integrate as fast as possible and write CSV")):
+                           ("simulate", "integrate as fast as possible and write CSV"),
+                           ("run", "print the analysis, then run the simulator and monitor "
+                                   "nodes until Ctrl-C (needs the ROS packages)")):
         p = sub.add_parser(name, help=helptext)
         p.add_argument("--params-file", help="ROS 2 parameter YAML (e.g. config/suslov.yaml)")
         p.add_argument("--set", action="append", metavar="NAME=VALUE",
                        help="override a parameter; VALUE is YAML, e.g. suslov.constraint=[0,1,1]")
     sub.choices["analyze"].add_argument("--json", action="store_true", help="print JSON")
+    sub.choices["run"].set_defaults(json=False)
+    sub.choices["run"].add_argument("--ros-args", nargs=argparse.REMAINDER, default=[],
+                                    dest="ros_args",
+                                    help="ROS arguments for both nodes, e.g. -p "
+                                         "real_time_factor:=5.0 -r __ns:=/robot1")
     sim = sub.choices["simulate"]
     sim.add_argument("--duration", type=float, required=True, help="simulated seconds")
     sim.add_argument("--output", help="CSV file (default: standard output)")
@@ -114,7 +130,7 @@ def main(argv=None):
     """Run the command line; errors print one line and exit with status 2."""
     args = build_parser().parse_args(argv)
     try:
-        return _analyze(args) if args.command == "analyze" else _simulate(args)
+        return {"analyze": _analyze, "simulate": _simulate, "run": _run}[args.command](args)
     except ModelError as exc:
         print(f"eps-ros: error: {exc}", file=sys.stderr)
         return 2

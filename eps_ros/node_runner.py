@@ -12,6 +12,7 @@ import signal
 import sys
 
 import rclpy
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.signals import SignalHandlerOptions
 
@@ -33,7 +34,8 @@ def run_node(make_node, name, args=None, loop=None):
         signal.signal(sig, lambda *_: stop.append(True))
     try:
         node = make_node()
-    except ModelError as exc:
+    except (ModelError, ParameterException) as exc:
+        # ParameterException: a start value outside a declared range or of the wrong type
         print(f"[{name}] cannot start: {exc}", file=sys.stderr)
         rclpy.try_shutdown()
         return 1

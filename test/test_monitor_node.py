@@ -427,3 +427,48 @@ def test_bad_states_and_descriptions_are_counted_logged_once_and_survived(probe,
                    "not a JSON object", "do not match the description's labels"):
         assert log.count(reason) == 1, (reason, log)
     assert mon.proc.poll() is None
+
+
+def test_monitor_parameters_are_declared_checked_and_live(probe, start_monitor):
+    from rcl_interfaces.srv import DescribeParameters
+
+    mon = start_monitor(params={"angle_tolerance": 0.1})
+    assert probe.get(mon.node, "angle_tolerance", "dwell_time") == [0.1, 0.0]
+    request = DescribeParameters.Request(names=["angle_tolerance", "dwell_time"])
+    tol, dwell = probe.call(DescribeParameters, f"{mon.node}/describe_parameters",
+                            request).descriptors
+    assert "kinetic-energy angle" in tol.description
+    assert (tol.floating_point_range[0].from_value, tol.floating_point_range[0].to_value) == \
+        (0.0, 0.5)
+    assert "sim seconds" in dwell.description
+    # refused by the descriptor's range (rclpy's words) or by the node (ours, the same bounds)
+    for name, value, bounds in (("angle_tolerance", 0.0, "0.5"), ("angle_tolerance", 0.7, "0.5"),
+                                ("dwell_time", -1.0, "3600"),
+                                ("dwell_time", float("nan"), "3600")):
+        result = probe.set_one(mon.node, name, value)
+        assert not result.successful, (name, value)
+        assert name in result.reason and bounds in result.reason, result.reason
+    assert probe.get(mon.node, "angle_tolerance", "dwell_time") == [0.1, 0.0]
+    assert probe.set_one(mon.node, "dwell_time", 0.5).successful
+    assert probe.get(mon.node, "dwell_time") == [0.5]
+
+
+def test_monitor_exits_cleanly_on_sigterm_and_refuses_a_bad_start(probe, start_monitor,
+                                                                  monitor_exe, node_logs):
+    import signal
+
+    from diagnostic_msgs.msg import DiagnosticArray
+    mon = start_monitor()
+    diags = probe.listen(DiagnosticArray, "/diagnostics")
+    probe.spin_until(lambda: any(s.name == f"{mon.node}: tracking"
+                                 for m in diags.messages() for s in m.status),
+                     what="the monitor's diagnostics")
+    status = [s for m in diags.messages() for s in m.status if s.name == f"{mon.node}: tracking"]
+    assert status[-1].level == b"\x01" and "waiting for eps/description" in status[-1].message
+    rc, seconds = mon.stop(signal.SIGTERM)
+    assert rc == 0 and seconds < 2.0, mon.log()
+    from ros_graph import MonitorProcess
+    bad = MonitorProcess(monitor_exe, node_logs, params={"angle_tolerance": 2.0})
+    assert bad.proc.wait(30) == 1
+    assert "cannot start" in bad.log() and "angle_tolerance" in bad.log() and "0.5" in bad.log()
+    assert "Traceback" not in bad.log()

@@ -1,0 +1,103 @@
+"""What a newcomer runs first: ``make run`` (both nodes, one Ctrl-C) and examples/listener.py."""
+
+import os
+import select
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+class Output:
+    """A process's merged output, read in the background."""
+
+    def __init__(self, proc):
+        self.text = ""
+        self._thread = threading.Thread(target=self._read, args=(proc,), daemon=True)
+        self._thread.start()
+
+    def _read(self, proc):
+        for line in proc.stdout:
+            self.text += line
+
+    def wait_for(self, needle, timeout, start=0):
+        end = time.monotonic() + timeout
+        while needle not in self.text[start:]:
+            assert time.monotonic() < end, f"no {needle!r} after {timeout} s:\n{self.text}"
+            time.sleep(0.05)
+
+
+def ctrl_c(proc, timeout=10.0):
+    """Send SIGINT to the whole process group, as a terminal does; return the exit status."""
+    os.killpg(proc.pid, signal.SIGINT)
+    return proc.wait(timeout)
+
+
+def test_make_run_shows_the_reversal_and_one_ctrl_c_stops_both_nodes():
+    """In a terminal (a pseudo-terminal here), Ctrl-C is the character the driver turns into
+    SIGINT for the foreground process group: exactly what a user's keyboard does."""
+    import pty
+    venv = Path(sys.prefix)
+    assert (venv / ".installed").exists(), "run the suite through `make test` (it builds .venv)"
+    namespace = f"/makerun{os.getpid()}"
+    pid, fd = pty.fork()
+    if pid == 0:                                            # the child: a shell's `make run`
+        os.chdir(REPO)
+        os.execvp("make", ["make", "--no-print-directory", "run", f"VENV={venv}",
+                           f"ROS_ARGS=-p real_time_factor:=10.0 -r __ns:={namespace}"])
+    text = ""
+
+    def read_until(needle, timeout):
+        nonlocal text
+        end = time.monotonic() + timeout
+        while needle not in text:
+            assert time.monotonic() < end, f"no {needle!r} after {timeout} s:\n{text}"
+            ready, _, _ = select.select([fd], [], [], 0.1)
+            if ready:
+                try:
+                    text += os.read(fd, 65536).decode(errors="replace")
+                except OSError:                             # the terminal closed
+                    break
+    try:
+        read_until("SLSM 0", 60)                            # the analysis comes first
+        read_until("reversed onto the asymptotically stable half", 60)
+        os.write(fd, b"\x03")                               # Ctrl-C
+        read_until("eps_simulator exited with status", 15)
+    finally:
+        _, status = os.waitpid(pid, 0)
+        os.close(fd)
+    assert os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0, text
+    assert "eps_monitor exited with status 0; eps_simulator exited with status 0" in text
+    assert "Traceback" not in text and "Interrupt" not in text
+    left = subprocess.run(["pgrep", "-f", f"__ns:={namespace}"], capture_output=True)
+    assert left.returncode == 1, left.stdout                # no node left running
+
+
+def test_example_listener_prints_energy_and_events(probe, start_simulator, start_monitor):
+    sim = start_simulator(params={"publish_rate": 500.0, "real_time_factor": 10.0})
+    start_monitor(namespace=sim.namespace)
+    proc = subprocess.Popen([sys.executable, str(REPO / "examples" / "listener.py"),
+                             "--ros-args", "-r", f"__ns:={sim.namespace}"],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            start_new_session=True)
+    out = Output(proc)
+    try:
+        out.wait_for("system suslov (revision 0)", 30)
+        # the listener joined at some point of the run: restart it from the default start
+        from std_srvs.srv import Trigger
+        assert probe.call(Trigger, sim.topic("eps/reset")).success
+        after_reset = len(out.text)
+        out.wait_for("event reversal", 60, start=after_reset)
+        out.wait_for("energy = ", 10, start=after_reset)
+    finally:
+        rc = ctrl_c(proc)
+    assert rc == 0, out.text
+    energies = [float(line.rsplit("energy = ", 1)[1]) for line in out.text.splitlines()
+                if "energy = " in line]
+    assert energies and all(abs(e - 1.0) < 1e-9 for e in energies), out.text   # T = 1
+    assert "event unstable_steady" in out.text[after_reset:]
+    assert "event departure" in out.text[after_reset:]
