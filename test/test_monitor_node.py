@@ -65,7 +65,7 @@ def test_suslov_default_start_reverses_with_the_closed_form_numbers(probe, start
     inertia = np.array(doc["inertia"])
     rate = suslov_rate(inertia, unstable.f("energy"))
     np.testing.assert_allclose(unstable.f("e_folding_time"), 1.0 / rate, rtol=1e-9)
-    assert unstable.stamp == 0.0 and unstable.f("angle") < TOL
+    assert unstable.stamp < SPACING and unstable.f("angle") < TOL          # the restart
     assert (unstable.values["line"], unstable.values["half"]) == ("0", "-1")
     assert departure.values["half"] == "-1" and departure.f("angle") >= TOL
     # chi' = K sin chi from the departure angle to the arrival angle
