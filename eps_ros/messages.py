@@ -7,6 +7,7 @@ building fresh messages costs more than integrating.
 from __future__ import annotations
 
 import math
+import struct
 from array import array
 
 from builtin_interfaces.msg import Time
@@ -67,6 +68,18 @@ class StateMessages:
             q.z, q.w = math.sin(0.5 * yaw), math.cos(0.5 * yaw)
             # se(2) coordinates (u, v, omega): body-frame linear and angular velocity
             twist.linear.x, twist.linear.y, twist.angular.z = omega
+
+
+def serialized_stamp(data):
+    """Return the header stamp [s] of a serialized message that starts with a std_msgs/Header.
+
+    CDR puts a 4-byte encapsulation (its second byte says little or big endian)
+    before the first field, header.stamp: int32 sec, uint32 nanosec.  Reading
+    those 8 bytes lets the monitor decode only the eps/odom messages it needs.
+    """
+    order = "<" if data[1] & 1 else ">"
+    sec, nanosec = struct.unpack_from(order + "iI", data, 4)
+    return sec + 1e-9 * nanosec
 
 
 def diagnostic_status(name, level, message, hardware_id, values):

@@ -24,12 +24,13 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from .dynamics.errors import ModelError
 from .dynamics.reversal import POSE_MEASURE, DescriptionError, ReversalDetector, SteadyLines
-from .messages import diagnostic_status, diagnostics, stamp
+from .messages import diagnostic_status, diagnostics, serialized_stamp, stamp
 from .node_parameters import MONITOR_PARAMETERS, check_node_value, declare_all, read
 from .node_runner import run_node
 
@@ -188,7 +189,9 @@ class MonitorNode(Node):
 
     def _follow_odom(self, wanted):
         if wanted and self._odom is None:
-            self._odom = self.create_subscription(Odometry, "eps/odom", self._on_odom, STREAM)
+            # raw: decoding every Odometry costs more than all the monitoring
+            self._odom = self.create_subscription(Odometry, "eps/odom", self._on_odom, STREAM,
+                                                  raw=True)
         elif not wanted and self._odom is not None:
             self.destroy_subscription(self._odom)
             self._odom = None
@@ -211,20 +214,24 @@ class MonitorNode(Node):
                       msg.header.stamp)
         return None
 
-    def _on_odom(self, msg):
+    def _on_odom(self, data):
         if self.detector is None:
-            return None
-        q = msg.pose.pose.orientation
-        quaternion = (q.x, q.y, q.z, q.w)
-        if not all(map(math.isfinite, quaternion)):
-            return self._ignore("pose", "eps/odom orientation contains NaN or inf")
-        pose = 2.0 * math.atan2(q.z, q.w) if self.lines.group == "se2" else quaternion
-        t = seconds(msg.header.stamp)
-        self._publish(self.detector.observe_pose(t, pose), None)
-        return None
+            return
+        group = self.lines.group
+
+        def pose():
+            q = deserialize_message(data, Odometry).pose.pose.orientation
+            quaternion = (q.x, q.y, q.z, q.w)
+            if not all(map(math.isfinite, quaternion)):
+                self._ignore("pose", "eps/odom orientation contains NaN or inf")
+                return None
+            return 2.0 * math.atan2(q.z, q.w) if group == "se2" else quaternion
+
+        self._publish(self.detector.observe_pose(serialized_stamp(data), pose), None)
 
     # -- output ---------------------------------------------------------------
     def _publish(self, events, header_stamp):
+        logged = []
         for event in events:
             self.events += 1
             text = sentence(event, self.lines.name)
@@ -234,8 +241,11 @@ class MonitorNode(Node):
             when = header_stamp if header_stamp is not None and \
                 seconds(header_stamp) == event.t else stamp(event.t)
             self.pub_events.publish(diagnostics(when, status))
+            logged.append((event.level, text))
+        # logging costs ~0.2 ms a line: after every event of this message is out
+        for level, text in logged:
             # rclpy ties one call site to one severity: two calls
-            if event.level == "WARN":
+            if level == "WARN":
                 self.get_logger().warning(text)
             else:
                 self.get_logger().info(text)

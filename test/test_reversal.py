@@ -205,3 +205,35 @@ def test_all_steady_system_is_not_trackable():
     assert doc["all_steady"] and not lines.trackable
     detector = ReversalDetector(lines)
     assert detector.observe_state(0.0, [1.0, 0.0, 0.0]) == []
+
+
+@pytest.mark.parametrize("system,seconds", [("suslov", 30.0), ("chaplygin_sleigh", 15.0)])
+def test_lazy_poses_are_decoded_only_when_needed_and_give_the_same_numbers(system, seconds):
+    eager, lines = run({"system": system}, seconds)
+    sim = Simulation(catalog.build({"system": system}))
+    detector = ReversalDetector(lines, TOL)
+    decoded, lazy = [], []
+    for k in range(int(round(seconds / 0.01))):
+        lazy += detector.observe_state(sim.t, sim.omega)
+        pose = sim.pose.q if system == "suslov" else math.remainder(sim.pose.yaw, 2 * math.pi)
+        lazy += detector.observe_pose(sim.t, lambda p=pose, k=k: decoded.append(k) or p)
+        sim.step()
+    assert [(e.kind, e.t, e.values) for e in lazy] == [(e.kind, e.t, e.values) for e in eager]
+    departure, arrival = (e for e in lazy if e.kind in ("departure", "reversal"))
+    if system == "suslov":     # two poses per transit
+        assert len(decoded) == 2
+    else:                      # the yaw is unwrapped from departure to arrival
+        assert len(decoded) == int(round((arrival.t - departure.t) / 0.01)) + 1
+
+
+def test_serialized_stamp_reads_the_header_of_a_cdr_message():
+    from nav_msgs.msg import Odometry
+    from rclpy.serialization import serialize_message
+
+    from eps_ros.messages import serialized_stamp, stamp
+    for t in (0.0, 1e-9, 0.123456789, 12345.000000001, 2.0**31 - 1.5):
+        msg = Odometry()
+        msg.header.stamp = stamp(t)
+        msg.header.frame_id = "odom"
+        assert serialized_stamp(serialize_message(msg)) == \
+            msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec

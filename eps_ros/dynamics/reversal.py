@@ -263,9 +263,8 @@ class ReversalDetector:
         self.angle_tolerance = float(angle_tolerance)
         self.dwell_time = float(dwell_time)
         self.lines = lines
+        self._poses = deque(maxlen=64)   # [t, pose or a function returning it, resolved]
         self._restart()
-        self._yaw = None           # unwrapped yaw of the last E(2) pose
-        self._poses = deque(maxlen=64)
 
     def _restart(self):
         self.near = None           # the HalfLine the motion is near (dwell done)
@@ -275,6 +274,7 @@ class ReversalDetector:
         self._last_t = None
         self._changed_from = None  # stability of the half near before a physics change
         self.last = None           # (half, angle, energy) of the latest state
+        self._yaw = self._yaw_t = None   # E(2): yaw unwrapped since the departure, and when
 
     # -- input ----------------------------------------------------------------
     def set_lines(self, lines):
@@ -290,7 +290,6 @@ class ReversalDetector:
         old, self.lines = self.lines, lines
         if old.labels != lines.labels or old.recording_id != lines.recording_id:
             self._restart()
-            self._yaw = None
             self._poses.clear()
         elif old.same_physics(lines):
             for name in ("near", "origin"):
@@ -336,7 +335,10 @@ class ReversalDetector:
                 return
             if self.near.stability == "unstable":
                 self._emit("departure", t, self.near, away, energy)
-                self.origin = _Origin(self.near, t, self._pose_at(t))
+                self.origin = _Origin(self.near, t)
+                entry = self._entry_at(t)
+                if entry is not None:
+                    self._set_origin_pose(self.origin, entry)
             self.near = None
         if angle >= tol or half.stability == "neutral":
             self._candidate = None
@@ -353,25 +355,45 @@ class ReversalDetector:
                        e_folding_time=self.lines.e_folding_time(half, energy))
 
     def observe_pose(self, t, pose):
-        """Take the pose at sim time t (E(2): yaw [rad]; SO(3): quaternion x, y, z, w)."""
+        """Take the pose at sim time t: E(2) yaw [rad], SO(3) quaternion (x, y, z, w).
+
+        ``pose`` may also be a function returning it (or None when it is unusable):
+        it is called only if the pose is needed, which spares the node decoding
+        every eps/odom message (SO(3): two per transit; E(2): those in transit).
+        """
         t = float(t)
-        if self.lines.group == "se2":
-            yaw = float(pose)
-            if self._yaw is None:
-                self._yaw = yaw
-            else:
+        entry = [t, pose, False]
+        self._poses.append(entry)
+        origin, se2 = self.origin, self.lines.group == "se2"
+        if origin is not None and origin.pose is None and t >= origin.t:
+            self._set_origin_pose(origin, entry)
+        elif se2 and self._yaw is not None and (origin is not None or self._waiting()):
+            yaw = self._value(entry)
+            if yaw is not None:
                 # successive odometry messages turn by far less than pi
                 self._yaw += math.remainder(yaw - self._yaw, 2.0 * math.pi)
-            value = self._yaw
-        else:
-            value = rotation_matrix(pose)
-        self._poses.append((t, value))
-        if self.origin is not None and self.origin.pose is None and t >= self.origin.t:
-            self.origin.pose = value
+                self._yaw_t = t
         for item in self._queue:
             if item.origin is not None and t >= item.event.t:
-                self._measure(item, value)
+                self._measure(item, self._yaw if se2 else self._value(entry))
         return self._drain()
+
+    def _value(self, entry):
+        """Return the pose of a _poses entry (yaw, or rotation matrix), decoding it once."""
+        if not entry[2]:
+            pose = entry[1]() if callable(entry[1]) else entry[1]
+            if pose is not None:
+                pose = float(pose) if self.lines.group == "se2" else rotation_matrix(pose)
+            entry[1], entry[2] = pose, True
+        return entry[1]
+
+    def _set_origin_pose(self, origin, entry):
+        origin.pose = self._value(entry)
+        if self.lines.group == "se2" and origin.pose is not None:
+            self._yaw, self._yaw_t = origin.pose, entry[0]
+
+    def _waiting(self):
+        return any(item.origin is not None for item in self._queue)
 
     # -- events ---------------------------------------------------------------
     def _emit(self, kind, t, half, angle, energy, origin=None, **values):
@@ -399,15 +421,20 @@ class ReversalDetector:
             self._emit(kind, t, half, angle, energy, **values)
             return
         self._emit(kind, t, half, angle, energy, origin=origin, **values)
-        pose = self._pose_at(t)
+        if self.lines.group == "se2":
+            pose = self._yaw if self._yaw_t == t else None
+        else:
+            entry = self._entry_at(t)
+            pose = self._value(entry) if entry is not None else None
         if pose is not None and origin.pose is not None:
             self._measure(self._queue[-1], pose)
 
-    def _pose_at(self, t):
-        for stamp, value in reversed(self._poses):
-            if stamp == t:
-                return value
-            if stamp < t:
+    def _entry_at(self, t):
+        """Return the _poses entry stamped t (its eps/odom came before the state), or None."""
+        for entry in reversed(self._poses):
+            if entry[0] == t:
+                return entry
+            if entry[0] < t:
                 break
         return None
 
