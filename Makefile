@@ -31,6 +31,7 @@ test: venv
 bench: venv
 	$(PY) bench/run.py
 	$(PY) bench/node.py
+	$(PY) bench/monitor.py
 
 lint: venv
 	$(PY) -m ruff check eps_ros test bench examples

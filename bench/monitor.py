@@ -2,20 +2,24 @@
 
 The Euler top is started near its middle axis, so the motion flips between the
 two unstable halves every half period (~19.5 sim s) and each flip brings three
-events (flip, unstable_steady, departure); real_time_factor 20 makes that about
-three events per wall second.  A listener in a third process records the
+events (flip, unstable_steady, departure); real_time_factor 100 makes that about
+15 events per wall second.  A listener in a third process records the
 arrival of every eps/state and eps/events message and the monitor's
 /diagnostics.  Reported per publish rate:
 
 - latency: event arrival - arrival of the state with the same stamp (the state
   that met the criterion), both at the listener: the monitor's reaction plus one
   DDS hop, p50 / p99 / max;
+- the same for a bare relay in the monitor's place (same subscriptions, raw
+  eps/odom; republishes every k-th state as a DiagnosticArray of the events'
+  size with that state's stamp, ~15 a second, no monitoring): the floor that rclpy
+  and DDS set on this machine, measured in the same command;
 - CPU (utime + stime from /proc over the window) of the monitor and the simulator;
 - states dropped by the monitor: the listener's state count minus the monitor's
   own ``states`` count, taken at its first and last /diagnostics in the window.
 
 Writes bench/results/monitor.json.  Usage: python bench/monitor.py [--seconds 30]
-[--rates 100 1000] (role used internally: --listen NAMESPACE SECONDS).
+[--rates 100 1000] (roles used internally: --listen NAMESPACE SECONDS, --relay RATE).
 """
 
 import argparse
@@ -30,7 +34,7 @@ import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 TICK = os.sysconf("SC_CLK_TCK")
-RTF = 20.0
+RTF = 100.0
 START = "[0.01,1.0,0.01]"
 
 
@@ -78,18 +82,63 @@ def listen(namespace, seconds):
     rclpy.try_shutdown()
 
 
+def relay(rate):
+    """Run the bare relay under the name eps_monitor (see the module docstring)."""
+    import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+    from nav_msgs.msg import Odometry
+    from rclpy.experimental import EventsExecutor
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rclpy.signals import SignalHandlerOptions
+    from sensor_msgs.msg import JointState
+
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    stop = []
+    signal.signal(signal.SIGINT, lambda *_: stop.append(1))
+    node = rclpy.create_node("eps_monitor")
+    stream = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    pub = node.create_publisher(DiagnosticArray, "eps/events", stream)
+    every = max(1, int(rate / 15))
+    count = [0]
+
+    def on_state(msg):
+        count[0] += 1
+        if count[0] % every == 0:
+            status = DiagnosticStatus(level=DiagnosticStatus.OK, name="eps_monitor: relay",
+                                      message="a relayed state of the same size as an event",
+                                      hardware_id="euler_top")
+            status.values = [KeyValue(key=f"key{k}", value=repr(0.1 * k)) for k in range(12)]
+            status.values[0] = KeyValue(key="kind", value="relay")
+            out = DiagnosticArray(status=[status])
+            out.header.stamp = msg.header.stamp
+            pub.publish(out)
+
+    node.create_subscription(JointState, "eps/state", on_state, stream)
+    node.create_subscription(Odometry, "eps/odom", lambda data: None, stream, raw=True)
+    executor = EventsExecutor()
+    executor.add_node(node)
+    import gc
+    gc.freeze()                     # as the nodes do (eps_ros.node_runner)
+    while not stop:
+        executor.spin_once(timeout_sec=0.1)
+    node.destroy_node()
+    rclpy.try_shutdown()
+
+
 def cpu_seconds(pid):
     with open(f"/proc/{pid}/stat") as fh:
         fields = fh.read().rsplit(")", 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / TICK
 
 
-def measure(rate, seconds, warmup=4.0):
+def measure(rate, seconds, observer, warmup=4.0):
     bindir = os.path.dirname(sys.executable)
-    namespace = f"/bench{os.getpid()}_{int(rate)}"
+    namespace = f"/bench{os.getpid()}_{int(rate)}_{observer}"
     ros = ["--ros-args", "-r", f"__ns:={namespace}"]
     quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
-    monitor = subprocess.Popen([os.path.join(bindir, "monitor"), *ros], **quiet)
+    command = [os.path.join(bindir, "monitor")] if observer == "monitor" else \
+        [sys.executable, __file__, "--relay", str(rate)]
+    monitor = subprocess.Popen([*command, *ros], **quiet)
     simulator = subprocess.Popen([os.path.join(bindir, "simulator"), *ros, "-p",
                                   "system:=euler_top", "-p", f"initial.omega:={START}",
                                   "-p", f"publish_rate:={rate}", "-p",
@@ -115,20 +164,23 @@ def measure(rate, seconds, warmup=4.0):
         arrival.setdefault(stamp, t_arrival)
     latency = np.array([1e3 * (t - arrival[stamp]) for t, stamp, _ in data["events"]
                         if stamp in arrival])
-    (_, m0, s0), (_, m1, s1) = data["diagnostics"][1], data["diagnostics"][-1]
-    received = s1 - s0
     kinds = {}
     for _, _, kind in data["events"]:
         kinds[kind] = kinds.get(kind, 0) + 1
+    if observer == "monitor":
+        (_, m0, s0), (_, m1, s1) = data["diagnostics"][1], data["diagnostics"][-1]
+        received, dropped = s1 - s0, (s1 - s0) - (m1 - m0)
+    else:
+        received, dropped = len(data["states"]), None
     return {
-        "rate_hz": rate,
+        "rate_hz": rate, "observer": observer,
         "events": int(latency.size), "kinds": kinds,
         "latency_ms": {"p50": float(np.percentile(latency, 50)),
                        "p99": float(np.percentile(latency, 99)), "max": float(latency.max())},
         "state_period_ms": 1e3 / rate,
         "states_in_window": received,
-        "dropped_by_monitor": received - (m1 - m0),
-        "monitor_cpu_percent": cpu[monitor.pid],
+        "dropped_by_monitor": dropped,
+        "observer_cpu_percent": cpu[monitor.pid],
         "simulator_cpu_percent": cpu[simulator.pid],
     }
 
@@ -138,25 +190,36 @@ def main():
     parser.add_argument("--seconds", type=float, default=30.0)
     parser.add_argument("--rates", type=float, nargs="+", default=[100.0, 1000.0])
     parser.add_argument("--listen", nargs=2)
-    args = parser.parse_args()
+    parser.add_argument("--relay", type=float)
+    args, _ = parser.parse_known_args()
     if args.listen:
         return listen(args.listen[0], float(args.listen[1]))
-    results = [measure(rate, args.seconds) for rate in args.rates]
+    if args.relay:
+        return relay(args.relay)
+    results = []
+    for rate in args.rates:
+        ours, bare = (measure(rate, args.seconds, who) for who in ("monitor", "relay"))
+        results.append({"rate_hz": rate, "monitor": ours, "relay": bare,
+                        "p99_ratio": ours["latency_ms"]["p99"] / bare["latency_ms"]["p99"]})
     from run import machine
     doc = {"machine": machine(), "seconds": args.seconds, "system": "euler_top",
            "initial_omega": START, "real_time_factor": RTF, "results": results}
     os.makedirs(os.path.join(HERE, "results"), exist_ok=True)
     with open(os.path.join(HERE, "results", "monitor.json"), "w") as fh:
         json.dump(doc, fh, indent=2)
-    print("| rate | events | latency p50 / p99 / max [ms] | state period [ms] | states "
-          "(dropped by the monitor) | CPU monitor / simulator |")
-    print("|---|---|---|---|---|---|")
+    print("| rate | observer | events | latency p50 / p99 / max [ms] | state period [ms] | "
+          "states (dropped by the monitor) | CPU observer / simulator |")
+    print("|---|---|---|---|---|---|---|")
     for r in results:
-        lat = r["latency_ms"]
-        print(f"| {r['rate_hz']:g} Hz | {r['events']} | {lat['p50']:.3f} / {lat['p99']:.3f} / "
-              f"{lat['max']:.3f} | {r['state_period_ms']:g} | {r['states_in_window']} "
-              f"({r['dropped_by_monitor']}) | {r['monitor_cpu_percent']:.1f}% / "
-              f"{r['simulator_cpu_percent']:.1f}% |")
+        for who in ("monitor", "relay"):
+            m = r[who]
+            lat = m["latency_ms"]
+            dropped = "" if m["dropped_by_monitor"] is None else f" ({m['dropped_by_monitor']})"
+            print(f"| {r['rate_hz']:g} Hz | {who} | {m['events']} | {lat['p50']:.3f} / "
+                  f"{lat['p99']:.3f} / {lat['max']:.3f} | {m['state_period_ms']:g} | "
+                  f"{m['states_in_window']}{dropped} | {m['observer_cpu_percent']:.1f}% / "
+                  f"{m['simulator_cpu_percent']:.1f}% |")
+        print(f"| {r['rate_hz']:g} Hz | ratio | | p99 {r['p99_ratio']:.2f}x | | | |")
 
 
 if __name__ == "__main__":

@@ -17,14 +17,13 @@ import sys
 import time
 from collections import Counter
 
-import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.serialization import deserialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
@@ -117,6 +116,9 @@ class MonitorNode(Node):
         self.create_subscription(String, "eps/description", self._on_description, LATCHED)
         self.create_subscription(JointState, "eps/state", self._on_state, STREAM)
         self._odom = None
+        # the first decoding and eigenvalue call load code (~20 ms): not on the first event
+        deserialize_message(serialize_message(Odometry()), Odometry)
+        SteadyLines.warm_up()
         self.create_timer(1.0, self._publish_diagnostics,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(
@@ -204,11 +206,11 @@ class MonitorNode(Node):
         if lines is None or names != lines.labels:
             return self._unmatched(names)
         self._unmatched_since = None
-        omega = np.array(msg.velocity, dtype=float)
-        if omega.shape != (lines.n,):
-            return self._ignore("state", f"eps/state velocity has {omega.size} values; "
+        omega = msg.velocity
+        if len(omega) != lines.n:
+            return self._ignore("state", f"eps/state velocity has {len(omega)} values; "
                                          f"{lines.name} has n = {lines.n}")
-        if not np.all(np.isfinite(omega)):
+        if not all(map(math.isfinite, omega)):
             return self._ignore("state", "eps/state velocity contains NaN or inf")
         self._publish(self.detector.observe_state(seconds(msg.header.stamp), omega),
                       msg.header.stamp)

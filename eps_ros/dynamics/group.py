@@ -75,6 +75,15 @@ def quat_exp(v):
     return (k * x, k * y, k * z, math.cos(0.5 * angle))
 
 
+def quat_rotate(q, v):
+    """Return R(q) v for a unit quaternion (x, y, z, w): v + 2 w (u x v) + 2 u x (u x v)."""
+    x, y, z, w = q
+    vx, vy, vz = v
+    tx, ty, tz = 2.0 * (y * vz - z * vy), 2.0 * (z * vx - x * vz), 2.0 * (x * vy - y * vx)
+    return (vx + w * tx + y * tz - z * ty, vy + w * ty + z * tx - x * tz,
+            vz + w * tz + x * ty - y * tx)
+
+
 def quat_to_matrix(q):
     """Return the rotation matrix of a unit quaternion (x, y, z, w)."""
     x, y, z, w = q

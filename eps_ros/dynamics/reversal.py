@@ -23,6 +23,7 @@ monitor node feeds it messages, tests feed it a :class:`Simulation`.
 from __future__ import annotations
 
 import math
+import operator
 from collections import deque
 from dataclasses import dataclass, field
 
@@ -31,6 +32,7 @@ import numpy as np
 from .description import SCHEMA
 from .eps_system import EPSSystem
 from .errors import ModelError
+from .group import quat_rotate
 from .lie_algebra import LieAlgebra
 from .steady_motions import STABILITIES
 
@@ -86,13 +88,16 @@ class SteadyLines:
         self.all_steady = all_steady
         self.inertia = system.inertia
         self.n = system.n
-        # rows I d / sqrt(d.I.d) of the lines' + halves: w.I.d_hat for every line at once
-        plus = [h for h in self.halves if h.sign > 0]
-        self._lines = plus
-        self._metric_rows = np.array([self.inertia @ h.direction /
-                                      math.sqrt(h.direction @ self.inertia @ h.direction)
-                                      for h in plus]).reshape(len(plus), self.n)
         self._by_key = {(h.line, h.sign): h for h in self.halves}
+        # one state is a handful of dot products: plain Python on tuples beats numpy's
+        # per-call cost (and its cold-cache cost between states) for n up to ~10
+        self._rows = tuple(tuple(map(float, row)) for row in self.inertia)
+        self._unit, self._metric = {}, {}
+        for h in self.halves:
+            d = h.direction / math.sqrt(h.direction @ self.inertia @ h.direction)
+            self._unit[h.key] = tuple(map(float, d))                       # d / |d|_I
+            self._metric[h.key] = tuple(map(float, self.inertia @ d))     # I d / |d|_I
+        self._lines = [h for h in self.halves if h.sign > 0]
 
     @classmethod
     def from_description(cls, doc):
@@ -165,28 +170,46 @@ class SteadyLines:
                    np.array_equal(h.direction, g.direction)
                    for h, g in zip(self.halves, other.halves))
 
+    def unit(self, half):
+        """Return the half's direction scaled to |d|_I = 1, as a tuple."""
+        return self._unit[half.key]
+
+    @staticmethod
+    def warm_up():
+        """Run the linear algebra of :meth:`e_folding_time` once (the first call loads code)."""
+        np.linalg.eigvals(np.linalg.solve(np.eye(2), np.eye(2)))
+
+    def _norm2(self, w):
+        """Return w.I.w."""
+        return sum(x * _dot(row, w) for x, row in zip(w, self._rows))
+
     def energy(self, omega):
         """Return T = 1/2 w.I.w, eq. (1.5)."""
-        return 0.5 * float(omega @ self.inertia @ omega)
+        return 0.5 * self._norm2(tuple(map(float, omega)))
 
-    def angle(self, omega, half):
+    def angle(self, omega, half, _along=None):
         """Return the kinetic-energy angle between omega and a half-line (accurate near 0)."""
-        d = half.direction / math.sqrt(half.direction @ self.inertia @ half.direction)
-        along = float(omega @ self.inertia @ d)
-        perp = omega - along * d
-        return math.atan2(math.sqrt(max(float(perp @ self.inertia @ perp), 0.0)), along)
+        w = omega if isinstance(omega, tuple) else tuple(map(float, omega))
+        along = _dot(self._metric[half.key], w) if _along is None else _along
+        # the perpendicular part itself, not 1 - cos^2: no cancellation at small angles
+        perp = tuple(x - along * d for x, d in zip(w, self._unit[half.key]))
+        return math.atan2(math.sqrt(max(self._norm2(perp), 0.0)), along)
 
     def nearest(self, omega):
         """Return (half, angle, energy) of the half-line nearest omega, or None at rest."""
         if not self._lines:
             return None
-        two_t = float(omega @ self.inertia @ omega)
+        w = tuple(map(float, omega))
+        two_t = self._norm2(w)
         if not two_t > 0.0:
             return None
-        cosines = self._metric_rows @ omega
-        k = int(np.argmax(np.abs(cosines)))
-        half = self._lines[k] if cosines[k] >= 0 else self.half(self._lines[k].line, -1)
-        return half, self.angle(omega, half), 0.5 * two_t
+        best, along = None, 0.0
+        for line in self._lines:
+            c = _dot(self._metric[line.key], w)
+            if best is None or abs(c) > abs(along):
+                best, along = line, c
+        half = best if along >= 0.0 else self.half(best.line, -1)
+        return half, self.angle(w, half, abs(along)), 0.5 * two_t
 
     def e_folding_time(self, half, energy):
         """Return 1 / max Re of the spectrum of (4.6) at the point of ``half`` with energy T.
@@ -233,19 +256,15 @@ class _Queued:
     states_waited: int = 0
 
 
-def rotation_matrix(q):
-    """Return the rotation matrix of a unit quaternion (x, y, z, w), body to world."""
-    x, y, z, w = q
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
+def _dot(a, b):
+    return sum(map(operator.mul, a, b))
 
 
 def angle_between(a, b):
-    """Return the angle between two vectors (atan2 form: accurate near 0 and pi)."""
-    return math.atan2(float(np.linalg.norm(np.cross(a, b))), float(a @ b))
+    """Return the angle between two 3-vectors (atan2 form: accurate near 0 and pi)."""
+    (ax, ay, az), (bx, by, bz) = a, b
+    cross = (ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx)
+    return math.atan2(math.sqrt(sum(c * c for c in cross)), ax * bx + ay * by + az * bz)
 
 
 class ReversalDetector:
@@ -315,7 +334,7 @@ class ReversalDetector:
                 item.states_waited += 1
                 if item.states_waited > POSE_WAIT_STATES:
                     self._measure(item, None)
-        self._track(t, np.asarray(omega, dtype=float))
+        self._track(t, tuple(map(float, omega)))
         return self._drain()
 
     def _track(self, t, omega):
@@ -379,11 +398,11 @@ class ReversalDetector:
         return self._drain()
 
     def _value(self, entry):
-        """Return the pose of a _poses entry (yaw, or rotation matrix), decoding it once."""
+        """Return the pose of a _poses entry (yaw, or quaternion), decoding it once."""
         if not entry[2]:
             pose = entry[1]() if callable(entry[1]) else entry[1]
             if pose is not None:
-                pose = float(pose) if self.lines.group == "se2" else rotation_matrix(pose)
+                pose = float(pose) if self.lines.group == "se2" else tuple(map(float, pose))
             entry[1], entry[2] = pose, True
         return entry[1]
 
@@ -448,6 +467,7 @@ class ReversalDetector:
             event.values["heading_change"] = pose - origin.pose
         else:
             # the body-fixed direction of each line (its + half), carried into space
-            d_from = self.lines.half(origin.half.line, 1).direction
-            d_to = self.lines.half(event.half.line, 1).direction
-            event.values["axis_turn"] = angle_between(origin.pose @ d_from, pose @ d_to)
+            d_from = self.lines.unit(self.lines.half(origin.half.line, 1))
+            d_to = self.lines.unit(self.lines.half(event.half.line, 1))
+            event.values["axis_turn"] = angle_between(quat_rotate(origin.pose, d_from),
+                                                      quat_rotate(pose, d_to))
