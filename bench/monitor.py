@@ -164,6 +164,10 @@ def measure(rate, seconds, observer, warmup=4.0):
         arrival.setdefault(stamp, t_arrival)
     latency = np.array([1e3 * (t - arrival[stamp]) for t, stamp, _ in data["events"]
                         if stamp in arrival])
+    by_kind = {}
+    for t, stamp, kind in data["events"]:
+        if stamp in arrival:
+            by_kind.setdefault(kind, []).append(1e3 * (t - arrival[stamp]))
     kinds = {}
     for _, _, kind in data["events"]:
         kinds[kind] = kinds.get(kind, 0) + 1
@@ -177,6 +181,7 @@ def measure(rate, seconds, observer, warmup=4.0):
         "events": int(latency.size), "kinds": kinds,
         "latency_ms": {"p50": float(np.percentile(latency, 50)),
                        "p99": float(np.percentile(latency, 99)), "max": float(latency.max())},
+        "latency_p50_ms_by_kind": {k: float(np.median(v)) for k, v in by_kind.items()},
         "state_period_ms": 1e3 / rate,
         "states_in_window": received,
         "dropped_by_monitor": dropped,
@@ -220,6 +225,10 @@ def main():
                   f"{m['states_in_window']}{dropped} | {m['observer_cpu_percent']:.1f}% / "
                   f"{m['simulator_cpu_percent']:.1f}% |")
         print(f"| {r['rate_hz']:g} Hz | ratio | | p99 {r['p99_ratio']:.2f}x | | | |")
+    for r in results:
+        kinds = ", ".join(f"{k} {v:.3f}" for k, v in
+                          r["monitor"]["latency_p50_ms_by_kind"].items())
+        print(f"{r['rate_hz']:g} Hz, monitor latency p50 by kind [ms]: {kinds}")
 
 
 if __name__ == "__main__":
