@@ -18,8 +18,10 @@ arrival of every eps/state and eps/events message and the monitor's
 - states dropped by the monitor: the listener's state count minus the monitor's
   own ``states`` count, taken at its first and last /diagnostics in the window.
 
-Writes bench/results/monitor.json.  Usage: python bench/monitor.py [--seconds 30]
-[--rates 100 1000] (roles used internally: --listen NAMESPACE SECONDS, --relay RATE).
+Each observer runs --repeats times, interleaved, and its run with the median p99 is
+reported (with every run's p99).  Writes bench/results/monitor.json.
+Usage: python bench/monitor.py [--seconds 20] [--repeats 3] [--rates 100 1000]
+(roles used internally: --listen NAMESPACE SECONDS, --relay RATE).
 """
 
 import argparse
@@ -192,7 +194,8 @@ def measure(rate, seconds, observer, warmup=4.0):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=30.0)
+    parser.add_argument("--seconds", type=float, default=20.0)
+    parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--rates", type=float, nargs="+", default=[100.0, 1000.0])
     parser.add_argument("--listen", nargs=2)
     parser.add_argument("--relay", type=float)
@@ -203,9 +206,18 @@ def main():
         return relay(args.relay)
     results = []
     for rate in args.rates:
-        ours, bare = (measure(rate, args.seconds, who) for who in ("monitor", "relay"))
+        # interleaved repeats: the VM stalls now and then (~100 ms), which decides a p99
+        # of a few hundred events; the median run of each observer is reported
+        runs = {"monitor": [], "relay": []}
+        for _ in range(args.repeats):
+            for who in runs:
+                runs[who].append(measure(rate, args.seconds, who))
+        ours, bare = (sorted(runs[who], key=lambda m: m["latency_ms"]["p99"])[
+            args.repeats // 2] for who in ("monitor", "relay"))
         results.append({"rate_hz": rate, "monitor": ours, "relay": bare,
-                        "p99_ratio": ours["latency_ms"]["p99"] / bare["latency_ms"]["p99"]})
+                        "p99_ratio": ours["latency_ms"]["p99"] / bare["latency_ms"]["p99"],
+                        "p99_ms_of_every_run": {who: [m["latency_ms"]["p99"] for m in ms]
+                                                for who, ms in runs.items()}})
     from run import machine
     doc = {"machine": machine(), "seconds": args.seconds, "system": "euler_top",
            "initial_omega": START, "real_time_factor": RTF, "results": results}
@@ -228,7 +240,8 @@ def main():
     for r in results:
         kinds = ", ".join(f"{k} {v:.3f}" for k, v in
                           r["monitor"]["latency_p50_ms_by_kind"].items())
-        print(f"{r['rate_hz']:g} Hz, monitor latency p50 by kind [ms]: {kinds}")
+        print(f"{r['rate_hz']:g} Hz, monitor latency p50 by kind [ms]: {kinds}; p99 of every "
+              f"run [ms]: {r['p99_ms_of_every_run']}")
 
 
 if __name__ == "__main__":
