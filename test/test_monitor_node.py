@@ -318,6 +318,16 @@ def test_monitor_joins_late_follows_a_restarted_simulator_and_a_system_switch(
     events = watch.wait_events(["unstable_steady", "departure", "reversal"], 2, monitor=mon)
     check_common(events, "chaplygin_sleigh", 2)
     assert "heading_change" in events[2].values
+    # paused: the same state keeps coming, so still tracking, no WARN, no new events
+    from std_srvs.srv import SetBool
+    assert probe.call(SetBool, sim2.topic("eps/pause"), SetBool.Request(data=True)).success
+    seen = len(events_of(watch.events))
+    probe.spin(2.5)
+    assert watch.tracking(mon)["level"] == 0 and len(events_of(watch.events)) == seen
+    assert probe.call(SetBool, sim2.topic("eps/pause"), SetBool.Request(data=False)).success
+    # another dimension: n = 6
+    assert probe.set_one(sim2.node, "system", "suslov_son").successful
+    watch.wait_tracking(mon, system="suslov_son", revision=3)
     assert int(watch.tracking(mon)["ignored_states"]) == 0
 
 

@@ -237,3 +237,50 @@ def test_serialized_stamp_reads_the_header_of_a_cdr_message():
         msg.header.frame_id = "odom"
         assert serialized_stamp(serialize_message(msg)) == \
             msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+
+
+def test_transition_to_another_line_matches_an_independent_integration():
+    """A random p = 3 system (so(4) or e(3) with three constraints) whose unstable half
+    flows to a different line (seed found by a search over random systems)."""
+    from conftest import random_system
+    from scipy.integrate import solve_ivp
+
+    from eps_ros.dynamics.catalog import Model
+    from eps_ros.dynamics.steady_motions import steady_motions
+
+    system = random_system(np.random.default_rng(30), 3)
+    sim = Simulation(Model("custom", system, "none"), dt=0.01)
+    lines = SteadyLines.from_description(json.loads(json.dumps(describe(sim))))
+    detector = ReversalDetector(lines, TOL)
+    events, states = [], {}
+    for _ in range(6000):
+        states[sim.t] = sim.omega.copy()
+        events += detector.observe_state(sim.t, sim.omega)
+        sim.step()
+    assert kinds(events)[:3] == ["unstable_steady", "departure", "transition"]
+    _, departure, transition = events[:3]
+    assert transition.half.line != departure.half.line
+    assert transition.values["from_line"] == departure.half.line
+    assert "axis_turn" not in transition.values             # no pose for a custom algebra
+    assert len(steady_motions(system).lines) == 3
+    # (1.3)-(1.4) written out from the structure constants, integrated by scipy
+    c, inertia, A = system.algebra.c, system.inertia, system.constraints
+    inv = np.linalg.inv(inertia)
+
+    def field(_, w):
+        force = np.einsum("jik,k,j->i", c, inertia @ w, w)
+        lam = -np.linalg.solve(A @ inv @ A.T, A @ inv @ force)
+        return inv @ (force + A.T @ lam)
+
+    others = [h for h in lines.halves if h.line != departure.half.line]
+
+    def near_other(_, w):
+        return min(lines.angle(w, h) for h in others) - TOL
+    near_other.terminal, near_other.direction = True, -1
+    sol = solve_ivp(field, (0.0, 100.0), states[departure.t], method="DOP853", rtol=1e-11,
+                    atol=1e-12, events=near_other)
+    assert sol.status == 1
+    w_end = sol.y_events[0][0]
+    arrived = min(others, key=lambda h: lines.angle(w_end, h))
+    assert arrived.key == transition.half.key
+    assert abs(sol.t_events[0][0] - transition.values["duration"]) <= 0.01 + 1e-6
