@@ -33,9 +33,9 @@ import sys
 import time
 
 import numpy as np
+from node import cpu_seconds
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-TICK = os.sysconf("SC_CLK_TCK")
 RTF = 100.0
 START = "[0.01,1.0,0.01]"
 
@@ -125,12 +125,6 @@ def relay(rate):
         executor.spin_once(timeout_sec=0.1)
     node.destroy_node()
     rclpy.try_shutdown()
-
-
-def cpu_seconds(pid):
-    with open(f"/proc/{pid}/stat") as fh:
-        fields = fh.read().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / TICK
 
 
 def measure(rate, seconds, observer, warmup=4.0):

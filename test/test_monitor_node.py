@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 import pytest
+from closed_forms import euler_half_period, suslov_rate, suslov_transit
 from monitor_graph import Watch, events_of, kinds, kinetic_angle, quaternion_matrix
 from scipy.integrate import solve_ivp
 from std_srvs.srv import Trigger
@@ -22,6 +23,17 @@ from eps_ros.dynamics.simulation import Simulation
 TOL = 0.05            # the monitor's default angle_tolerance
 RATE, RTF = 500.0, 10.0
 SPACING = RTF / RATE  # sim seconds between published states
+
+
+@pytest.fixture
+def start_pair(probe, start_simulator, start_monitor):
+    """Return start(params, **watch_options) -> (simulator, monitor, Watch), one namespace."""
+    def start(params=None, **watch_options):
+        sim = start_simulator(params={"publish_rate": RATE, "real_time_factor": RTF,
+                                      **(params or {})})
+        mon = start_monitor(namespace=sim.namespace)
+        return sim, mon, Watch(probe, sim.namespace, **watch_options)
+    return start
 
 
 def restart_at(probe, sim, watch, monitor, omega, **params):
@@ -45,17 +57,8 @@ def check_common(events, system, revision):
                                                        "unstable", "neutral")
 
 
-def suslov_rate(inertia, energy):
-    """K of chi' = K sin(chi) for a = e3, I12 = 0 (docs/monitor.md)."""
-    I1, I2, I13, I23 = inertia[0, 0], inertia[1, 1], inertia[0, 2], inertia[1, 2]
-    return math.sqrt(2 * energy * (I13**2 / I1 + I23**2 / I2) / (I1 * I2))
-
-
-def test_suslov_default_start_reverses_with_the_closed_form_numbers(probe, start_simulator,
-                                                                    start_monitor):
-    sim = start_simulator(params={"publish_rate": RATE, "real_time_factor": RTF})
-    mon = start_monitor(namespace=sim.namespace)
-    watch = Watch(probe, sim.namespace)
+def test_suslov_default_start_reverses_with_the_closed_form_numbers(probe, start_pair):
+    sim, mon, watch = start_pair()
     doc0 = watch.description()
     revision, doc = restart_at(probe, sim, watch, mon, doc0["initial_omega"])
     events = watch.wait_events(["unstable_steady", "departure", "reversal"], revision,
@@ -69,9 +72,9 @@ def test_suslov_default_start_reverses_with_the_closed_form_numbers(probe, start
     assert (unstable.values["line"], unstable.values["half"]) == ("0", "-1")
     assert departure.values["half"] == "-1" and departure.f("angle") >= TOL
     # chi' = K sin chi from the departure angle to the arrival angle
-    closed = math.log(1 / (math.tan(departure.f("angle") / 2) *
-                           math.tan(reversal.f("angle") / 2))) / rate
-    np.testing.assert_allclose(reversal.f("duration"), closed, rtol=1e-6)
+    np.testing.assert_allclose(reversal.f("duration"),
+                               suslov_transit(rate, departure.f("angle"), reversal.f("angle")),
+                               rtol=1e-6)
     assert reversal.f("duration") == pytest.approx(reversal.stamp - departure.stamp, abs=1e-9)
     assert (reversal.values["from_line"], reversal.values["from_half"]) == ("0", "-1")
     assert reversal.values["half"] == "+1"
@@ -113,15 +116,12 @@ def suslov_axis_reference(inertia, a, omega, rotation, tol, stable, until_angle)
     return sol.y_events[0][0][3:].reshape(3, 3), sol.t_events[0][0]
 
 
-def test_suslov_quiet_on_the_stable_half_then_reverse_swings_the_axis(probe, start_simulator,
-                                                                      start_monitor):
+def test_suslov_quiet_on_the_stable_half_then_reverse_swings_the_axis(probe, start_pair):
     A, B, C, b = 1.0, 2.0, 3.0, 0.8
     inertia = np.array([[A, 0, 0], [0, B, b], [0, b, C]])
-    sim = start_simulator(params={"publish_rate": 1000.0, "real_time_factor": 20.0,
-                                  "suslov.inertia": inertia.ravel().tolist()})
+    sim, mon, watch = start_pair({"publish_rate": 1000.0, "real_time_factor": 20.0,
+                                  "suslov.inertia": inertia.ravel().tolist()}, odom=True)
     spacing = 20.0 / 1000.0
-    mon = start_monitor(namespace=sim.namespace)
-    watch = Watch(probe, sim.namespace, odom=True)
     stable = np.array(watch.description()["steady_motions"][0]["direction"])
     assert abs(stable[1]) < 1e-12 and abs(stable[2]) < 1e-12      # the line is the e1 axis
     start = stable + np.array([0.0, 0.02, 0.0])                   # 0.014 rad off, stable side
@@ -186,13 +186,9 @@ SLEIGHS = [(0.4, 0.0, None), (0.4, 0.15, None), (-0.4, 0.0, None), (-0.3, -0.2, 
            (0.4, 0.0, 2.0), (0.4, 0.0, 20.0)]
 
 
-def test_sleigh_heading_change_is_pi_A_within_the_tolerance_bound(probe, start_simulator,
-                                                                 start_monitor):
+def test_sleigh_heading_change_is_pi_A_within_the_tolerance_bound(probe, start_pair):
     m, J0 = 1.0, 0.3
-    sim = start_simulator(params={"system": "chaplygin_sleigh", "publish_rate": RATE,
-                                  "real_time_factor": RTF})
-    mon = start_monitor(namespace=sim.namespace)
-    watch = Watch(probe, sim.namespace)
+    sim, mon, watch = start_pair({"system": "chaplygin_sleigh"})
     for xi, eta, k in SLEIGHS:
         system = "chaplygin_sleigh" if k is None else "caratheodory_sleigh"
         params = {"system": system, "sleigh.xi": xi, "sleigh.eta": eta}
@@ -228,28 +224,9 @@ def test_sleigh_heading_change_is_pi_A_within_the_tolerance_bound(probe, start_s
         np.testing.assert_allclose(unstable.f("e_folding_time"), 1.0 / rate, rtol=1e-9)
 
 
-def euler_half_period(inertia, omega):
-    """T/2 of the Euler top's omega(t) (Landau and Lifshitz, Mechanics, section 37)."""
-    I1, I2, I3 = inertia
-    h = 0.5 * np.sum(inertia * omega**2)
-    M2 = np.sum((inertia * omega) ** 2)
-    from scipy.special import ellipk
-    if M2 > 2 * h * I2:
-        lam = math.sqrt((I3 - I2) * (M2 - 2 * h * I1) / (I1 * I2 * I3))
-        k2 = (I2 - I1) * (2 * h * I3 - M2) / ((I3 - I2) * (M2 - 2 * h * I1))
-    else:
-        lam = math.sqrt((I2 - I1) * (2 * h * I3 - M2) / (I1 * I2 * I3))
-        k2 = (I3 - I2) * (M2 - 2 * h * I1) / ((I2 - I1) * (2 * h * I3 - M2))
-    return 2 * ellipk(k2) / lam
-
-
-def test_euler_top_flips_at_the_middle_axis_and_is_quiet_at_the_long_one(probe, start_simulator,
-                                                                         start_monitor):
-    sim = start_simulator(params={"system": "euler_top", "publish_rate": RATE,
-                                  "real_time_factor": 20.0})
+def test_euler_top_flips_at_the_middle_axis_and_is_quiet_at_the_long_one(probe, start_pair):
+    sim, mon, watch = start_pair({"system": "euler_top", "real_time_factor": 20.0}, state=False)
     spacing = 20.0 / RATE
-    mon = start_monitor(namespace=sim.namespace)
-    watch = Watch(probe, sim.namespace, state=False)
     omega0 = np.array([0.01, 1.0, 0.01])
     revision, _ = restart_at(probe, sim, watch, mon, omega0)
     expected = ["unstable_steady", "departure", "flip", "unstable_steady", "departure", "flip",
@@ -269,11 +246,8 @@ def test_euler_top_flips_at_the_middle_axis_and_is_quiet_at_the_long_one(probe, 
     assert watch.tracking(mon)["stability"] == "stable"
 
 
-def test_suslov_son_reverses_with_p_3(probe, start_simulator, start_monitor):
-    sim = start_simulator(params={"system": "suslov_son", "publish_rate": RATE,
-                                  "real_time_factor": RTF})
-    mon = start_monitor(namespace=sim.namespace)
-    watch = Watch(probe, sim.namespace)
+def test_suslov_son_reverses_with_p_3(probe, start_pair):
+    sim, mon, watch = start_pair({"system": "suslov_son"})
     doc0 = watch.description()
     assert (doc0["n"], doc0["p"]) == (6, 3)
     revision, doc = restart_at(probe, sim, watch, mon, doc0["initial_omega"])
@@ -331,11 +305,8 @@ def test_monitor_joins_late_follows_a_restarted_simulator_and_a_system_switch(
     assert int(watch.tracking(mon)["ignored_states"]) == 0
 
 
-def test_constraint_change_that_destabilises_the_rotation_is_reported(probe, start_simulator,
-                                                                       start_monitor):
-    sim = start_simulator(params={"publish_rate": RATE, "real_time_factor": RTF})
-    mon = start_monitor(namespace=sim.namespace)
-    watch = Watch(probe, sim.namespace)
+def test_constraint_change_that_destabilises_the_rotation_is_reported(probe, start_pair):
+    sim, mon, watch = start_pair()
     doc = watch.description()
     stable = np.array(doc["steady_motions"][0]["direction"])
     revision, _ = restart_at(probe, sim, watch, mon, stable + [0.01, 0.01, 0.0])

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 import pytest
-from scipy.special import ellipk
+from closed_forms import euler_half_period, suslov_rate, suslov_transit
 
 from eps_ros.dynamics import catalog
 from eps_ros.dynamics.description import SCHEMA, describe
@@ -54,12 +54,6 @@ def test_description_names_the_stability_of_both_halves():
     assert doc["steady_motions"][0]["stability"] == ["asymptotically_stable", "unstable"]
 
 
-def suslov_rate(inertia, energy):
-    """K of chi' = K sin(chi), a = e3, I12 = 0 (docs/monitor.md): the unstable eigenvalue."""
-    I1, I2, I13, I23 = inertia[0, 0], inertia[1, 1], inertia[0, 2], inertia[1, 2]
-    return math.sqrt(2 * energy * (I13**2 / I1 + I23**2 / I2) / (I1 * I2))
-
-
 @pytest.mark.parametrize("inertia", [
     [2.0, 0.0, 1.0, 0.0, 3.0, 0.8, 1.0, 0.8, 4.0],          # the catalog's default
     [1.0, 0.0, 0.0, 0.0, 2.0, 0.7, 0.0, 0.7, 3.0],          # I13 = 0
@@ -72,8 +66,8 @@ def test_suslov_reversal_duration_and_e_folding_time_are_the_closed_form(inertia
     rate = suslov_rate(np.array(inertia).reshape(3, 3), unstable.energy)
     np.testing.assert_allclose(unstable.values["e_folding_time"], 1.0 / rate, rtol=1e-10)
     # chi' = K sin chi: t = ln(tan(chi2/2) / tan(chi1/2)) / K, chi the kinetic angle
-    expected = math.log(1.0 / (math.tan(departure.angle / 2) * math.tan(reversal.angle / 2)))
-    np.testing.assert_allclose(reversal.values["duration"], expected / rate, rtol=1e-7)
+    np.testing.assert_allclose(reversal.values["duration"],
+                               suslov_transit(rate, departure.angle, reversal.angle), rtol=1e-7)
     assert departure.angle >= TOL > reversal.angle
     assert reversal.half.stability == "asymptotically_stable"
     assert (reversal.values["from_line"], reversal.values["from_half"]) == (0, departure.half.half)
@@ -112,20 +106,6 @@ def test_friction_sleigh_e_folding_time_is_the_corrected_polynomial_root():
     roots = np.roots([J0 / m, k * (J0 + m * xi**2) / m**2, xi * u0 * k / m])
     np.testing.assert_allclose(events[0].values["e_folding_time"], 1.0 / roots.real.max(),
                                rtol=1e-9)
-
-
-def euler_half_period(inertia, omega):
-    """T/2 of the Euler top's omega(t) (Landau-Lifshitz, Mechanics, section 37)."""
-    I1, I2, I3 = inertia
-    h = 0.5 * np.sum(inertia * omega**2)
-    M2 = np.sum((inertia * omega) ** 2)
-    if M2 > 2 * h * I2:
-        lam = math.sqrt((I3 - I2) * (M2 - 2 * h * I1) / (I1 * I2 * I3))
-        k2 = (I2 - I1) * (2 * h * I3 - M2) / ((I3 - I2) * (M2 - 2 * h * I1))
-    else:
-        lam = math.sqrt((I2 - I1) * (2 * h * I3 - M2) / (I1 * I2 * I3))
-        k2 = (I3 - I2) * (M2 - 2 * h * I1) / ((I2 - I1) * (2 * h * I3 - M2))
-    return 2 * ellipk(k2) / lam
 
 
 def test_euler_top_middle_axis_flips_every_half_period_and_never_reverses():
