@@ -6,7 +6,10 @@ inter-message gaps (p50, p99, max), the real-time-factor error (sim time in the
 stamps vs wall time at the subscriber), and the publisher's CPU (utime + stime
 from /proc over the window).  Writes bench/results/node.json.
 
-Usage: python bench/node.py [--seconds 30] [--rates 100 1000]
+Every catalog system runs (``--systems`` picks some), each beside the same bare
+publisher measured once per rate in the same command.
+
+Usage: python bench/node.py [--seconds 15] [--rates 100 1000] [--systems suslov ...]
        (roles used internally: --bare RATE, --subscribe TOPIC SECONDS)
 """
 
@@ -128,10 +131,26 @@ def measure(cmd, rate, seconds, warmup=4.0):
     }
 
 
+#: The catalog's systems as the node is started for them (name -> extra ROS parameters).
+SYSTEMS = {
+    "suslov": [],
+    "chaplygin_sleigh": ["system:=chaplygin_sleigh"],
+    "caratheodory_sleigh": ["system:=caratheodory_sleigh"],
+    "euler_top": ["system:=euler_top"],
+    "suslov_son n=4": ["system:=suslov_son", "suslov_son.n:=4"],
+    "suslov_son n=8": ["system:=suslov_son", "suslov_son.n:=8"],
+    "custom (heisenberg_sleigh)": [
+        "system:=custom",
+        "custom.file:=" + os.path.join(HERE, "..", "config", "systems", "heisenberg_sleigh.yaml")],
+}
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=30.0)
+    parser.add_argument("--seconds", type=float, default=15.0)
     parser.add_argument("--rates", type=float, nargs="+", default=[100.0, 1000.0])
+    parser.add_argument("--systems", nargs="+", default=list(SYSTEMS), metavar="NAME",
+                        help=f"any of {list(SYSTEMS)}")
     parser.add_argument("--bare", type=float)
     parser.add_argument("--subscribe", nargs=2)
     args = parser.parse_args()
@@ -142,30 +161,37 @@ def main():
     simulator = os.path.join(os.path.dirname(sys.executable), "simulator")
     results = []
     for rate in args.rates:
-        ours = measure([simulator, "--ros-args", "-p", f"publish_rate:={rate}"], rate,
-                       args.seconds)
         base = measure([sys.executable, __file__, "--bare", str(rate)], rate, args.seconds)
-        results.append({"rate_hz": rate, "simulator": ours, "bare": base,
-                        "p99_ratio": ours["gap_ms"]["p99"] / base["gap_ms"]["p99"],
-                        "cpu_ratio": ours["cpu_percent"] / base["cpu_percent"]})
+        for name in args.systems:
+            params = [f"publish_rate:={rate}", *SYSTEMS[name]]
+            ours = measure([simulator, "--ros-args", *[a for p in params for a in ("-p", p)]],
+                           rate, args.seconds)
+            results.append({"rate_hz": rate, "system": name, "simulator": ours, "bare": base,
+                            "p99_ratio": ours["gap_ms"]["p99"] / base["gap_ms"]["p99"],
+                            "cpu_ratio": ours["cpu_percent"] / base["cpu_percent"]})
     from run import machine
     doc = {"machine": machine(), "seconds": args.seconds, "results": results}
     os.makedirs(os.path.join(HERE, "results"), exist_ok=True)
     with open(os.path.join(HERE, "results", "node.json"), "w") as fh:
         json.dump(doc, fh, indent=2)
-    print("| rate | publisher | achieved Hz (held) | gap p50 / p99 / max [ms] | RTF error "
-          "| CPU |")
-    print("|---|---|---|---|---|---|")
+    print("| rate | system | achieved Hz (held) | gap p50 / p99 / max [ms] | RTF error "
+          "| CPU | p99 / CPU vs bare |")
+    print("|---|---|---|---|---|---|---|")
+    shown = set()
     for r in results:
-        for who in ("simulator", "bare"):
-            m = r[who]
-            rtf = f"{m['real_time_factor_error']:+.2e}" if who == "simulator" else "—"
-            print(f"| {r['rate_hz']:g} Hz | {who} | {m['achieved_hz']:.1f} "
+        if r["rate_hz"] not in shown:
+            shown.add(r["rate_hz"])
+            m = r["bare"]
+            print(f"| {r['rate_hz']:g} Hz | bare publisher | {m['achieved_hz']:.1f} "
                   f"({100 * m['held_fraction']:.2f}%) | {m['gap_ms']['p50']:.3f} / "
-                  f"{m['gap_ms']['p99']:.3f} / {m['gap_ms']['max']:.2f} | {rtf} "
-                  f"| {m['cpu_percent']:.1f}% |")
-        print(f"| {r['rate_hz']:g} Hz | ratio | | p99 {r['p99_ratio']:.2f}× | "
-              f"| CPU {r['cpu_ratio']:.2f}× |")
+                  f"{m['gap_ms']['p99']:.3f} / {m['gap_ms']['max']:.2f} | — "
+                  f"| {m['cpu_percent']:.1f}% | |")
+        m = r["simulator"]
+        print(f"| {r['rate_hz']:g} Hz | {r['system']} | {m['achieved_hz']:.1f} "
+              f"({100 * m['held_fraction']:.2f}%) | {m['gap_ms']['p50']:.3f} / "
+              f"{m['gap_ms']['p99']:.3f} / {m['gap_ms']['max']:.2f} | "
+              f"{m['real_time_factor_error']:+.2e} | {m['cpu_percent']:.1f}% "
+              f"| {r['p99_ratio']:.2f}× / {r['cpu_ratio']:.2f}× |")
 
 
 if __name__ == "__main__":

@@ -63,6 +63,8 @@ def _analyze(args):
 
 
 def _simulate(args):
+    from .thread_pools import limit_thread_pools
+    pools = limit_thread_pools()  # noqa: F841 (one trajectory: small matrices, one thread)
     sim, _ = simulation_from_args(args)
     steps = int(round(args.duration / sim.dt))
     every = max(1, int(round(1.0 / (args.output_rate * sim.dt)))) if args.output_rate else 1

@@ -17,6 +17,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.signals import SignalHandlerOptions
 
 from .dynamics.errors import ModelError
+from .thread_pools import limit_thread_pools
 
 #: Longest wait of the default loop, so a signal is seen within it [s].
 SPIN_TIMEOUT = 0.1
@@ -28,6 +29,11 @@ def run_node(make_node, name, args=None, loop=None):
     ``loop(executor, node, stopped)`` replaces the default loop (``spin_once``
     until ``stopped()``); the simulator passes its deadline loop.
     """
+    try:
+        pools = limit_thread_pools()    # noqa: F841 (held for the life of the node)
+    except ValueError as exc:
+        print(f"[{name}] cannot start: {exc}", file=sys.stderr)
+        return 1
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = []
     for sig in (signal.SIGINT, signal.SIGTERM):

@@ -266,7 +266,13 @@ def test_sim_time_follows_wall_time_times_real_time_factor(probe, node, factor):
     probe.spin(0.5)
     inbox.clear()
     probe.spin(4.0)
-    (w0, m0), (w1, m1) = inbox.items[0], inbox.items[-1]
+    # delivery only delays an arrival: the message with the least (arrival - stamp/factor)
+    # in the first and the last second is the one delivered fastest, so a stall of the
+    # machine in either second does not count as sim time running slow
+    items = inbox.items
+    w_first, w_last = items[0][0] + 1.0, items[-1][0] - 1.0
+    w0, m0 = min((i for i in items if i[0] < w_first), key=lambda i: i[0] - stamp(i[1]) / factor)
+    w1, m1 = min((i for i in items if i[0] > w_last), key=lambda i: i[0] - stamp(i[1]) / factor)
     achieved = (stamp(m1) - stamp(m0)) / (w1 - w0)
     assert abs(achieved / factor - 1.0) < 0.02, achieved
     inbox.close()

@@ -114,9 +114,25 @@ class Simulation:
         self._next = None
         self._show(zt, pose)
 
-    def _show(self, zt, pose):
-        # the stepping runs on tuples (generated kernels), the rest on numpy
-        self._zt, self.pose = zt, pose
+    def _show(self, zt, pose, partial=None):
+        # the stepping runs on tuples (generated kernels), the rest on numpy; ``partial``
+        # (z0, z1, f0, f1, theta): the pose is that part of the step past ``pose``, made
+        # only when asked for (an SO(n) step is a matrix exponential, and no topic
+        # carries that pose)
+        self._zt, self._pose, self._partial = zt, pose, partial
+
+    @property
+    def pose(self):
+        """The pose on the group at the current time (None where there is none)."""
+        if self._partial is not None:
+            z0, z1, f0, f1, theta = self._partial
+            pose = self._pose.copy()
+            try:
+                pose.advance(self._magnus(z0, z1, f0, f1, self.dt, theta))
+            except (ValueError, OverflowError, ZeroDivisionError):
+                raise ModelError(f"the pose became non-finite near t = {self.t:.6g} s") from None
+            self._pose, self._partial = pose, None
+        return self._pose
 
     def check_omega(self, omega, what):
         """Return omega as an array of length n, or raise ModelError saying what is wrong."""
@@ -222,13 +238,10 @@ class Simulation:
                 # back onto the energy level the grid keeps to rounding
                 scale = math.sqrt(self._energy1(self._zn)[0] / self._energy1(z)[0])
                 z = tuple(scale * x for x in z)
-            pose = self._pose_n
-            if pose is not None:
-                pose = pose.copy()
-                pose.advance(self._magnus(self._zn, z1, self._fn, f1, self.dt, theta))
         except (ValueError, OverflowError, ZeroDivisionError):
             raise ModelError(f"the state became non-finite near t = {t:.6g} s") from None
-        self._show(z, pose)
+        partial = (self._zn, z1, self._fn, f1, theta) if self._pose_n is not None else None
+        self._show(z, self._pose_n, partial)
 
     def reverse(self):
         """Omega -> -omega: the paper's experiment (the steady motion changes stability)."""
