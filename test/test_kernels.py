@@ -13,6 +13,8 @@ from eps_ros.dynamics.kernels import GAUSS_NODES, field_kernel, reaction_kernel
 def systems(rng):
     out = [random_system(rng, p) for p in (2, 3, 4, 5, 6)]
     out += [build({"system": s}).system for s in ("caratheodory_sleigh", "suslov_son")]
+    # large enough for the numpy form (kernels.LARGE_FORM)
+    out.append(build({"system": "suslov_son", "suslov_son.n": 8}).system)
     return out
 
 

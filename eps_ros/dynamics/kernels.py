@@ -36,6 +36,38 @@ def _quadratic_source(name, args, Q, D=None):
     return f"def {name}({params}):\n    return ({', '.join(rows)},)\n"
 
 
+#: Forms with more nonzero terms than this run as one numpy product instead of
+#: straight-line Python (suslov_son n = 8: the reaction has 28 x 49 terms, ~40 us a
+#: call as Python, ~5 us as numpy; a Suslov top's form has a dozen terms).
+LARGE_FORM = 300
+
+
+def _quadratic_numpy(Q, D=None):
+    """Return z -> tuple: the form of :func:`_quadratic_source` on the products z_b z_c, b <= c."""
+    p = Q.shape[1]
+    i, j = np.triu_indices(p)
+    sym = Q + Q.transpose(0, 2, 1)
+    sym[:, np.arange(p), np.arange(p)] *= 0.5
+    pairs = np.ascontiguousarray(sym[:, i, j])
+    linear = None if D is None or not np.any(D) else np.ascontiguousarray(D)
+
+    def form(z):
+        zt = np.array(z, dtype=float)
+        out = pairs @ (zt[i] * zt[j])
+        if linear is not None:
+            out -= linear @ zt
+        return tuple(out.tolist())
+    return form
+
+
+def _quadratic(name, Q, D=None):
+    """Return the form out_a = sum Q[a,b,c] z_b z_c - D[a,b] z_b as the cheaper implementation."""
+    terms = np.count_nonzero(Q) + (0 if D is None else np.count_nonzero(D))
+    if terms > LARGE_FORM:
+        return _quadratic_numpy(Q, D)
+    return _compile(_quadratic_source(name, ("z", "z"), Q, D), name)
+
+
 def _compile(source, name):
     namespace = {}
     exec(compile(source, f"<eps kernel {name}>", "exec"), namespace)  # noqa: S102
@@ -100,7 +132,7 @@ def reaction_kernel(system):
     scale = max(np.abs(np.einsum("ia,abc->ibc", IN, system.Q)).max(), np.abs(R1).max(), 1.0)
     R2[np.abs(R2) < 1e-13 * scale] = 0.0
     R1[np.abs(R1) < 1e-13 * scale] = 0.0
-    return _compile(_quadratic_source("reaction", ("z", "z"), R2, R1), "reaction")
+    return _quadratic("reaction", R2, R1)
 
 
 def energy_kernel(system):
