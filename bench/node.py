@@ -9,7 +9,11 @@ from /proc over the window).  Writes bench/results/node.json.
 Every catalog system runs (``--systems`` picks some), each beside the same bare
 publisher measured once per rate in the same command.
 
-Usage: python bench/node.py [--seconds 15] [--rates 100 1000] [--systems suslov ...]
+Each publisher runs --repeats times, interleaved; the run with the median p99 is
+reported (with every run's p99 in the JSON).
+
+Usage: python bench/node.py [--seconds 10] [--repeats 3] [--rates 100 1000]
+       [--systems suslov ...]
        (roles used internally: --bare RATE, --subscribe TOPIC SECONDS)
 """
 
@@ -147,7 +151,8 @@ SYSTEMS = {
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=15.0)
+    parser.add_argument("--seconds", type=float, default=10.0)
+    parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--rates", type=float, nargs="+", default=[100.0, 1000.0])
     parser.add_argument("--systems", nargs="+", default=list(SYSTEMS), metavar="NAME",
                         help=f"any of {list(SYSTEMS)}")
@@ -161,16 +166,30 @@ def main():
     simulator = os.path.join(os.path.dirname(sys.executable), "simulator")
     results = []
     for rate in args.rates:
-        base = measure([sys.executable, __file__, "--bare", str(rate)], rate, args.seconds)
+        commands = {"bare": [sys.executable, __file__, "--bare", str(rate)]}
         for name in args.systems:
             params = [f"publish_rate:={rate}", *SYSTEMS[name]]
-            ours = measure([simulator, "--ros-args", *[a for p in params for a in ("-p", p)]],
-                           rate, args.seconds)
+            commands[name] = [simulator, "--ros-args", *[a for p in params for a in ("-p", p)]]
+        # interleaved repeats: this VM stalls now and then (~100 ms), which decides the
+        # p99 of a window; each publisher's run with the median p99 is reported
+        runs = {who: [] for who in commands}
+        for _ in range(args.repeats):
+            for who, command in commands.items():
+                runs[who].append(measure(command, rate, args.seconds))
+        median = {who: sorted(ms, key=lambda m: m["gap_ms"]["p99"])[len(ms) // 2]
+                  for who, ms in runs.items()}
+        base = median["bare"]
+        for name in args.systems:
+            ours = median[name]
             results.append({"rate_hz": rate, "system": name, "simulator": ours, "bare": base,
                             "p99_ratio": ours["gap_ms"]["p99"] / base["gap_ms"]["p99"],
-                            "cpu_ratio": ours["cpu_percent"] / base["cpu_percent"]})
+                            "cpu_ratio": ours["cpu_percent"] / base["cpu_percent"],
+                            "p99_ms_of_every_run": [m["gap_ms"]["p99"] for m in runs[name]],
+                            "bare_p99_ms_of_every_run": [m["gap_ms"]["p99"]
+                                                         for m in runs["bare"]]})
     from run import machine
-    doc = {"machine": machine(), "seconds": args.seconds, "results": results}
+    doc = {"machine": machine(), "seconds": args.seconds, "repeats": args.repeats,
+           "results": results}
     os.makedirs(os.path.join(HERE, "results"), exist_ok=True)
     with open(os.path.join(HERE, "results", "node.json"), "w") as fh:
         json.dump(doc, fh, indent=2)
@@ -192,6 +211,10 @@ def main():
               f"{m['gap_ms']['p99']:.3f} / {m['gap_ms']['max']:.2f} | "
               f"{m['real_time_factor_error']:+.2e} | {m['cpu_percent']:.1f}% "
               f"| {r['p99_ratio']:.2f}× / {r['cpu_ratio']:.2f}× |")
+    for r in results:
+        print(f"{r['rate_hz']:g} Hz {r['system']}: p99 of every run "
+              f"{[round(x, 3) for x in r['p99_ms_of_every_run']]} ms, bare "
+              f"{[round(x, 3) for x in r['bare_p99_ms_of_every_run']]} ms")
 
 
 if __name__ == "__main__":

@@ -1,7 +1,7 @@
 """make bench: integrator speed and accuracy against scipy's solve_ivp, in one run.
 
 Writes bench/results/engine.json and prints a Markdown table for docs/benchmarks.md.
-Usage: python bench/run.py [--ensemble N] [--quick] [--only ensemble|single|drift]
+Usage: python bench/run.py [--ensemble N] [--quick] [--only ensemble|single|drift|pools]
 """
 
 import argparse
@@ -120,19 +120,49 @@ def drift(sysm, steps, dt=0.01):
     return out
 
 
+def pools(sysm, count, T, dt=0.3):
+    """Time the rk8 batch of ``count`` states with BLAS at its default pool, then one thread.
+
+    The nodes limit the pools to one thread (eps_ros.thread_pools); the batch paths do
+    not: this measures what that leaves on the table for a batch, if anything.
+    """
+    from threadpoolctl import threadpool_info, threadpool_limits
+    rng = np.random.default_rng(1)
+    Z0 = rng.standard_normal((count, sysm.p))
+    method = make_method("rk8", sysm)
+    steps = int(round(T / dt))
+
+    def best_of_two():
+        times = []
+        for _ in range(2):
+            t0 = time.perf_counter()
+            method.integrate(Z0, T / steps, steps)
+            times.append(time.perf_counter() - t0)
+        return min(times)
+
+    default_threads = [p["num_threads"] for p in threadpool_info()]
+    default = best_of_two()
+    with threadpool_limits(limits=1):
+        one = best_of_two()
+    return {"count": count, "T": T, "dt": T / steps, "default_threads": default_threads,
+            "batch_s_default_pool": default, "batch_s_one_thread": one}
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--ensemble", type=int, default=10_000)
     ap.add_argument("--quick", action="store_true", help="small sizes, for a smoke run")
-    ap.add_argument("--only", choices=["ensemble", "single", "drift"], action="append",
+    ap.add_argument("--only", choices=["ensemble", "single", "drift", "pools"],
+                    action="append",
                     help="run these sections only; the others are kept from the last results")
     args = ap.parse_args()
-    only = set(args.only or ["ensemble", "single", "drift"])
+    sections = {"ensemble", "single", "drift", "pools"}
+    only = set(args.only or sections)
     top = catalog.build({"system": "euler_top"}).system
     q = args.quick
     path = os.path.join(HERE, "results", "engine.json")
     res = {}
-    if only != {"ensemble", "single", "drift"} and os.path.exists(path):
+    if only != sections and os.path.exists(path):
         with open(path) as fh:
             res = json.load(fh)
     res.update({"machine": machine(), "system_ensemble": "euler_top (default parameters)",
@@ -148,6 +178,9 @@ def main():
     if "drift" in only:
         res["drift"] = drift(top, 10_000 if q else 1_000_000)
         print("drift", json.dumps(res["drift"]))
+    if "pools" in only:
+        res["pools"] = pools(top, 200 if q else args.ensemble, 10.0 if q else 100.0)
+        print("pools", json.dumps(res["pools"]))
     os.makedirs(os.path.dirname(path), exist_ok=True)
     with open(path, "w") as fh:
         json.dump(res, fh, indent=2)
