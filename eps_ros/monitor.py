@@ -15,7 +15,7 @@ import json
 import math
 import sys
 import time
-from collections import Counter
+from collections import Counter, deque
 
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
@@ -43,6 +43,8 @@ STREAM = QoSProfile(depth=1000, history=HistoryPolicy.KEEP_LAST,
 SILENCE = 2.0
 #: At most this many distinct reasons for ignoring input are logged; the rest are counted.
 MAX_LOGGED_REASONS = 32
+#: Event lines are logged this often [s], off the message callbacks.
+LOG_PERIOD = 0.05
 #: States that do not match the description are normal for a moment (a new simulator's
 #: first states overtake its latched description); only this long a run is a problem [s].
 UNMATCHED_GRACE = 1.0
@@ -95,6 +97,7 @@ class MonitorNode(Node):
     """Watch the simulator's state and report stability-reversal events."""
 
     def __init__(self):
+        self._log_lines = deque()   # first: destroy_node may run if construction fails
         super().__init__(NODE_NAME)
         declare_all(self, MONITOR_PARAMETERS)
         self.params = {spec.name: read(self, spec.name) for spec in MONITOR_PARAMETERS}
@@ -119,8 +122,9 @@ class MonitorNode(Node):
         # the first decoding and eigenvalue call load code (~20 ms): not on the first event
         deserialize_message(serialize_message(Odometry()), Odometry)
         SteadyLines.warm_up()
-        self.create_timer(1.0, self._publish_diagnostics,
-                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(1.0, self._publish_diagnostics, clock=steady)
+        self.create_timer(LOG_PERIOD, self._flush_log, clock=steady)
         self.get_logger().info(
             f"waiting for eps/description; angle_tolerance {self.params['angle_tolerance']:g} "
             f"rad, dwell_time {self.params['dwell_time']:g} s")
@@ -244,8 +248,18 @@ class MonitorNode(Node):
                 seconds(header_stamp) == event.t else stamp(event.t)
             self.pub_events.publish(diagnostics(when, status))
             logged.append((event.level, text))
-        # logging costs ~0.2 ms a line: after every event of this message is out
-        for level, text in logged:
+        # a log line costs ~0.6 ms here (console and /rosout): written from a timer,
+        # not while the next state and its eps/odom wait
+        self._log_lines.extend(logged)
+
+    def destroy_node(self):
+        """Write the event lines still queued, then destroy the node."""
+        self._flush_log()
+        super().destroy_node()
+
+    def _flush_log(self):
+        while self._log_lines:
+            level, text = self._log_lines.popleft()
             # rclpy ties one call site to one severity: two calls
             if level == "WARN":
                 self.get_logger().warning(text)
