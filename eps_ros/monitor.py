@@ -301,7 +301,7 @@ class MonitorNode(Node):
 
 def main(args=None):
     """Run the monitor until SIGINT or SIGTERM; exit status 0, 1 on a bad parameter."""
-    return run_node(MonitorNode, NODE_NAME, args, log_file=False)
+    return run_node(MonitorNode, NODE_NAME, args)
 
 
 if __name__ == "__main__":

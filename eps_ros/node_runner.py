@@ -23,20 +23,12 @@ from .thread_pools import limit_thread_pools
 SPIN_TIMEOUT = 0.1
 
 
-def run_node(make_node, name, args=None, loop=None, log_file=True):
+def run_node(make_node, name, args=None, loop=None):
     """Build the node with ``make_node()``, spin it until a signal; return the exit status.
 
     ``loop(executor, node, stopped)`` replaces the default loop (``spin_once``
-    until ``stopped()``); the simulator passes its deadline loop.  ``log_file=False``
-    starts without rcl's log file (~/.ros/log; console and /rosout stay): its writes
-    stall a node that logs while it reacts (the monitor: 15-43 ms p99 event latency at
-    1 kHz with it, 3-9 ms without).  ``--ros-args --enable-external-lib-logs`` on the
-    command line turns it back on.
+    until ``stopped()``); the simulator passes its deadline loop.
     """
-    if not log_file:
-        argv = list(sys.argv if args is None else args)
-        # first, so that a user's own --enable-external-lib-logs comes later and wins
-        args = [argv[0], "--ros-args", "--disable-external-lib-logs", "--", *argv[1:]]
     try:
         pools = limit_thread_pools()    # noqa: F841 (held for the life of the node)
     except ValueError as exc:

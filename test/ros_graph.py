@@ -30,19 +30,18 @@ class NodeProcess:
     node_name = "node"
 
     def __init__(self, exe, log_dir, params=None, params_file=None, namespace=None,
-                 cwd=None, env=None, ros_args=()):
+                 cwd=None):
         self.namespace = namespace or f"/t{os.getpid()}_{next(_names)}"
         args = [exe, "--ros-args", "-r", f"__ns:={self.namespace}"]
         if params_file:
             args += ["--params-file", str(params_file)]
         for name, value in (params or {}).items():
             args += ["-p", f"{name}:={_ros_arg(value)}"]
-        args += list(ros_args)
         self.log_path = os.path.join(
             log_dir, f"{self.namespace.strip('/')}-{self.node_name}-{next(_names)}.log")
         self._log = open(self.log_path, "w")
         self.proc = subprocess.Popen(args, stdout=self._log, stderr=subprocess.STDOUT,
-                                     cwd=cwd, env={**os.environ, **(env or {})})
+                                     cwd=cwd, env=dict(os.environ))
 
     def topic(self, name):
         """Return the absolute name of a relative topic or service."""

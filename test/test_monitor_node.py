@@ -453,15 +453,3 @@ def test_monitor_exits_cleanly_on_sigterm_and_refuses_a_bad_start(probe, start_m
     assert bad.proc.wait(30) == 1
     assert "cannot start" in bad.log() and "angle_tolerance" in bad.log() and "0.5" in bad.log()
     assert "Traceback" not in bad.log()
-
-
-def test_monitor_writes_no_log_file_unless_asked(probe, start_monitor, tmp_path):
-    # rcl's log file stalls a node that logs while it reacts (docs/benchmarks.md)
-    quiet = start_monitor(env={"ROS_LOG_DIR": str(tmp_path / "quiet")})
-    asked = start_monitor(env={"ROS_LOG_DIR": str(tmp_path / "asked")},
-                          ros_args=["--enable-external-lib-logs"])
-    for mon in (quiet, asked):
-        probe.spin_until(lambda m=mon: "waiting for eps/description" in m.log(),
-                         what="the monitor's first line")
-    assert not list((tmp_path / "quiet").glob("*.log"))
-    assert list((tmp_path / "asked").glob("*.log"))
