@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 
@@ -10,9 +9,7 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from ros_graph import LATCHED
 from sensor_msgs.msg import JointState
-from std_msgs.msg import String
 
 #: eps/events and eps/state as the monitor publishes / reads them: reliable, deep.
 STREAM = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
@@ -67,13 +64,7 @@ class Watch:
         self.odom = probe.listen(Odometry, f"{namespace}/eps/odom", STREAM) if odom else None
 
     def description(self, revision=0):
-        inbox = self.probe.listen(String, f"{self.ns}/eps/description", LATCHED)
-        self.probe.spin_until(lambda: any(json.loads(m.data)["revision"] >= revision
-                                          for m in inbox.messages()), timeout=30,
-                              what=f"eps/description revision {revision}")
-        doc = json.loads(inbox.last().data)
-        inbox.close()
-        return doc
+        return self.probe.description(self.ns, revision)
 
     def tracking(self, monitor):
         """Return the values of the monitor's latest ``tracking`` status, or None."""

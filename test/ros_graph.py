@@ -7,6 +7,7 @@ run's own ROS_DOMAIN_ID (set in conftest.py), with discovery kept on localhost.
 from __future__ import annotations
 
 import itertools
+import json
 import os
 import signal
 import subprocess
@@ -18,6 +19,7 @@ from rcl_interfaces.srv import GetParameters, SetParameters
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import String
 
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                      reliability=ReliabilityPolicy.RELIABLE)
@@ -135,6 +137,16 @@ class Probe:
             return future.result()
         finally:
             self.node.destroy_client(client)
+
+    def description(self, namespace, revision=0, why=""):
+        """Return the latched eps/description of ``namespace`` once its revision >= ``revision``."""
+        inbox = self.listen(String, f"{namespace}/eps/description", LATCHED)
+        self.spin_until(lambda: any(json.loads(m.data)["revision"] >= revision
+                                    for m in inbox.messages()), timeout=30,
+                        what=f"eps/description revision {revision} {why}")
+        doc = json.loads(inbox.last().data)
+        inbox.close()
+        return doc
 
     def set_parameters(self, node, values):
         """Set parameters (a dict) one by one through ``node``/set_parameters; return results."""

@@ -1,6 +1,5 @@
 """The simulator node across systems: configs, switching, physics seen on ROS, exit, faults."""
 
-import json
 import math
 import signal
 from pathlib import Path
@@ -9,10 +8,9 @@ import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
-from ros_graph import LATCHED
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray, String
+from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 from eps_ros.dynamics.catalog import SYSTEMS
@@ -25,13 +23,7 @@ def stamp(msg):
 
 
 def wait_description(probe, sim, revision=0):
-    inbox = probe.listen(String, sim.topic("eps/description"), LATCHED)
-    probe.spin_until(lambda: any(json.loads(m.data)["revision"] >= revision
-                                 for m in inbox.messages()), timeout=30,
-                     what=f"eps/description revision {revision} ({sim.log()})")
-    doc = json.loads(inbox.last().data)
-    inbox.close()
-    return doc
+    return probe.description(sim.namespace, revision, why=f"({sim.log()})")
 
 
 def our_diagnostics(inbox, sim):
