@@ -78,7 +78,7 @@ def sentence(event, system):
 
 
 def event_values(event):
-    """Return the KeyValue contents of an event (DESIGN.md "Monitor"), in order."""
+    """Return the KeyValue contents of an event (docs/monitor.md), in order."""
     values = {
         "kind": event.kind,
         "sim_time": event.t,

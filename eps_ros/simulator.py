@@ -1,6 +1,6 @@
 """The ``eps_simulator`` node: one EPS system integrated in real time on the ROS graph.
 
-Interface (DESIGN.md): publishes ``eps/state``, ``eps/odom``, ``eps/description``
+Interface (README, "Topics and services"): publishes ``eps/state``, ``eps/odom``, ``eps/description``
 (transient_local), ``/diagnostics`` and optionally ``/clock``; serves
 ``eps/reset``, ``eps/reverse``, ``eps/kick``, ``eps/pause``; listens on
 ``eps/perturb``.  The physics is :class:`eps_ros.dynamics.simulation.Simulation`;
