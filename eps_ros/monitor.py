@@ -28,7 +28,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from .dynamics.errors import ModelError
-from .dynamics.reversal import POSE_MEASURE, DescriptionError, ReversalDetector, SteadyLines
+from .dynamics.reversal import POSE_GROUPS, DescriptionError, ReversalDetector, SteadyLines
 from .messages import diagnostic_status, diagnostics, serialized_stamp, stamp
 from .node_parameters import MONITOR_PARAMETERS, check_node_value, declare_all, read
 from .node_runner import run_node
@@ -104,8 +104,7 @@ class MonitorNode(Node):
         for name, value in self.params.items():
             check_node_value(name, value)
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        self.lines = None
-        self.detector = None
+        self.detector = None        # made with the first usable description
         self._unmatched_since = None
         self.states = 0
         self.events = 0
@@ -128,6 +127,11 @@ class MonitorNode(Node):
         self.get_logger().info(
             f"waiting for eps/description; angle_tolerance {self.params['angle_tolerance']:g} "
             f"rad, dwell_time {self.params['dwell_time']:g} s")
+
+    @property
+    def lines(self):
+        """The SteadyLines of the description followed (None before the first)."""
+        return self.detector.lines if self.detector is not None else None
 
     # -- parameters -----------------------------------------------------------
     def _on_set_parameters(self, request):
@@ -183,9 +187,8 @@ class MonitorNode(Node):
                                              self.params["dwell_time"])
         else:
             self.detector.set_lines(lines)
-        self.lines = lines
         self._unmatched_since = None
-        self._follow_odom(lines.group in POSE_MEASURE)
+        self._follow_odom(lines.group in POSE_GROUPS)
         stabilities = "; ".join(f"line {h.line} half {h.half}: {h.stability}"
                                 for h in lines.halves)
         note = stabilities if lines.trackable else \
@@ -237,7 +240,6 @@ class MonitorNode(Node):
 
     # -- output ---------------------------------------------------------------
     def _publish(self, events, header_stamp):
-        logged = []
         for event in events:
             self.events += 1
             text = sentence(event, self.lines.name)
@@ -247,10 +249,9 @@ class MonitorNode(Node):
             when = header_stamp if header_stamp is not None and \
                 seconds(header_stamp) == event.t else stamp(event.t)
             self.pub_events.publish(diagnostics(when, status))
-            logged.append((event.level, text))
-        # a log line costs ~0.6 ms here (console and /rosout): written from a timer,
-        # not while the next state and its eps/odom wait
-        self._log_lines.extend(logged)
+            # a log line costs ~0.6 ms here (console and /rosout): written from a timer,
+            # not while the next state and its eps/odom wait
+            self._log_lines.append((event.level, text))
 
     def destroy_node(self):
         """Write the event lines still queued, then destroy the node."""

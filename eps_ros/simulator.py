@@ -1,7 +1,7 @@
 """The ``eps_simulator`` node: one EPS system integrated in real time on the ROS graph.
 
-Interface (README, "Topics and services"): publishes ``eps/state``, ``eps/odom``, ``eps/description``
-(transient_local), ``/diagnostics`` and optionally ``/clock``; serves
+Interface (README, "Topics and services"): publishes ``eps/state``, ``eps/odom``,
+``eps/description`` (transient_local), ``/diagnostics`` and optionally ``/clock``; serves
 ``eps/reset``, ``eps/reverse``, ``eps/kick``, ``eps/pause``; listens on
 ``eps/perturb``.  The physics is :class:`eps_ros.dynamics.simulation.Simulation`;
 this module only maps parameters, services and messages onto it.

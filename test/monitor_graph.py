@@ -106,12 +106,3 @@ def kinetic_angle(w, d, inertia):
     w, d = np.asarray(w, dtype=float), np.asarray(d, dtype=float)
     c = w @ inertia @ d / math.sqrt((w @ inertia @ w) * (d @ inertia @ d))
     return math.acos(max(-1.0, min(1.0, c)))
-
-
-def quaternion_matrix(q):
-    x, y, z, w = q.x, q.y, q.z, q.w
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])

@@ -8,17 +8,31 @@ scipy (never the engine's own code path), with the bound that the sampling of
 the states implies: one state every ``real_time_factor / publish_rate`` sim s.
 """
 
+import json
 import math
+import signal
+import time
 
 import numpy as np
 import pytest
 from closed_forms import euler_half_period, suslov_rate, suslov_transit
-from monitor_graph import Watch, events_of, kinds, kinetic_angle, quaternion_matrix
+from diagnostic_msgs.msg import DiagnosticArray
+from monitor_graph import STREAM, Watch, events_of, kinds, kinetic_angle
+from nav_msgs.msg import Odometry
+from rcl_interfaces.srv import DescribeParameters
+from rclpy.serialization import serialize_message
+from ros_graph import LATCHED, MonitorProcess
 from scipy.integrate import solve_ivp
-from std_srvs.srv import Trigger
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+from std_srvs.srv import SetBool, Trigger
 
 from eps_ros.dynamics import catalog
+from eps_ros.dynamics.description import describe
+from eps_ros.dynamics.group import quat_to_matrix
 from eps_ros.dynamics.simulation import Simulation
+from eps_ros.messages import serialized_stamp
+from eps_ros.messages import stamp as ros_stamp
 
 TOL = 0.05            # the monitor's default angle_tolerance
 RATE, RTF = 500.0, 10.0
@@ -136,7 +150,8 @@ def test_suslov_quiet_on_the_stable_half_then_reverse_swings_the_axis(probe, sta
     turn = reversal.f("axis_turn")
     # 1. the same window, integrated independently from the departure state and pose
     w_d = np.array(watch.state_at(departure.stamp).velocity)
-    R_d = quaternion_matrix(watch.odom_at(departure.stamp).pose.pose.orientation)
+    q = watch.odom_at(departure.stamp).pose.pose.orientation
+    R_d = quat_to_matrix((q.x, q.y, q.z, q.w))
     R_a, _ = suslov_axis_reference(inertia, np.array([0, 0, 1.0]), w_d, R_d, TOL, stable, TOL)
     e1 = stable / np.linalg.norm(stable)
     reference = math.acos(np.clip((R_d @ e1) @ (R_a @ e1), -1, 1))
@@ -293,7 +308,6 @@ def test_monitor_joins_late_follows_a_restarted_simulator_and_a_system_switch(
     check_common(events, "chaplygin_sleigh", 2)
     assert "heading_change" in events[2].values
     # paused: the same state keeps coming, so still tracking, no WARN, no new events
-    from std_srvs.srv import SetBool
     assert probe.call(SetBool, sim2.topic("eps/pause"), SetBool.Request(data=True)).success
     seen = len(events_of(watch.events))
     probe.spin(2.5)
@@ -340,17 +354,6 @@ def test_constraint_change_that_destabilises_the_rotation_is_reported(probe, sta
 
 
 def test_bad_states_and_descriptions_are_counted_logged_once_and_survived(probe, start_monitor):
-    import json
-    import time
-
-    from monitor_graph import STREAM
-    from ros_graph import LATCHED
-    from sensor_msgs.msg import JointState
-    from std_msgs.msg import String
-
-    from eps_ros.dynamics.description import describe
-    from eps_ros.messages import stamp as ros_stamp
-
     mon = start_monitor()
     watch = Watch(probe, mon.namespace, state=False)
     pub_doc = probe.node.create_publisher(String, mon.topic("eps/description"), LATCHED)
@@ -411,8 +414,6 @@ def test_bad_states_and_descriptions_are_counted_logged_once_and_survived(probe,
 
 
 def test_monitor_parameters_are_declared_checked_and_live(probe, start_monitor):
-    from rcl_interfaces.srv import DescribeParameters
-
     mon = start_monitor(params={"angle_tolerance": 0.1})
     assert probe.get(mon.node, "angle_tolerance", "dwell_time") == [0.1, 0.0]
     request = DescribeParameters.Request(names=["angle_tolerance", "dwell_time"])
@@ -436,9 +437,6 @@ def test_monitor_parameters_are_declared_checked_and_live(probe, start_monitor):
 
 def test_monitor_exits_cleanly_on_sigterm_and_refuses_a_bad_start(probe, start_monitor,
                                                                   monitor_exe, node_logs):
-    import signal
-
-    from diagnostic_msgs.msg import DiagnosticArray
     mon = start_monitor()
     diags = probe.listen(DiagnosticArray, "/diagnostics")
     probe.spin_until(lambda: any(s.name == f"{mon.node}: tracking"
@@ -448,8 +446,16 @@ def test_monitor_exits_cleanly_on_sigterm_and_refuses_a_bad_start(probe, start_m
     assert status[-1].level == b"\x01" and "waiting for eps/description" in status[-1].message
     rc, seconds = mon.stop(signal.SIGTERM)
     assert rc == 0 and seconds < 2.0, mon.log()
-    from ros_graph import MonitorProcess
     bad = MonitorProcess(monitor_exe, node_logs, params={"angle_tolerance": 2.0})
     assert bad.proc.wait(30) == 1
     assert "cannot start" in bad.log() and "angle_tolerance" in bad.log() and "0.5" in bad.log()
     assert "Traceback" not in bad.log()
+
+
+def test_serialized_stamp_reads_the_header_of_a_cdr_message():
+    for t in (0.0, 1e-9, 0.123456789, 12345.000000001, 2.0**31 - 1.5):
+        msg = Odometry()
+        msg.header.stamp = ros_stamp(t)
+        msg.header.frame_id = "odom"
+        assert serialized_stamp(serialize_message(msg)) == \
+            msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec

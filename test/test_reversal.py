@@ -206,19 +206,6 @@ def test_lazy_poses_are_decoded_only_when_needed_and_give_the_same_numbers(syste
         assert len(decoded) == int(round((arrival.t - departure.t) / 0.01)) + 1
 
 
-def test_serialized_stamp_reads_the_header_of_a_cdr_message():
-    from nav_msgs.msg import Odometry
-    from rclpy.serialization import serialize_message
-
-    from eps_ros.messages import serialized_stamp, stamp
-    for t in (0.0, 1e-9, 0.123456789, 12345.000000001, 2.0**31 - 1.5):
-        msg = Odometry()
-        msg.header.stamp = stamp(t)
-        msg.header.frame_id = "odom"
-        assert serialized_stamp(serialize_message(msg)) == \
-            msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-
-
 def test_transition_to_another_line_matches_an_independent_integration():
     """A random p = 3 system (so(4) or e(3) with three constraints) whose unstable half
     flows to a different line (seed found by a search over random systems)."""

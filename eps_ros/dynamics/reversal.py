@@ -36,12 +36,8 @@ from .group import quat_rotate
 from .lie_algebra import LieAlgebra
 from .steady_motions import STABILITIES
 
-#: Event kinds, in the order of the docs.
-KINDS = ("unstable_steady", "departure", "reversal", "flip", "transition", "stability_changed")
-#: Groups whose pose arrives on eps/odom, and what the arrival events measure there.
-POSE_MEASURE = {"se2": "heading_change", "so3": "axis_turn"}
-#: Arrival events whose values need the pose at departure and at arrival.
-ARRIVALS = ("reversal", "flip", "transition")
+#: Groups whose pose arrives on eps/odom: arrivals measure heading_change (se2), axis_turn (so3).
+POSE_GROUPS = ("se2", "so3")
 #: States after an arrival without a matching pose before it is reported without one.
 POSE_WAIT_STATES = 2
 
@@ -58,7 +54,6 @@ class HalfLine:
     sign: int                 # +1 along the description's direction, -1 opposite
     direction: np.ndarray     # full omega at energy T = 1 on this half
     stability: str
-    eigenvalues: np.ndarray   # of (4.6) at the energy-1 point (complex)
 
     @property
     def half(self):
@@ -133,13 +128,11 @@ class SteadyLines:
                 raise DescriptionError(f"steady_motions[{k}].direction must be {system.n} "
                                        "finite numbers, not all zero")
             stabilities = entry["stability"]
-            for sign, stability, key in ((1, stabilities[0], "eigenvalues"),
-                                         (-1, stabilities[1], "eigenvalues_reversed")):
+            for sign, stability in ((1, stabilities[0]), (-1, stabilities[1])):
                 if stability not in STABILITIES:
                     raise DescriptionError(f"steady_motions[{k}].stability {stability!r} "
                                            f"is not one of {', '.join(STABILITIES)}")
-                eig = np.array([complex(re, im) for re, im in entry[key]])
-                halves.append(HalfLine(k, sign, sign * d, stability, eig))
+                halves.append(HalfLine(k, sign, sign * d, stability))
         revision = doc["revision"] if "revision" in doc else 0
         if isinstance(revision, bool) or not isinstance(revision, int):
             raise DescriptionError(f"revision must be an integer; got {revision!r}")
@@ -182,10 +175,6 @@ class SteadyLines:
     def _norm2(self, w):
         """Return w.I.w."""
         return sum(x * _dot(row, w) for x, row in zip(w, self._rows))
-
-    def energy(self, omega):
-        """Return T = 1/2 w.I.w, eq. (1.5)."""
-        return 0.5 * self._norm2(tuple(map(float, omega)))
 
     def angle(self, omega, half, _along=None):
         """Return the kinetic-energy angle between omega and a half-line (accurate near 0)."""
@@ -311,12 +300,11 @@ class ReversalDetector:
             self._restart()
             self._poses.clear()
         elif old.same_physics(lines):
-            for name in ("near", "origin"):
-                item = getattr(self, name)
-                if isinstance(item, _Origin):
-                    item.half = lines.half(*item.half.key)
-                elif item is not None:
-                    setattr(self, name, lines.half(*item.key))
+            # the same lines in the same order: carry the halves over by key
+            if self.near is not None:
+                self.near = lines.half(*self.near.key)
+            if self.origin is not None:
+                self.origin.half = lines.half(*self.origin.half.key)
             self._candidate = None
         else:
             self._changed_from = self.near.stability if self.near is not None else None
@@ -436,7 +424,7 @@ class ReversalDetector:
             kind = "transition"
         values = dict(duration=t - origin.t, from_line=origin.half.line,
                       from_half=origin.half.half)
-        if self.lines.group not in POSE_MEASURE:
+        if self.lines.group not in POSE_GROUPS:
             self._emit(kind, t, half, angle, energy, **values)
             return
         self._emit(kind, t, half, angle, energy, origin=origin, **values)
