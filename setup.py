@@ -27,7 +27,7 @@ setup(
     extras_require={
         # a real ROS 2 install already provides these: never install them twice
         "ros": ROS_WHEELS,
-        "test": ["pytest", "ruff", "colcon-core", "colcon-ros", "colcon-python-setup-py"],
+        "test": ["pytest", "hypothesis", "ruff", "colcon-core", "colcon-ros", "colcon-python-setup-py"],
     },
     zip_safe=True,
     maintainer="eps_ros maintainers",

@@ -67,7 +67,7 @@ def listen(namespace, seconds):
 
     def on_diagnostics(msg):
         for s in msg.status:
-            if s.name == f"{namespace}/eps_monitor: tracking":
+            if s.name == f"{namespace}/eps_monitor: tracking".lstrip("/"):
                 values = {kv.key: kv.value for kv in s.values}
                 diags.append((time.monotonic(), int(values["states"]), len(states)))
 

@@ -27,11 +27,12 @@ from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
-from .dynamics.errors import ModelError
 from .dynamics.reversal import POSE_GROUPS, DescriptionError, ReversalDetector, SteadyLines
 from .messages import diagnostic_status, diagnostics, serialized_stamp, stamp
-from .node_parameters import MONITOR_PARAMETERS, check_node_value, declare_all, read
+from .node_parameters import declare_all, read
 from .node_runner import run_node
+from .parameter_policy import MONITOR_PARAMETERS, ParameterRefused, check
+from .repeated_log import RepeatedLog
 
 NODE_NAME = "eps_monitor"
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
@@ -41,8 +42,8 @@ STREAM = QoSProfile(depth=1000, history=HistoryPolicy.KEEP_LAST,
                     reliability=ReliabilityPolicy.RELIABLE)
 #: /diagnostics turns WARN when no state arrived for this long [s].
 SILENCE = 2.0
-#: At most this many distinct reasons for ignoring input are logged; the rest are counted.
-MAX_LOGGED_REASONS = 32
+#: A reason for ignoring input that repeats is logged once per this many seconds [s].
+LOG_INTERVAL = 10.0
 #: Event lines are logged this often [s], off the message callbacks.
 LOG_PERIOD = 0.05
 #: States that do not match the description are normal for a moment (a new simulator's
@@ -101,15 +102,13 @@ class MonitorNode(Node):
         super().__init__(NODE_NAME)
         declare_all(self, MONITOR_PARAMETERS)
         self.params = {spec.name: read(self, spec.name) for spec in MONITOR_PARAMETERS}
-        for name, value in self.params.items():
-            check_node_value(name, value)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.detector = None        # made with the first usable description
         self._unmatched_since = None
         self.states = 0
         self.events = 0
         self.ignored = Counter()
-        self._logged = set()
+        self._ignored_log = RepeatedLog(self.get_logger().warning, LOG_INTERVAL)
         self._last_state_wall = None
         self._started = time.monotonic()
 
@@ -135,14 +134,12 @@ class MonitorNode(Node):
 
     # -- parameters -----------------------------------------------------------
     def _on_set_parameters(self, request):
-        changes = {p.name: p.value for p in request if p.name in self.params}
         try:
-            for name, value in changes.items():
-                check_node_value(name, value)
-        except ModelError as exc:
+            changes = {p.name: check(p.name, p.value) for p in request if p.name in self.params}
+        except ParameterRefused as exc:
             self.get_logger().error(f"parameter change refused: {exc}")
             return SetParametersResult(successful=False, reason=str(exc))
-        self.params.update({k: float(v) for k, v in changes.items()})
+        self.params.update(changes)
         if self.detector is not None:
             self.detector.angle_tolerance = self.params["angle_tolerance"]
             self.detector.dwell_time = self.params["dwell_time"]
@@ -150,12 +147,9 @@ class MonitorNode(Node):
 
     # -- input ----------------------------------------------------------------
     def _ignore(self, what, reason):
-        """Count an input that cannot be used; log each distinct reason once."""
+        """Count an input that cannot be used; log each reason once per LOG_INTERVAL."""
         self.ignored[what] += 1
-        if reason not in self._logged and len(self._logged) < MAX_LOGGED_REASONS:
-            self._logged.add(reason)
-            self.get_logger().warning(f"ignoring {what}: {reason} (logged once, counted on "
-                                      "/diagnostics)")
+        self._ignored_log.log(reason, f"ignoring {what}: {reason} (counted on /diagnostics)")
 
     def _unmatched(self, names):
         """Count a state the current description does not cover; warn if that goes on."""
@@ -268,6 +262,7 @@ class MonitorNode(Node):
                 self.get_logger().info(text)
 
     def _publish_diagnostics(self):
+        self._ignored_log.flush()
         now = time.monotonic()
         silent = now - (self._last_state_wall or self._started)
         values = {"system": "", "revision": -1}
@@ -296,7 +291,8 @@ class MonitorNode(Node):
                       dwell_time=self.params["dwell_time"])
         self.pub_diagnostics.publish(diagnostics(
             self.get_clock().now().to_msg(),
-            diagnostic_status(f"{self.get_fully_qualified_name()}: tracking", level, message,
+            diagnostic_status(f"{self.get_fully_qualified_name().lstrip('/')}: tracking",
+                              level, message,
                               values["system"], values)))
 
 

@@ -1,48 +1,21 @@
-"""The nodes' ROS parameters: the catalog's physics, the simulator's and the monitor's settings.
+"""The parameter tables of :mod:`eps_ros.parameter_policy` as declared ROS parameters.
 
-One table per node (:data:`ALL_PARAMETERS` for the simulator: the catalog's and
-:data:`NODE_PARAMETERS`; :data:`MONITOR_PARAMETERS`) gives every name, default,
-range and description; :func:`declare_all` turns a table into declared parameters
-with descriptors, so ``ros2 param describe`` shows the same text as the README.
+:func:`declare_all` gives every parameter a descriptor (so ``ros2 param
+describe`` shows the README's text and range) and a value (so ``ros2 param
+dump`` and GetParameters work for every name, the empty arrays included).
+Start values are read untyped first and checked by the policy, so
+``-p publish_rate:=100`` is the double 100.0 and a string where a number
+belongs is one line naming the parameter and both types, not an rclpy
+traceback; a live set of an integer where a double is declared is converted
+the same way before rclpy's type check.
 """
 
 from __future__ import annotations
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
-from rclpy.exceptions import ParameterUninitializedException
 from rclpy.parameter import Parameter as RosParameter
 
-from .dynamics.catalog import PARAMETERS, Parameter, check_scalar
-
-NODE_PARAMETERS = (
-    Parameter("publish_rate", 100.0, "double",
-              "rate of eps/state and eps/odom [Hz], in (0, 2000]", 0.0, 2000.0, True),
-    Parameter("real_time_factor", 1.0, "double",
-              "sim seconds per wall second, in (0, 100]", 0.0, 100.0, True),
-    Parameter("publish_clock", False, "bool",
-              "publish sim time on /clock (read-only: set it at start)"),
-    Parameter("frame_id", "odom", "string", "eps/odom header frame"),
-    Parameter("child_frame_id", "base_link", "string", "eps/odom child frame (the body)"),
-    Parameter("perturbation.magnitude", 0.05, "double",
-              "eps/kick size relative to |omega|, in [0, 10]", 0.0, 10.0),
-    Parameter("seed", 0, "integer",
-              "seed of the eps/kick random directions (reseeded on eps/reset), >= 0",
-              0, 2**31 - 1),
-)
-
-MONITOR_PARAMETERS = (
-    Parameter("angle_tolerance", 0.05, "double",
-              "a motion is near a steady half-line when its kinetic-energy angle to it is "
-              "below this [rad], in (0, 0.5]", 0.0, 0.5, True),
-    Parameter("dwell_time", 0.0, "double",
-              "sim seconds a motion must stay near a half-line before it counts, in [0, 3600]",
-              0.0, 3600.0),
-)
-
-READ_ONLY = frozenset({"publish_clock"})
-
-ALL_PARAMETERS = PARAMETERS + NODE_PARAMETERS
-BY_NAME = {p.name: p for p in ALL_PARAMETERS + MONITOR_PARAMETERS}
+from .parameter_policy import BY_NAME, READ_ONLY, check, coerce
 
 _TYPES = {
     "bool": RosParameter.Type.BOOL,
@@ -67,40 +40,53 @@ def descriptor(spec):
     return d
 
 
-def declare_all(node, specs=ALL_PARAMETERS):
-    """Declare the parameters ``specs`` on ``node``; an empty array default is typed but unset.
+def declare_all(node, specs):
+    """Declare ``specs`` on ``node``: start values coerced, then typed with descriptors.
 
-    rclpy infers the type of an empty list as a byte array, so the array parameters
-    whose default is "empty" (``initial.omega``, ``suslov_son.mass_tensor``) are
-    declared by type and read back as [] while unset.
+    Raises ParameterRefused (one line: the name, what was given, what is allowed)
+    for a start value of the wrong type or out of its range.
     """
+    untyped = ParameterDescriptor(dynamic_typing=True)
     for spec in specs:
-        default = spec.default
-        if spec.kind == "double_array" and len(default) == 0:
-            default = _TYPES["double_array"]
-        elif spec.kind == "double":
-            default = float(default)
-        node.declare_parameter(spec.name, default, descriptor(spec))
+        given = node.declare_parameter(spec.name, None, untyped).value
+        node.undeclare_parameter(spec.name)
+        value = check(spec.name, spec.default if given is None else given)
+        node.declare_parameter(spec.name, _TYPES[spec.kind] if value == [] else value,
+                               descriptor(spec), ignore_override=True)
+        if value == []:
+            # rclpy types a literal [] as a byte array: set the empty double array by type
+            node.set_parameters([ros_parameter(spec, [])])
+    node.add_pre_set_parameters_callback(typed_as_declared)
+
+
+def typed_as_declared(parameters):
+    """Return a set request with integers turned into doubles where doubles are declared."""
+    out = []
+    for param in parameters:
+        spec = BY_NAME.get(param.name)
+        if spec is not None and spec.kind in ("double", "double_array") and \
+                param.type_ != _TYPES[spec.kind]:
+            try:
+                param = RosParameter(param.name, _TYPES[spec.kind], coerce(spec, param.value))
+            except ValueError:
+                pass    # left to rclpy's type check, which names both types
+        out.append(param)
+    return out
+
+
+def ros_parameter(spec, value):
+    """Return an rclpy Parameter of ``spec``'s declared type (an empty array included)."""
+    return RosParameter(spec.name, _TYPES[spec.kind], value)
 
 
 def read(node, name):
-    """Return the value of a declared parameter, [] for an unset array."""
-    try:
-        return value_of(node.get_parameter(name))
-    except ParameterUninitializedException:
-        return []
+    """Return the value of a declared parameter in the policy's form (arrays as lists)."""
+    return value_of(node.get_parameter(name))
 
 
 def value_of(param):
-    """Return a set request's value in the catalog's form (arrays as lists, unset as [])."""
+    """Return a parameter's value in the policy's form (arrays as lists of floats)."""
     spec = BY_NAME.get(param.name)
     if spec is not None and spec.kind == "double_array":
         return [] if param.value is None else [float(v) for v in param.value]
     return param.value
-
-
-def check_node_value(name, value):
-    """Raise ModelError unless ``value`` is allowed for a node-only parameter."""
-    spec = BY_NAME[name]
-    if spec.kind == "double":
-        check_scalar(spec, value)

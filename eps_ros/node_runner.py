@@ -1,8 +1,9 @@
 """Start, spin and stop a node process the same way for the simulator and the monitor.
 
 rclpy's own signal handlers shut the context down under a running callback, so
-SIGINT and SIGTERM only set a flag here and the loop ends at the next turn;
-the process exits 0 (1 when the node cannot be built from its parameters).
+SIGINT, SIGTERM and SIGHUP (a closed terminal) only set a flag here and the
+loop ends at the next turn (during the node's construction they end it); the
+process exits 0 (1 when the node cannot be built from its parameters).
 """
 
 from __future__ import annotations
@@ -36,15 +37,26 @@ def run_node(make_node, name, args=None, loop=None):
         return 1
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = []
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: stop.append(True))
+
+    def on_signal(*_):
+        if building:
+            raise KeyboardInterrupt     # a signal while the node is built ends the build
+        stop.append(True)
+
+    building = [True]
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, on_signal)
     try:
         node = make_node()
     except (ModelError, ParameterException) as exc:
-        # ParameterException: a start value outside a declared range or of the wrong type
+        # ParameterException: rclpy's own refusal of a start value
         print(f"[{name}] cannot start: {exc}", file=sys.stderr)
         rclpy.try_shutdown()
         return 1
+    except KeyboardInterrupt:
+        rclpy.try_shutdown()
+        return 0
+    building.clear()
     # the events executor costs ~30% less CPU at 1 kHz; its spin() ignores signals
     from rclpy.experimental import EventsExecutor
     executor = EventsExecutor()

@@ -14,6 +14,8 @@ import time
 CATCH_UP_TICKS = 4
 #: A loop further behind its schedule than this drops the missed ticks [s].
 MAX_LAG = 0.1
+#: Longest wait for executor work, so a new rate or a signal is seen within it [s].
+MAX_WAIT = 0.1
 
 
 class Pacer:
@@ -43,6 +45,12 @@ class Pacer:
             return limit
         return max(t, sim_time)
 
+    def fell_behind(self, wall, target, shown):
+        """Count a tick whose integration stopped at ``shown`` short of ``target`` (out of time)."""
+        self.overruns += 1
+        self.lost_sim_time += target - shown
+        self.anchor(wall, shown)
+
 
 def spin_at_rate(spin_once, tick, period, stopped):
     """Call ``tick(deadline)`` every ``period()`` seconds, serving ``spin_once(timeout)`` between.
@@ -51,19 +59,22 @@ def spin_at_rate(spin_once, tick, period, stopped):
     a callback runs late, which loses ~10% of the ticks at 1 kHz here; this loop
     runs the missed ticks back to back (up to MAX_LAG behind), each with its own
     deadline, so every tick's sim time is on the schedule; between late ticks the
-    executor is still served, so an overloaded node keeps answering.
+    executor is still served, so an overloaded node keeps answering.  The next
+    deadline is the last one plus ``period()`` read afresh on every turn, so a
+    rate change takes effect at once (from 0.1 Hz back to 1 kHz included).
     """
-    deadline = time.monotonic()
+    last = time.monotonic() - period()
     while not stopped():
         now = time.monotonic()
+        deadline = last + period()
         if now >= deadline:
             tick(deadline)
-            deadline += period()
+            last = deadline
             after = time.monotonic()
-            if after - deadline > MAX_LAG:
-                deadline = after
-            if after >= deadline:
+            if after - (last + period()) > MAX_LAG:
+                last = after - period()
+            if after >= last + period():
                 # behind schedule: still serve services, parameters and timers
                 spin_once(0.0)
         else:
-            spin_once(deadline - now)
+            spin_once(min(deadline - now, MAX_WAIT))

@@ -7,8 +7,7 @@ catalog takes.
 
 from __future__ import annotations
 
-import yaml
-
+from .dynamics.bounded_yaml import load_yaml, parse_yaml
 from .dynamics.errors import ModelError
 
 NODE_NAMES = ("/**", "eps_simulator", "/eps_simulator", "**")
@@ -28,13 +27,7 @@ def flatten(tree, prefix=""):
 
 def load_params_file(path):
     """Return the flat parameters for the simulator node from a ROS parameter file."""
-    try:
-        with open(path, encoding="utf-8") as fh:
-            doc = yaml.safe_load(fh) or {}
-    except OSError as exc:
-        raise ModelError(f"params file {path!r} cannot be read: {exc.strerror}") from None
-    except yaml.YAMLError as exc:
-        raise ModelError(f"params file {path!r} is not valid YAML: {exc}") from None
+    doc = load_yaml(path, "params file") or {}
     params = {}
     for node in NODE_NAMES:
         section = doc.get(node) if isinstance(doc, dict) else None
@@ -51,7 +44,4 @@ def parse_assignment(text):
     name, sep, value = text.partition("=")
     if not sep or not name:
         raise ModelError(f"--set expects NAME=VALUE (VALUE in YAML); got {text!r}")
-    try:
-        return name.strip(), yaml.safe_load(value)
-    except yaml.YAMLError as exc:
-        raise ModelError(f"--set {name}: value is not valid YAML: {exc}") from None
+    return name.strip(), parse_yaml(value, f"--set {name}: value")

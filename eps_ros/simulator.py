@@ -10,8 +10,10 @@ this module only maps parameters, services and messages onto it.
 from __future__ import annotations
 
 import json
+import math
 import os
 import sys
+import threading
 import time
 import uuid
 
@@ -27,22 +29,25 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import SetBool, Trigger
 
-from .dynamics import catalog
 from .dynamics.description import describe
 from .dynamics.errors import ModelError
-from .dynamics.integrators import make_method
 from .dynamics.simulation import Simulation
-from .messages import StateMessages, diagnostic_status, diagnostics
-from .node_parameters import ALL_PARAMETERS, BY_NAME, check_node_value, declare_all, read, value_of
+from .messages import StateMessages, diagnostic_status, diagnostics, stamp
+from .node_parameters import declare_all, read, ros_parameter, value_of
 from .node_runner import run_node
 from .pacing import Pacer, spin_at_rate
+from .parameter_policy import SIMULATOR_PARAMETERS, ParameterPolicy, ParameterRefused, start_omega
+from .repeated_log import RepeatedLog
 
 NODE_NAME = "eps_simulator"
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                      reliability=ReliabilityPolicy.RELIABLE)
-#: Parameters that define the model (a change rebuilds the system).
-PHYSICS = frozenset(p.name for p in catalog.PARAMETERS) - {
-    "initial.omega", "integration.method", "integration.dt"}
+#: Service requests queue this deep before DDS drops one (rclpy's default is 10).
+SERVICE_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+#: Share of a tick period the integration may take; the rest publishes and serves.
+WORK_SHARE = 0.5
+#: A repeated refusal (eps/perturb, parameters) is logged once per this many seconds.
+LOG_INTERVAL = 10.0
 
 
 def resolve_custom_file(path):
@@ -57,30 +62,56 @@ def resolve_custom_file(path):
     return shared if os.path.exists(shared) else path
 
 
-def physics_of(params):
-    """Return the catalog's flat parameters (custom.file resolved) from all node parameters."""
-    out = {name: params[name] for name in catalog.PARAMETER_BY_NAME}
-    out["custom.file"] = resolve_custom_file(out["custom.file"])
-    return out
+def new_simulation(model, params):
+    """Return the Simulation of ``model`` with the integration and start ``params`` ask for."""
+    return Simulation(model, method=params["integration.method"], dt=params["integration.dt"],
+                      initial_omega=start_omega(model, params))
 
 
-def check_all_users(changed, params):
-    """Build every catalog system a changed parameter feeds, so a bad value is refused now."""
-    physics = physics_of(params)
-    for name in changed:
-        for system in catalog.systems_using(name):
-            if system != params["system"] and not (system == "custom" and not physics[name]):
-                catalog.build({**physics, "system": system})
+class Build:
+    """A Simulation built on a daemon thread (its steady-motion search may take seconds).
+
+    A daemon thread, not a ThreadPoolExecutor: the interpreter joins pool threads
+    at exit, so SIGTERM would wait for the search.
+    """
+
+    def __init__(self, change, restart):
+        self.change, self.restart = change, restart
+        self.result = self.error = None
+        self._thread = threading.Thread(target=self._run, daemon=True, name="eps_build")
+        self._thread.start()
+
+    def _run(self):
+        try:
+            self.result = new_simulation(self.change.model, self.change.params)
+        except ModelError as exc:
+            self.error = exc
+
+    def done(self):
+        """Return True once the build has finished (with a result or an error)."""
+        return not self._thread.is_alive()
 
 
-class Simulator(Node):
-    """Integrate the selected system in real time and publish it."""
+class SimulatorNode(Node):
+    """Integrate the selected system in real time and publish it.
+
+    Sim time is the one clock: every stamp (eps/state, eps/odom, /clock,
+    /diagnostics) and the description's ``sim_time`` read it; it never goes
+    back (eps/reset and a ``system`` switch restart the trajectory, not the
+    clock) and a stamp is never published twice (nothing is published while
+    paused or halted).
+    """
 
     def __init__(self):
         super().__init__(NODE_NAME)
-        declare_all(self)
-        self.params = {spec.name: read(self, spec.name) for spec in ALL_PARAMETERS}
-        self.sim = self._new_simulation(self.params)
+        declare_all(self, SIMULATOR_PARAMETERS)
+        self.policy = ParameterPolicy(resolve_custom_file)
+        start = self.policy.start({spec.name: read(self, spec.name)
+                                   for spec in SIMULATOR_PARAMETERS})
+        self.params = start.params          # what the parameters say
+        self.running_params = start.params  # what the running Simulation was built from
+        self.model = start.model            # the model the parameters describe
+        self.sim = new_simulation(start.model, start.params)
         self.msgs = StateMessages(self.sim, self.params["frame_id"],
                                   self.params["child_frame_id"])
         self.rng = np.random.default_rng(self.params["seed"])
@@ -88,7 +119,13 @@ class Simulator(Node):
         self.recording_id = str(uuid.uuid4())
         self.paused = False
         self.halted = None  # why integration stopped on its own, or None
-        self.wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self.building = None
+        self.published_t = None   # sim time of the last eps/state
+        self.state_changed = False  # by a user (service, eps/perturb, parameter) since then
+        self.name_taken = False
+        self._restoring = False
+        self.refusals = RepeatedLog(self.get_logger().error, LOG_INTERVAL)
+        wall = Clock(clock_type=ClockType.STEADY_TIME)
 
         self.pub_state = self.create_publisher(JointState, "eps/state", 10)
         self.pub_odom = self.create_publisher(Odometry, "eps/odom", 10)
@@ -96,98 +133,102 @@ class Simulator(Node):
         self.pub_diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.pub_clock = (self.create_publisher(ClockMsg, "/clock", 10)
                           if self.params["publish_clock"] else None)
-        self.create_service(Trigger, "eps/reset", self._on_reset)
-        self.create_service(Trigger, "eps/reverse", self._on_reverse)
-        self.create_service(Trigger, "eps/kick", self._on_kick)
-        self.create_service(SetBool, "eps/pause", self._on_pause)
+        for name, kind, callback in (("eps/reset", Trigger, self._on_reset),
+                                     ("eps/reverse", Trigger, self._on_reverse),
+                                     ("eps/kick", Trigger, self._on_kick),
+                                     ("eps/pause", SetBool, self._on_pause)):
+            self.create_service(kind, name, callback, qos_profile=SERVICE_QOS)
         self.create_subscription(Float64MultiArray, "eps/perturb", self._on_perturb, 10)
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
-        rate = self.params["publish_rate"]
-        self.pacer = Pacer(self.params["real_time_factor"], 1.0 / rate)
-        self.create_timer(1.0, self._publish_diagnostics, clock=self.wall)
+        self.pacer = Pacer(self.params["real_time_factor"], self.period)
+        self.create_timer(1.0, self._publish_diagnostics, clock=wall)
+        self._name_checks = self.create_timer(1.0, self._check_name, clock=wall)
         self._window = (time.monotonic(), self.sim.t, self.pacer.overruns)
         self._publish_description()
         self.get_logger().info(
             f"{self.sim.model.name}: n = {self.sim.system.n}, p = {self.sim.system.p}, "
             f"{len(self.sim.steady.lines)} steady lines; {self.sim.method.name} dt = "
-            f"{self.sim.dt:g} s, publishing at {rate:g} Hz")
+            f"{self.sim.dt:g} s, publishing at {self.params['publish_rate']:g} Hz")
 
-    # -- building -------------------------------------------------------------
-    def _new_simulation(self, params):
-        model = catalog.build(physics_of(params))
-        omega0 = params["initial.omega"]
-        if len(omega0) not in (0, model.system.n):
-            self.get_logger().warning(
-                f"initial.omega has {len(omega0)} values but {model.name} has n = "
-                f"{model.system.n}; starting from the default initial condition")
-            omega0 = []
-        return Simulation(model, method=params["integration.method"],
-                          dt=catalog.check_scalar(BY_NAME["integration.dt"],
-                                                  params["integration.dt"]),
-                          initial_omega=omega0)
-
-    def _plan(self, changes, params):
-        """Return (Simulation, kept): the one ``params`` asks for, validated; kept = state kept."""
-        for name in changes:
-            if name not in catalog.PARAMETER_BY_NAME:
-                check_node_value(name, params[name])
-        physics = PHYSICS & set(changes)
-        check_all_users(physics, params)
-        sim = self.sim
-        if "system" in changes or any(params["system"] in catalog.systems_using(name)
-                                      for name in physics):
-            sim = self._new_simulation(params)
-            same_system = params["system"] == self.params["system"]
-            kept = same_system and sim.system.n == self.sim.system.n and \
-                "initial.omega" not in changes
-            if kept:
-                sim.continue_from(self.sim)
-            return sim, kept
-        if "integration.method" in changes:
-            make_method(params["integration.method"], sim.system)
-        if "integration.dt" in changes:
-            catalog.check_scalar(BY_NAME["integration.dt"], params["integration.dt"])
-        if "initial.omega" in changes and len(params["initial.omega"]):
-            sim.check_omega(params["initial.omega"], "initial.omega")
-        return sim, True
-
+    # -- parameters -----------------------------------------------------------
     def _on_set_parameters(self, request):
         changes = {p.name: value_of(p) for p in request}
-        params = {**self.params, **changes}
+        if self._restoring:
+            return SetParametersResult(successful=True)
         try:
-            sim, kept = self._plan(changes, params)
-        except ModelError as exc:
-            self.get_logger().error(f"parameter change refused: {exc}")
+            change = self.policy.change(self.params, changes, self.model,
+                                        rebuild=self.building is not None)
+        except ParameterRefused as exc:
+            self.refusals.log(f"parameter {exc.name}", f"parameter change refused: {exc}")
             return SetParametersResult(successful=False, reason=str(exc))
-        self._apply(sim, kept, changes, params)
+        self.params = change.params
+        self.revision += 1      # one per accepted change; published when it is carried out
+        if change.model is not None:
+            # the steady-motion search runs off the executor; the old system runs meanwhile
+            self.model = change.model
+            restart = not change.keep_state or (self.building is not None and
+                                                self.building.restart)
+            self.building = Build(change, restart)
+        else:
+            self._apply(change)
         return SetParametersResult(successful=True)
 
-    def _apply(self, sim, kept, changes, params):
-        old = self.sim
-        self.params = params
-        if sim is not old:
-            self.sim = sim
-            self.msgs = StateMessages(sim, params["frame_id"], params["child_frame_id"])
-            self.halted = None
-            self.get_logger().info(
-                f"{sim.model.name}: " + (f"state kept, energy {old.energy:.12g} -> "
-                                         f"{sim.energy:.12g}" if kept else
-                                         "restarted from its initial condition"))
-        elif {"integration.method", "integration.dt"} & set(changes):
+    def _apply(self, change):
+        """Carry out a change that keeps the model."""
+        sim, params = self.sim, change.params
+        if change.touches("integration.method", "integration.dt"):
             sim.set_integration(params["integration.method"], params["integration.dt"])
-        if "initial.omega" in changes and sim is old:
+        if change.touches("initial.omega"):
             sim.set_initial(params["initial.omega"])
             sim.reset()
-        if {"frame_id", "child_frame_id"} & set(changes):
+            self.halted = None
+        self.state_changed = True
+        if change.touches("frame_id", "child_frame_id"):
             self.msgs.set_frames(params["frame_id"], params["child_frame_id"])
-        if "seed" in changes:
+        if change.touches("seed"):
             self.rng = np.random.default_rng(params["seed"])
         self.pacer.real_time_factor = params["real_time_factor"]
-        self.pacer.tick_period = 1.0 / params["publish_rate"]
+        self.pacer.tick_period = self.period
         self.pacer.anchor(time.monotonic(), self.sim.t)
-        self.revision += 1
+        self.running_params = params
         self._publish_description()
+
+    def _finish_build(self):
+        """Swap in a finished Build, or report why it failed and keep the running system."""
+        build = self.building
+        if build is None or not build.done():
+            return
+        self.building = None
+        old, change = self.sim, build.change
+        if build.error is not None:
+            self.get_logger().error(f"{change.model.name} cannot run: {build.error}; "
+                                    f"{old.model.name} goes on, parameters restored")
+            return self._restore()
+        sim = build.result
+        if build.restart:
+            sim.reset(t=old.t)
+        else:
+            sim.continue_from(old)
+        self.sim, self.halted = sim, None
+        self.msgs = StateMessages(sim, change.params["frame_id"], change.params["child_frame_id"])
+        self.get_logger().info(
+            f"{sim.model.name}: " + ("restarted from its initial condition" if build.restart
+                                     else f"state kept, energy {old.energy:.12g} -> "
+                                          f"{sim.energy:.12g}"))
+        self._apply(change)
+
+    def _restore(self):
+        """Set the parameters back to those of the running Simulation."""
+        self.params, self.model = self.running_params, self.sim.model
+        back = [ros_parameter(spec, self.running_params[spec.name])
+                for spec in SIMULATOR_PARAMETERS
+                if self.running_params[spec.name] != read(self, spec.name)]
+        self._restoring = True
+        try:
+            self.set_parameters(back)
+        finally:
+            self._restoring = False
 
     # -- running --------------------------------------------------------------
     @property
@@ -197,15 +238,27 @@ class Simulator(Node):
 
     def tick(self, wall):
         """Integrate the steps due at monotonic time ``wall`` and publish the state."""
+        self._finish_build()
         if self.halted:
             return
-        if not self.paused:
-            try:
-                self.sim.advance_to(self.pacer.target(wall, self.sim.t), latest_step=True)
-            except ModelError as exc:
-                return self._halt(str(exc))
-            if not self.sim.is_finite():
-                return self._halt(f"the state became non-finite near t = {self.sim.t:.6g} s")
+        if self.paused:
+            if self.state_changed:
+                self._publish_state()   # a user's change while paused, at the paused time
+            return
+        target = self.pacer.target(wall, self.sim.t)
+        deadline = max(wall, time.monotonic()) + WORK_SHARE * self.period
+        try:
+            if not self.sim.advance_to(target, latest_step=True, deadline=deadline):
+                self.pacer.fell_behind(wall, target, self.sim.t)
+        except ModelError as exc:
+            return self._halt(str(exc))
+        if not self.sim.is_finite():
+            return self._halt(f"the state became non-finite near t = {self.sim.t:.6g} s")
+        if self.published_t is None or self.sim.t > self.published_t:
+            self._publish_state()       # a stamp is never published twice by the clock
+
+    def _publish_state(self):
+        self.published_t, self.state_changed = self.sim.t, False
         self.msgs.fill(self.sim)
         self.pub_state.publish(self.msgs.state)
         if self.msgs.odom is not None:
@@ -218,37 +271,64 @@ class Simulator(Node):
         self.get_logger().error(self.halted)
         self._publish_diagnostics()
 
+    def _check_name(self):
+        """Warn once if another node of this name is on the graph (discovery takes a moment)."""
+        ours = (self.get_name(), self.get_namespace())
+        if self.get_node_names_and_namespaces().count(ours) > 1 and not self.name_taken:
+            self.name_taken = True
+            self.get_logger().warning(
+                f"another node named {self.get_fully_qualified_name()} is on this ROS graph: "
+                "parameter calls reach one of the two and eps/description alternates; start "
+                "this one in another namespace (-r __ns:=/robot2) or under another name "
+                "(-r __node:=eps_simulator2)")
+        if time.monotonic() - self._window[0] > 5.0 or self.name_taken:
+            self._name_checks.cancel()
+
     def _publish_diagnostics(self):
+        self.refusals.flush()
         wall, t, overruns = time.monotonic(), self.sim.t, self.pacer.overruns
         wall0, t0, overruns0 = self._window
         self._window = (wall, t, overruns)
         achieved = (t - t0) / (wall - wall0) if wall > wall0 and t >= t0 else 0.0
+        energy = self.sim.energy if self.sim.is_finite() else math.nan
+        if self.halted is None and not math.isfinite(energy):
+            self._halt(f"the energy overflowed near t = {t:.6g} s")
         if self.halted:
             level, message = "ERROR", self.halted
         elif overruns > overruns0:
-            level, message = "WARN", (f"{overruns - overruns0} overruns in the last "
-                                      f"{wall - wall0:.2g} s: running slower than real time")
+            level, message = "WARN", (
+                f"running at {achieved:.3g} x real time instead of "
+                f"{self.pacer.real_time_factor:g}: {overruns - overruns0} ticks ran out of "
+                f"time in the last {wall - wall0:.2g} s")
+        elif self.name_taken:
+            level, message = "WARN", "another node of this name is on the graph"
         else:
             level, message = "OK", "paused" if self.paused else "running"
-        finite = self.sim.is_finite()
         values = {
             "system": self.sim.model.name,
-            "energy": self.sim.energy if finite else float("nan"),
-            "energy_drift": self.sim.energy_drift if finite else float("nan"),
+            "energy": energy,
+            "energy_drift": self.sim.energy_drift if math.isfinite(energy) else math.nan,
             "sim_time": t,
             "real_time_factor": achieved,
             "real_time_factor_target": self.pacer.real_time_factor,
             "overruns": overruns,
             "lost_sim_time": self.pacer.lost_sim_time,
             "paused": self.paused,
+            "halted": self.halted is not None,
+            "building": self.building.change.model.name if self.building else "",
             "method": self.sim.method.name,
             "dt": self.sim.dt,
             "steps": self.sim.steps,
+            "refused_inputs": self.refusals.total,
         }
         self.pub_diagnostics.publish(diagnostics(
-            self.get_clock().now().to_msg(),
-            diagnostic_status(f"{self.get_fully_qualified_name()}: simulation", level,
-                              message, self.sim.model.name, values)))
+            stamp(t), diagnostic_status(f"{self.status_name}: simulation", level, message,
+                                        self.sim.model.name, values)))
+
+    @property
+    def status_name(self):
+        """The node's name in /diagnostics: fully qualified without the leading '/'."""
+        return self.get_fully_qualified_name().lstrip("/")
 
     def _publish_description(self):
         doc = describe(self.sim, parameters=dict(self.params))
@@ -259,10 +339,17 @@ class Simulator(Node):
     def _on_reset(self, request, response):
         self.sim.reset()
         self.rng = np.random.default_rng(self.params["seed"])
-        self.halted = None
+        try:
+            self.sim.check_step()
+        except ModelError as exc:
+            response.success = False
+            response.message = self.halted = (f"the initial condition cannot be integrated: "
+                                              f"{exc}; set initial.omega or integration.dt")
+            return response
+        self.halted, self.state_changed = None, True
         self.pacer.anchor(time.monotonic(), self.sim.t)
         response.success = True
-        response.message = f"reset to omega = {_fmt(self.sim.omega)}, t = 0"
+        response.message = f"reset to omega = {_fmt(self.sim.omega)} at t = {self.sim.t:.6g}"
         return response
 
     def _refuse_if_halted(self, response):
@@ -274,19 +361,19 @@ class Simulator(Node):
     def _on_reverse(self, request, response):
         if not self._refuse_if_halted(response):
             self.sim.reverse()
-            response.success = True
+            self.state_changed = response.success = True
             response.message = f"omega reversed to {_fmt(self.sim.omega)} at t = {self.sim.t:.6g}"
         return response
 
     def _on_kick(self, request, response):
         if self._refuse_if_halted(response):
             return response
-        sysm = self.sim.system
-        direction = sysm.project(self.rng.standard_normal(sysm.n))
-        scale = self.params["perturbation.magnitude"] * max(np.linalg.norm(self.sim.omega), 1e-12)
-        delta = scale * direction / np.linalg.norm(direction)
-        self.sim.perturb(delta)
-        response.success = True
+        try:
+            delta = self.sim.kick(self.rng, self.params["perturbation.magnitude"])
+        except ModelError as exc:
+            response.success, response.message = False, f"eps/kick refused: {exc}"
+            return response
+        self.state_changed = response.success = True
         response.message = f"kicked by delta omega = {_fmt(delta)} at t = {self.sim.t:.6g}"
         return response
 
@@ -299,13 +386,13 @@ class Simulator(Node):
         return response
 
     def _on_perturb(self, msg):
-        if self.halted:
-            self.get_logger().error(f"eps/perturb refused: {self.halted}")
-            return
         try:
+            if self.halted:
+                raise ModelError(self.halted)
             self.sim.perturb(msg.data)
+            self.state_changed = True
         except ModelError as exc:
-            self.get_logger().error(f"eps/perturb refused: {exc}")
+            self.refusals.log("eps/perturb", f"eps/perturb refused: {exc}")
 
 
 def _fmt(v):
@@ -318,7 +405,7 @@ def main(args=None):
         spin_at_rate(lambda timeout: executor.spin_once(timeout_sec=timeout), node.tick,
                      lambda: node.period, stopped)
 
-    return run_node(Simulator, NODE_NAME, args, loop)
+    return run_node(SimulatorNode, NODE_NAME, args, loop)
 
 
 if __name__ == "__main__":

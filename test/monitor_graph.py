@@ -70,7 +70,7 @@ class Watch:
         """Return the values of the monitor's latest ``tracking`` status, or None."""
         for msg in reversed(self.diagnostics.messages()):
             for s in msg.status:
-                if s.name == f"{monitor.node}: tracking":
+                if s.name == f"{monitor.status_name}: tracking":
                     return dict(level=s.level[0], message=s.message,
                                 **{kv.key: kv.value for kv in s.values})
         return None

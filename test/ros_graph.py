@@ -54,6 +54,11 @@ class NodeProcess:
         """Return the fully qualified node name."""
         return f"{self.namespace}/{self.node_name}"
 
+    @property
+    def status_name(self):
+        """Return the node's name in /diagnostics statuses (no leading '/')."""
+        return self.node.lstrip("/")
+
     def log(self):
         """Return what the node printed so far."""
         if not self._log.closed:

@@ -439,10 +439,11 @@ def test_monitor_exits_cleanly_on_sigterm_and_refuses_a_bad_start(probe, start_m
                                                                   monitor_exe, node_logs):
     mon = start_monitor()
     diags = probe.listen(DiagnosticArray, "/diagnostics")
-    probe.spin_until(lambda: any(s.name == f"{mon.node}: tracking"
+    probe.spin_until(lambda: any(s.name == f"{mon.status_name}: tracking"
                                  for m in diags.messages() for s in m.status),
                      what="the monitor's diagnostics")
-    status = [s for m in diags.messages() for s in m.status if s.name == f"{mon.node}: tracking"]
+    status = [s for m in diags.messages() for s in m.status
+              if s.name == f"{mon.status_name}: tracking"]
     assert status[-1].level == b"\x01" and "waiting for eps/description" in status[-1].message
     rc, seconds = mon.stop(signal.SIGTERM)
     assert rc == 0 and seconds < 2.0, mon.log()

@@ -17,10 +17,10 @@ from ros_graph import LATCHED
 from std_msgs.msg import String
 
 from eps_ros.dynamics.catalog import SYSTEMS
-from eps_ros.node_parameters import ALL_PARAMETERS, BY_NAME, MONITOR_PARAMETERS
+from eps_ros.parameter_policy import BY_NAME, MONITOR_PARAMETERS, SIMULATOR_PARAMETERS
 from eps_ros.params_file import load_params_file
 
-DECLARED = {"simulator": {p.name for p in ALL_PARAMETERS},
+DECLARED = {"simulator": {p.name for p in SIMULATOR_PARAMETERS},
             "monitor": {p.name for p in MONITOR_PARAMETERS}}
 
 

@@ -56,6 +56,22 @@ def next_state(probe, node, after=None):
     return msg
 
 
+def paused(probe, node):
+    """Pause the node; return an Inbox of eps/state whose last message is the paused state."""
+    inbox = probe.listen(JointState, node.topic("eps/state"))
+    probe.spin_until(lambda: len(inbox) > 0, what="eps/state")
+    response = probe.call(SetBool, node.topic("eps/pause"), SetBool.Request(data=True))
+    assert response.success and response.message.startswith("paused")
+    probe.spin(0.3)
+    return inbox
+
+
+def changed_state(probe, inbox, count):
+    """Return the message that follows the first ``count`` of ``inbox``."""
+    probe.spin_until(lambda: len(inbox) > count, what="the changed state")
+    return inbox.messages()[count]
+
+
 def suslov_reaction(inertia, a, omega):
     """Return a*lambda from (1.3)-(1.4): I dw/dt = Iw x w + a lambda with a . dw/dt = 0."""
     Iinv_a = np.linalg.solve(inertia, a)
@@ -123,31 +139,42 @@ def test_reset_reverse_kick_and_pause(probe, node):
     response = probe.call(Trigger, node.topic("eps/kick"))
     assert response.success and "kicked" in response.message
 
-    response = probe.call(SetBool, node.topic("eps/pause"), SetBool.Request(data=True))
-    assert response.success and response.message.startswith("paused")
-    probe.spin(0.3)
-    frozen = next_state(probe, node)
+    # paused: nothing is published (no stamp twice); resumed: time goes on from there
+    inbox = paused(probe, node)
+    count, frozen = len(inbox), inbox.last()
     probe.spin(0.5)
-    later = next_state(probe, node)
-    assert stamp(later) == stamp(frozen) and list(later.velocity) == list(frozen.velocity)
+    assert len(inbox) == count
     response = probe.call(SetBool, node.topic("eps/pause"), SetBool.Request(data=False))
     assert response.success and response.message.startswith("resumed")
-    assert stamp(next_state(probe, node, after=stamp(frozen))) > stamp(frozen)
+    resumed = changed_state(probe, inbox, count)
+    assert 0.0 < stamp(resumed) - stamp(frozen) < 0.1
+    stamps = [stamp(m) for m in inbox.messages()]
+    assert all(b > a for a, b in zip(stamps, stamps[1:]))
 
+    # eps/reset restarts the trajectory, not the clock
+    before_reset = stamp(inbox.last())
     reset(probe, node)
-    assert stamp(next_state(probe, node)) < 0.5
+    after = next_state(probe, node, after=before_reset)
+    assert stamp(after) > before_reset
+    initial = np.array(description(probe, node)["initial_omega"])
+    np.testing.assert_allclose(after.velocity, initial, atol=0.05 * np.linalg.norm(initial))
+    inbox.close()
 
 
 def test_kick_is_reproducible_with_seed_and_has_the_set_magnitude(probe, node):
     deltas = []
     for _ in range(2):
         reset(probe, node)
-        pause = probe.call(SetBool, node.topic("eps/pause"), SetBool.Request(data=True))
-        assert pause.success
-        before = np.array(next_state(probe, node).velocity)
+        inbox = paused(probe, node)
+        count, before = len(inbox), inbox.last()
         kick = probe.call(Trigger, node.topic("eps/kick"))
         assert kick.success
-        delta = np.array(next_state(probe, node).velocity) - before
+        after = changed_state(probe, inbox, count)
+        # published once, at the paused sim time: the kick is a jump at that instant
+        assert stamp(after) == stamp(before)
+        before = np.array(before.velocity)
+        delta = np.array(after.velocity) - before
+        inbox.close()
         # default perturbation.magnitude 0.05 relative to |omega|, on the constraint
         np.testing.assert_allclose(np.linalg.norm(delta), 0.05 * np.linalg.norm(before),
                                    rtol=1e-9)
@@ -162,16 +189,13 @@ def test_perturb_adds_projected_delta_and_refuses_bad_input(probe, node):
     doc = description(probe, node)
     inertia, a = np.array(doc["inertia"]), np.array(doc["constraints"][0])
     reset(probe, node)
-    assert probe.call(SetBool, node.topic("eps/pause"), SetBool.Request(data=True)).success
-    probe.spin(0.2)
-    before = np.array(next_state(probe, node).velocity)
+    inbox = paused(probe, node)
+    count, before = len(inbox), np.array(inbox.last().velocity)
     pub = probe.node.create_publisher(Float64MultiArray, node.topic("eps/perturb"), 10)
     probe.spin_until(lambda: pub.get_subscription_count() > 0, what="eps/perturb subscriber")
     delta = np.array([0.1, -0.2, 0.3])
     pub.publish(Float64MultiArray(data=delta.tolist()))
-    probe.spin_until(lambda: not np.allclose(next_state(probe, node).velocity, before),
-                     what="perturbed state")
-    after = np.array(next_state(probe, node).velocity)
+    after = np.array(changed_state(probe, inbox, count).velocity)
     # projection in the kinetic metric: the change satisfies the constraint and
     # differs from delta by a multiple of I^-1 a
     change = after - before
@@ -188,7 +212,8 @@ def test_perturb_adds_projected_delta_and_refuses_bad_input(probe, node):
         probe.spin_until(lambda r=reason, k=seen: node.log().count(r) > k,
                          what=f"refusal '{reason}'")
         probe.spin(0.2)
-        np.testing.assert_array_equal(next_state(probe, node).velocity, after)
+        np.testing.assert_array_equal(inbox.last().velocity, after)   # nothing changed
+    inbox.close()
     probe.node.destroy_publisher(pub)
     assert probe.call(SetBool, node.topic("eps/pause"), SetBool.Request(data=False)).success
 
@@ -198,14 +223,18 @@ REFUSED = [
     ("suslov.inertia", [1.0, 2.0, 3.0], "9 values"),
     ("suslov.inertia", [1.0, 0.0, 0.0, 0.0, float("nan"), 0.0, 0.0, 0.0, 1.0], "NaN"),
     ("suslov.constraint", [0.0, 0.0, 0.0], "nonzero"),
-    ("integration.dt", 0.0, "integration.dt must be in (0, 0.1]"),
-    ("integration.dt", 0.5, "0.1"),
-    ("integration.method", "euler", "allowed: ['gauss4', 'gauss6', 'rk4', 'rk8']"),
+    ("integration.dt", 0.0, "integration.dt out of range Min: 1e-06, Max: 0.1, value: 0.0"),
+    ("integration.dt", 0.1000001, "0.1000001"),                  # the value as given
+    ("integration.method", "euler", "allowed: gauss4, gauss6, rk4, rk8"),
     ("system", "pendulum", "allowed: suslov, chaplygin_sleigh"),
-    ("sleigh.mass", -1.0, "sleigh.mass must be > 0"),          # checked though not active
+    ("sleigh.mass", -1.0, "sleigh.mass out of range"),          # checked though not active
+    ("sleigh.mass", 1e308, "sleigh.mass out of range"),
+    ("suslov.inertia", [1e308, 0.0, 0.0, 0.0, 1e308, 0.0, 0.0, 0.0, 1e308], "<= 1e+12"),
+    ("euler_top.inertia", [1e308] * 9, "<= 1e+12"),              # not active either
     ("suslov_son.n", 9, "9"),
     ("initial.omega", [1.0, 0.0], "initial.omega must have n = 3 values"),
-    ("publish_rate", 0.0, "publish_rate must be in (0, 2000]"),
+    ("initial.omega", [1e300, 0.0, 0.0], "<= 1e+06 rad/s"),
+    ("publish_rate", 0.0, "publish_rate out of range"),
     ("publish_clock", True, "read-only"),
     ("suslov.constraint", "up", "type"),
     ("custom.file", "/nonexistent/system.yaml", "/nonexistent/system.yaml"),
@@ -283,9 +312,9 @@ def test_diagnostics_report_health_about_once_a_second(probe, node):
     inbox = probe.listen(DiagnosticArray, "/diagnostics")
     t0 = time.monotonic()
     probe.spin_until(lambda: len([m for m in inbox.messages()
-                                  if m.status[0].name.startswith(node.node)]) >= 3,
+                                  if m.status[0].name.startswith(node.status_name)]) >= 3,
                      what="3 diagnostics")
-    ours = [m.status[0] for m in inbox.messages() if m.status[0].name.startswith(node.node)]
+    ours = [m.status[0] for m in inbox.messages() if m.status[0].name.startswith(node.status_name)]
     assert 1.5 < time.monotonic() - t0 < 5.0
     values = {kv.key: kv.value for kv in ours[-1].values}
     for key in ("energy", "energy_drift", "sim_time", "real_time_factor", "overruns",
@@ -310,11 +339,18 @@ def test_publish_rate_changes_live(probe, node):
 
 
 def test_parameters_are_declared_with_descriptors(probe, node):
-    from rcl_interfaces.srv import DescribeParameters, ListParameters
+    from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters
 
-    from eps_ros.node_parameters import ALL_PARAMETERS
+    from eps_ros.parameter_policy import SIMULATOR_PARAMETERS
     names = probe.call(ListParameters, f"{node.node}/list_parameters").result.names
-    assert {p.name for p in ALL_PARAMETERS} <= set(names)
+    assert {p.name for p in SIMULATOR_PARAMETERS} <= set(names)
+    # every declared parameter has a value (ros2 param dump, GUIs), the empty arrays too
+    values = probe.call(GetParameters, f"{node.node}/get_parameters",
+                        GetParameters.Request(names=list(names))).values
+    assert len(values) == len(names) and all(v.type != 0 for v in values)
+    by_name = dict(zip(names, values))
+    assert by_name["initial.omega"].type == 8 and list(by_name["initial.omega"]
+                                                       .double_array_value) == []
     request = DescribeParameters.Request(names=["integration.dt", "publish_clock",
                                                 "suslov_son.n", "initial.omega"])
     dt, clock, son_n, omega0 = probe.call(DescribeParameters,
@@ -322,7 +358,7 @@ def test_parameters_are_declared_with_descriptors(probe, node):
                                           request).descriptors
     assert "integration step" in dt.description and not dt.read_only
     assert (dt.floating_point_range[0].from_value, dt.floating_point_range[0].to_value) == \
-        (0.0, 0.1)
+        (1e-6, 0.1)
     assert clock.read_only
     assert (son_n.integer_range[0].from_value, son_n.integer_range[0].to_value) == (3, 8)
     assert omega0.type == 8 and "projected onto the constraints" in omega0.description

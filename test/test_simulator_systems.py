@@ -11,7 +11,7 @@ from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
-from std_srvs.srv import Trigger
+from std_srvs.srv import SetBool, Trigger
 
 from eps_ros.dynamics.catalog import SYSTEMS
 
@@ -30,7 +30,7 @@ def our_diagnostics(inbox, sim):
     out = []
     for msg in inbox.messages():
         for status in msg.status:
-            if status.name.startswith(sim.node + ":"):
+            if status.name.startswith(sim.status_name + ":"):
                 out.append((status, {kv.key: kv.value for kv in status.values}))
     return out
 
@@ -58,7 +58,6 @@ def test_live_system_switch_restarts_from_that_systems_start(probe, start_simula
     probe.spin_until(lambda: len(state) > 0 and list(state.last().name) == doc["labels"],
                      what="sleigh state")
     msg = state.last()
-    assert stamp(msg) < 1.0                                          # restarted
     assert abs(msg.velocity[1]) < 1e-12                              # the blade: v = 0
     np.testing.assert_allclose(msg.velocity, doc["initial_omega"], atol=0.2)
     # a system with another dimension
@@ -78,16 +77,18 @@ def test_sleigh_total_turn_seen_on_odom_is_pi_A(probe, start_simulator):
     odom = probe.listen(Odometry, sim.topic("eps/odom"))
     # at 25x real time the start is over before discovery: restart once we listen
     probe.spin_until(lambda: len(odom) > 0, what="eps/odom")
-    assert probe.call(Trigger, sim.topic("eps/reset")).success
+    reset = probe.call(Trigger, sim.topic("eps/reset"))
+    assert reset.success
+    t0 = float(reset.message.rsplit("t = ", 1)[1])     # the trajectory restarts here
     odom.clear()
-    probe.spin_until(lambda: len(odom) > 0 and stamp(odom.last()) > 120.0, timeout=60,
+    probe.spin_until(lambda: len(odom) > 0 and stamp(odom.last()) > t0 + 120.0, timeout=60,
                      what="120 s of sim time")
-    msgs = odom.messages()
-    start = max(k for k, m in enumerate(msgs) if stamp(m) < 0.5)
+    msgs = [m for m in odom.messages() if stamp(m) >= t0]
+    start = max(k for k, m in enumerate(msgs) if stamp(m) < t0 + 0.5)
     msgs = msgs[start:]
     yaw = np.unwrap([2.0 * math.atan2(m.pose.pose.orientation.z, m.pose.pose.orientation.w)
                      for m in msgs])
-    assert msgs[0].header.frame_id == "odom" and stamp(msgs[0]) < 1.0
+    assert msgs[0].header.frame_id == "odom" and stamp(msgs[0]) < t0 + 1.0
     assert msgs[-1].twist.twist.linear.x * xi > 0                 # it turned itself around
     A = math.sqrt(1.0 + J0 / (m * xi**2))
     np.testing.assert_allclose(abs(yaw[-1] - yaw[0]), math.pi * A, rtol=1e-6)
@@ -117,19 +118,41 @@ def test_friction_dissipates_energy(probe, start_simulator):
     assert energies[-1] < energies[0]
 
 
-def test_clock_carries_sim_time_when_enabled(probe, start_simulator):
-    sim = start_simulator(params={"publish_clock": True, "real_time_factor": 2.0})
+def test_sim_time_is_one_monotonic_clock_on_every_output(probe, start_simulator):
+    sim = start_simulator()                      # /clock is published by default
     clock = probe.listen(Clock, "/clock")
     state = probe.listen(JointState, sim.topic("eps/state"))
-    probe.spin_until(lambda: len(clock) > 50 and len(state) > 50, what="/clock")
-    stamps = [c.clock.sec + 1e-9 * c.clock.nanosec for c in clock.messages()]
-    assert all(b >= a for a, b in zip(stamps, stamps[1:], strict=False))
-    state_stamps = {stamp(m) for m in state.messages()}
-    assert len(state_stamps & set(stamps)) > 10
+    diags = probe.listen(DiagnosticArray, "/diagnostics")
+    probe.spin_until(lambda: len(state) > 100, what="eps/state")
+    scheduled = [stamp(m) for m in state.messages()]
+    assert probe.call(Trigger, sim.topic("eps/reset")).success
+    probe.spin(0.3)
+    assert all(r.successful for r in probe.set_parameters(sim.node, {"system": "euler_top"}))
+    doc = wait_description(probe, sim, revision=1)
+    probe.spin(0.3)
+    assert probe.call(SetBool, sim.topic("eps/pause"), SetBool.Request(data=True)).success
+    probe.spin(0.3)
+    assert probe.call(SetBool, sim.topic("eps/pause"), SetBool.Request(data=False)).success
+    probe.spin_until(lambda: len(our_diagnostics(diags, sim)) >= 2, what="2 diagnostics")
+    probe.spin(0.3)
+    stamps = [stamp(m) for m in state.messages()]
+    # never back (reset, system switch), never twice (pause)
+    assert all(b > a for a, b in zip(stamps, stamps[1:])), np.diff(stamps).min()
+    assert doc["sim_time"] > scheduled[-1]
+    # 100 Hz with dt = 0.01 s: every scheduled tick is a grid point, to the nanosecond
+    assert max(abs(t * 100.0 - round(t * 100.0)) for t in scheduled) < 1e-6
+    # /clock carries the same instants; /diagnostics is stamped with sim time too
+    clocks = {c.clock.sec + 1e-9 * c.clock.nanosec for c in clock.messages()}
+    assert len(clocks & set(stamps)) > 0.9 * len(stamps)
+    for status, _ in our_diagnostics(diags, sim):
+        assert not status.name.startswith("/")
+    diag_stamps = [stamp(m) for m in diags.messages()
+                   if any(s.name.startswith(sim.status_name) for s in m.status)]
+    assert all(stamps[0] - 1.0 <= t <= stamps[-1] + 0.05 for t in diag_stamps), diag_stamps
 
 
-def test_no_clock_by_default(probe, start_simulator):
-    sim = start_simulator()
+def test_no_clock_when_disabled(probe, start_simulator):
+    sim = start_simulator(params={"publish_clock": False})
     clock = probe.listen(Clock, "/clock")
     wait_description(probe, sim)
     probe.spin(1.0)
@@ -156,22 +179,33 @@ def test_bad_configuration_at_start_is_a_clear_error(start_simulator):
 
 
 def test_non_finite_state_halts_with_error_diagnostic_until_reset(probe, start_simulator):
-    sim = start_simulator()
+    # rk4 at dt = 0.1 from |omega| ~ 2e3: the first step is finite (so the perturbation is
+    # taken), the next few grow by squares until the floats overflow
+    sim = start_simulator(params={"integration.method": "rk4", "integration.dt": 0.1})
     wait_description(probe, sim)
     diags = probe.listen(DiagnosticArray, "/diagnostics")
     pub = probe.node.create_publisher(Float64MultiArray, sim.topic("eps/perturb"), 10)
     probe.spin_until(lambda: pub.get_subscription_count() > 0, what="subscriber")
-    pub.publish(Float64MultiArray(data=[1e200, 1e200, 0.0]))   # energy overflows to inf
+    pub.publish(Float64MultiArray(data=[1e3, 2e3, 0.0]))
     probe.spin_until(lambda: any(s.level == b"\x02" for s, _ in our_diagnostics(diags, sim)),
                      what="ERROR diagnostic")
-    status = [s for s, _ in our_diagnostics(diags, sim) if s.level == b"\x02"][0]
-    assert "eps/reset" in status.message
+    status, values = [(s, v) for s, v in our_diagnostics(diags, sim) if s.level == b"\x02"][0]
+    assert "eps/reset" in status.message and values["halted"] == "true"
     state = probe.listen(JointState, sim.topic("eps/state"))
     probe.spin(0.5)
     assert len(state) == 0                                  # nothing published while halted
     assert not probe.call(Trigger, sim.topic("eps/reverse")).success
     assert probe.call(Trigger, sim.topic("eps/reset")).success
     probe.spin_until(lambda: len(state) > 0, what="state after reset")
+    assert all(math.isfinite(v) for v in state.last().velocity)
+
+    # halted again; a good initial.omega restarts it as eps/reset would
+    pub.publish(Float64MultiArray(data=[1e3, 2e3, 0.0]))
+    probe.spin_until(lambda: sum(s.level == b"\x02" for s, _ in our_diagnostics(diags, sim)) > 1,
+                     what="the second ERROR diagnostic")
+    assert probe.set_one(sim.node, "initial.omega", [0.0, 1.0, 0.0]).successful
+    count = len(state)
+    probe.spin_until(lambda: len(state) > count + 10, what="state after initial.omega")
     assert all(math.isfinite(v) for v in state.last().velocity)
 
 
@@ -194,15 +228,15 @@ def test_default_start_reverses_within_a_minute(probe, start_simulator):
 
 
 def test_overrun_is_bounded_counted_and_reported(probe, start_simulator):
-    # 100x real time at dt = 1e-4: far more steps than a tick can do
-    sim = start_simulator(params={"real_time_factor": 100.0, "integration.dt": 0.0001,
+    # 20x real time at dt = 1e-4 with gauss6: 2e5 steps per wall second, far more than fit
+    sim = start_simulator(params={"real_time_factor": 20.0, "integration.dt": 0.0001,
                                   "integration.method": "gauss6"})
     diags = probe.listen(DiagnosticArray, "/diagnostics")
     probe.spin_until(lambda: any(s.level == b"\x01" for s, _ in our_diagnostics(diags, sim)),
                      timeout=30, what="WARN diagnostic")
     status, values = [(s, v) for s, v in our_diagnostics(diags, sim) if s.level == b"\x01"][-1]
-    assert "overruns" in status.message and int(values["overruns"]) > 0
+    assert "x real time instead of 20" in status.message and int(values["overruns"]) > 0
     assert float(values["lost_sim_time"]) > 0.0
-    assert 0.0 < float(values["real_time_factor"]) < 100.0
+    assert 0.0 < float(values["real_time_factor"]) < 20.0
     # the node stays responsive: a service answers promptly
     assert probe.call(Trigger, sim.topic("eps/reverse"), timeout=5.0).success

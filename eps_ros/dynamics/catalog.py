@@ -42,16 +42,18 @@ PARAMETERS = (
               "Suslov constraint vector a (body frame), (a, omega) = 0, eq. 1.6; nonzero"),
     Parameter("euler_top.inertia", [1.0, 0.0, 0.0, 0.0, 2.0, 0.0, 0.0, 0.0, 3.0],
               "double_array", "Euler top inertia tensor, 9 values row-major, SPD"),
-    Parameter("sleigh.mass", 1.0, "double", "sleigh mass m [kg], > 0", 0.0, None, True),
+    Parameter("sleigh.mass", 1.0, "double", "sleigh mass m [kg], in (0, 1e6]", 0.0, 1e6, True),
     Parameter("sleigh.inertia", 0.3, "double",
-              "sleigh moment of inertia J0 about the centre of mass [kg m^2], > 0",
-              0.0, None, True),
+              "sleigh moment of inertia J0 about the centre of mass [kg m^2], in (0, 1e6]",
+              0.0, 1e6, True),
     Parameter("sleigh.xi", 0.4, "double",
-              "centre of mass along the blade, xi [m] (eq. 2.3); 0 makes every motion steady"),
-    Parameter("sleigh.eta", 0.0, "double", "centre of mass across the blade, eta [m]"),
+              "centre of mass along the blade, xi [m] (eq. 2.3), in [-100, 100]; 0 makes every "
+              "motion steady", -100.0, 100.0),
+    Parameter("sleigh.eta", 0.0, "double",
+              "centre of mass across the blade, eta [m], in [-100, 100]", -100.0, 100.0),
     Parameter("sleigh.friction", 5.0, "double",
-              "viscous friction k on the lateral velocity (caratheodory_sleigh, eq. 3.1), >= 0",
-              0.0, None),
+              "viscous friction k on the lateral velocity (caratheodory_sleigh, eq. 3.1), "
+              "in [0, 1e6]", 0.0, 1e6),
     Parameter("suslov_son.n", 4, "integer", "dimension n of SO(n), 3..8", 3, 8),
     Parameter("suslov_son.mass_tensor", [], "double_array",
               "mass tensor J, n*n values row-major, SPD; inertia operator Omega -> J Omega + "
@@ -63,8 +65,8 @@ PARAMETERS = (
     Parameter("integration.method", "gauss4", "string",
               "integrator: gauss4, gauss6 (implicit, energy-conserving), rk4, rk8 (explicit)"),
     Parameter("integration.dt", 1e-2, "double",
-              "integration step [s], in (0, 0.1]; the state is interpolated between steps",
-              0.0, 0.1, True),
+              "integration step [s], in [1e-6, 0.1]; the state is interpolated between steps",
+              1e-6, 0.1),
 )
 
 PARAMETER_BY_NAME = {p.name: p for p in PARAMETERS}
@@ -90,26 +92,35 @@ def _vector(params, name, length):
     if v.size != length:
         raise ModelError(f"{name} must have {length} values; got {v.size}")
     if not np.all(np.isfinite(v)):
-        raise ModelError(f"{name} contains NaN or inf")
+        raise ModelError(f"{name} must be finite; it contains NaN or inf")
     return v
 
 
 def check_scalar(spec, value):
     """Return ``value`` as a float, or raise ModelError saying which range it must be in."""
-    x = float(value)
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ModelError(f"{spec.name} must be a number; got {value!r}") from None
     low, high = spec.minimum, spec.maximum
     bad = not math.isfinite(x)
     bad = bad or (low is not None and (x < low or (spec.positive and x <= low)))
     bad = bad or (high is not None and x > high)
     if bad:
         if low is not None and high is not None:
-            allowed = f"in {'(' if spec.positive else '['}{low:g}, {high:g}]"
+            allowed = f"in {'(' if spec.positive else '['}{_limit(low)}, {_limit(high)}]"
         elif low is not None:
-            allowed = f"{'>' if spec.positive else '>='} {low:g}"
+            allowed = f"{'>' if spec.positive else '>='} {_limit(low)}"
         else:
             allowed = "finite"
-        raise ModelError(f"{spec.name} must be {allowed}; got {x:g}")
+        # the value as given: 0.1000001 must not read "got 0.1"
+        raise ModelError(f"{spec.name} must be {allowed}; got {value!r}")
     return x
+
+
+def _limit(x):
+    """Return a range limit as people write it: 0.1, 100, 1e6."""
+    return f"{x:.0e}".replace("e+0", "e").replace("e+", "e") if abs(x) >= 1e5 else f"{x:g}"
 
 
 def _scalar(params, name):
@@ -171,7 +182,19 @@ def suslov_son_system(n, J):
 
 
 def build(params) -> Model:
-    """Return the Model selected by ``params`` (flat dict; missing names take defaults)."""
+    """Return the Model selected by ``params`` (flat dict; missing names take defaults).
+
+    Every failure is a ModelError: linear algebra that cannot finish on the
+    values given says so instead of escaping as LinAlgError.
+    """
+    try:
+        return _build(params)
+    except (np.linalg.LinAlgError, FloatingPointError, OverflowError) as exc:
+        raise ModelError(f"system {params.get('system', 'suslov')!r} cannot be built from "
+                         f"these values: {exc}") from None
+
+
+def _build(params) -> Model:
     full = defaults()
     unknown = set(params) - set(full)
     if unknown:

@@ -17,12 +17,14 @@ the file and the problem.
 from __future__ import annotations
 
 import numpy as np
-import yaml
 
+from .bounded_yaml import load_yaml
 from .eps_system import EPSSystem
 from .errors import ModelError
 from .lie_algebra import LieAlgebra
 
+#: Longest system name or label.
+MAX_NAME = 64
 KEYS = {"name", "labels", "basis", "structure_constants", "inertia", "constraints",
         "dissipation"}
 
@@ -30,7 +32,7 @@ KEYS = {"name", "labels", "basis", "structure_constants", "inertia", "constraint
 def _array(doc, key, where):
     try:
         a = np.asarray(doc[key], dtype=float)
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, OverflowError) as exc:
         raise ModelError(f"{where}: '{key}' must be nested lists of numbers ({exc})") from None
     return a
 
@@ -46,8 +48,14 @@ def system_from_dict(doc, where="custom system") -> EPSSystem:
         raise ModelError(f"{where}: give exactly one of 'basis' or 'structure_constants'")
     if "inertia" not in doc:
         raise ModelError(f"{where}: 'inertia' (n x n, symmetric positive definite) is required")
-    name = str(doc.get("name", "custom"))
+    name = doc.get("name", "custom")
+    if not isinstance(name, str) or not 0 < len(name) <= MAX_NAME:
+        raise ModelError(f"{where}: 'name' must be a string of 1..{MAX_NAME} characters")
     labels = doc.get("labels")
+    if labels is not None and not (isinstance(labels, list) and all(
+            isinstance(s, (str, int)) and len(str(s)) <= MAX_NAME for s in labels)):
+        raise ModelError(f"{where}: 'labels' must be a list of names (strings of at most "
+                         f"{MAX_NAME} characters)")
     try:
         if "basis" in doc:
             algebra = LieAlgebra.from_basis(_array(doc, "basis", where), labels, name=name)
@@ -62,12 +70,5 @@ def system_from_dict(doc, where="custom system") -> EPSSystem:
 
 
 def load_custom(path) -> EPSSystem:
-    """Read and validate a custom system file."""
-    try:
-        with open(path, encoding="utf-8") as fh:
-            doc = yaml.safe_load(fh)
-    except OSError as exc:
-        raise ModelError(f"custom.file {path!r} cannot be read: {exc.strerror}") from None
-    except yaml.YAMLError as exc:
-        raise ModelError(f"custom.file {path!r} is not valid YAML: {exc}") from None
-    return system_from_dict(doc, where=f"custom.file {path!r}")
+    """Read (size, nesting and aliases bounded) and validate a custom system file."""
+    return system_from_dict(load_yaml(path, "custom.file"), where=f"custom.file {path!r}")

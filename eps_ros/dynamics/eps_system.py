@@ -25,6 +25,9 @@ from .lie_algebra import LieAlgebra
 
 #: Relative tolerance for symmetry, definiteness and rank checks.
 MATRIX_TOL = 1e-10
+#: Largest |entry| of inertia, constraints and dissipation: energies of |omega| <= 1e6 and the
+#: eigenvalue problems of the steady-motion search stay far inside the floats.
+MAX_ENTRY = 1e12
 
 
 def _finite_matrix(value, shape, what) -> np.ndarray:
@@ -35,7 +38,11 @@ def _finite_matrix(value, shape, what) -> np.ndarray:
             f"got {a.size}")
     a = a.reshape(shape)
     if not np.all(np.isfinite(a)):
-        raise ModelError(f"{what} contains NaN or inf")
+        raise ModelError(f"{what} must be finite; it contains NaN or inf")
+    big = np.abs(a).max(initial=0.0)
+    if big > MAX_ENTRY:
+        raise ModelError(f"{what} has an entry of size {big:.6g}; every |entry| must be "
+                         f"<= {MAX_ENTRY:g} (rescale the units)")
     return a
 
 
@@ -46,10 +53,15 @@ def check_spd(a, what) -> np.ndarray:
     if asym > MATRIX_TOL * scale:
         raise ModelError(f"{what} must be symmetric (max |a_ij - a_ji| = {asym:.3g})")
     a = 0.5 * (a + a.T)
-    lo = np.linalg.eigvalsh(a).min()
-    if lo <= MATRIX_TOL * scale:
+    eig = np.linalg.eigvalsh(a)
+    lo, hi = eig.min(), eig.max()
+    if lo <= 0.0:
         raise ModelError(
             f"{what} must be positive definite; its smallest eigenvalue is {lo:.6g}")
+    if lo <= MATRIX_TOL * scale:
+        raise ModelError(
+            f"{what} is too ill-conditioned: its eigenvalues {lo:.6g} .. {hi:.6g}; the "
+            f"smallest must exceed {MATRIX_TOL:g} x its largest entry")
     return a
 
 

@@ -13,6 +13,8 @@ from .errors import ModelError
 
 #: Relative tolerance of the antisymmetry and Jacobi checks.
 STRUCTURE_TOL = 1e-9
+#: Largest |structure constant| or basis entry: brackets of |omega| <= 1e6 stay finite.
+MAX_CONSTANT = 1e6
 
 
 def hat3(w) -> np.ndarray:
@@ -38,7 +40,10 @@ class LieAlgebra:
         if n < 1:
             raise ModelError("a Lie algebra needs at least one basis element")
         if not np.all(np.isfinite(c)):
-            raise ModelError("structure constants contain NaN or inf")
+            raise ModelError("structure constants must be finite; they contain NaN or inf")
+        if np.abs(c).max() > MAX_CONSTANT:
+            raise ModelError(f"structure constants must be at most {MAX_CONSTANT:g} in size "
+                             "(rescale the basis)")
         self.c = c
         self._c_flat = c.reshape(n * n, n)
         self.n = n
@@ -62,8 +67,12 @@ class LieAlgebra:
         if E.ndim != 3 or E.shape[1] != E.shape[2]:
             raise ModelError(f"basis must be a list of square matrices; got shape {E.shape}")
         if not np.all(np.isfinite(E)):
-            raise ModelError("basis matrices contain NaN or inf")
+            raise ModelError("basis matrices must be finite; they contain NaN or inf")
+        if np.abs(E).max(initial=0.0) > MAX_CONSTANT:
+            raise ModelError(f"basis matrix entries must be at most {MAX_CONSTANT:g} in size")
         n, d, _ = E.shape
+        if n == 0 or d == 0:
+            raise ModelError("a Lie algebra needs at least one nonzero basis matrix")
         flat = E.reshape(n, d * d).T
         if np.linalg.matrix_rank(flat, tol=1e-10 * max(1.0, np.abs(flat).max())) < n:
             raise ModelError("basis matrices are linearly dependent")

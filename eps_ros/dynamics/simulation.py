@@ -7,6 +7,7 @@ node, so the two integrate identically.
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 
@@ -18,6 +19,12 @@ from .steady_motions import steady_motions
 
 #: Relative distance of the default start from the unstable half-line.
 DEFAULT_OFFSET = 1e-2
+#: A time within this fraction of dt of a grid point is that grid point: wall-clock sums
+#: such as t0 + (w1 - w0) miss 0.01 by ~1e-12 and must not show a step early or twice.
+GRID_SNAP = 1e-6
+#: Largest |omega_i| a user may set or perturb to [rad/s]: far beyond any mechanism, and
+#: its energy (<= 1e12 x 1e12 with the model's bounded inertia) is a float.
+MAX_OMEGA = 1e6
 
 
 def default_initial_z(system, steady):
@@ -59,7 +66,11 @@ class Simulation:
         self._reaction1 = reaction_kernel(self.system)
         self._energy1 = energy_kernel(self.system)
         self.method = make_method(method, self.system)
-        self.steady = steady if steady is not None else steady_motions(self.system)
+        try:
+            self.steady = steady if steady is not None else steady_motions(self.system)
+        except (np.linalg.LinAlgError, ValueError, FloatingPointError) as exc:
+            raise ModelError(f"the steady motions of {model.name} cannot be computed from "
+                             f"these values: {exc}") from None
         self.set_initial(initial_omega)
         self.reset()
 
@@ -72,10 +83,15 @@ class Simulation:
             self.z_initial = self.system.reduce_omega(w0)
 
     # -- state ----------------------------------------------------------------
-    def reset(self):
-        """Return to the initial condition, t = 0 and the identity pose."""
+    def reset(self, t=None):
+        """Return to the initial condition and the identity pose at time t.
+
+        The default is the current time: the trajectory restarts, the clock does
+        not go back (a new Simulation starts at t = 0).
+        """
         self.steps = 0
-        self.t = 0.0
+        if t is not None:
+            self.t = float(t)
         self._restart(self.z_initial, make_pose(self.model.group, self.system.algebra))
         self.energy_reference = self.energy
 
@@ -145,7 +161,10 @@ class Simulation:
                 f"{what} must have n = {self.system.n} values ({', '.join(self.system.labels)}); "
                 f"got {w.size}")
         if not np.all(np.isfinite(w)):
-            raise ModelError(f"{what} contains NaN or inf")
+            raise ModelError(f"{what} must be finite; it contains NaN or inf")
+        if np.abs(w).max() > MAX_OMEGA:
+            raise ModelError(f"{what} must have every |value| <= {MAX_OMEGA:g} rad/s; "
+                             f"got {np.abs(w).max()!r}")
         return w
 
     @property
@@ -193,18 +212,28 @@ class Simulation:
             self._next = (z1, f1, omega_step)
         return self._next
 
-    def _commit(self, steps):
+    def _commit(self, steps, deadline=None):
+        """Take ``steps`` grid steps, or fewer if time.monotonic() passes ``deadline``.
+
+        Return True if all were taken.
+        """
+        done, steps = 0, int(steps)
         try:
-            for _ in range(int(steps)):
+            while done < steps:
                 z1, f1, omega_step = self._lookahead()
                 if omega_step is not None:
                     self._pose_n.advance(omega_step)
                 self._zn, self._fn, self._next = z1, f1, None
                 self._k += 1
+                done += 1
+                if deadline is not None and time.monotonic() >= deadline:
+                    break
         except (ValueError, OverflowError):
             # math.sin(inf) and friends: the state has left the floats
             raise ModelError(f"the state became non-finite near t = {self.t:.6g} s") from None
-        self.steps += int(steps)
+        finally:
+            self.steps += done
+        return done == steps
 
     def step(self, steps=1):
         """Advance by ``steps`` whole steps of dt (on the grid); return z."""
@@ -213,23 +242,26 @@ class Simulation:
         self._show(self._zn, self._pose_n)
         return self.z
 
-    def advance_to(self, t, latest_step=False):
+    def advance_to(self, t, latest_step=False, deadline=None):
         """Integrate up to time t (>= the current time) and show the state at t itself.
 
         With ``latest_step``, a call that completed a step shows that step (at its
         own time, <= t) instead of interpolating: the cheap choice when steps are
-        at least as frequent as the calls.
+        at least as frequent as the calls.  With ``deadline`` (a time.monotonic()
+        value) the integration stops at the last step done by then and shows it.
+        Return True if t was reached, False if the deadline came first.
         """
         k = self._k
-        while self._grid_time(k + 1) <= t:
+        while self._grid_time(k + 1) <= t + GRID_SNAP * self.dt:
             k += 1
         stepped = k > self._k
-        self._commit(k - self._k)
+        reached = self._commit(k - self._k, deadline)
         t_n = self._grid_time(self._k)
         theta = (t - t_n) / self.dt
-        if theta <= 0.0 or (latest_step and stepped):
-            self.t = t_n if theta > 0.0 else float(t)
-            return self._show(self._zn, self._pose_n)
+        if not reached or theta <= GRID_SNAP or (latest_step and stepped):
+            self.t = t_n
+            self._show(self._zn, self._pose_n)
+            return reached
         self.t = float(t)
         try:
             z1, f1, _ = self._lookahead()
@@ -242,17 +274,50 @@ class Simulation:
             raise ModelError(f"the state became non-finite near t = {t:.6g} s") from None
         partial = (self._zn, z1, self._fn, f1, theta) if self._pose_n is not None else None
         self._show(z, self._pose_n, partial)
+        return True
 
     def reverse(self):
         """Omega -> -omega: the paper's experiment (the steady motion changes stability)."""
         self.set_z(-self.z)
 
     def perturb(self, delta_omega):
-        """Add delta-omega (n values), projected onto the constraints in the kinetic metric."""
+        """Add delta-omega (n values), projected onto the constraints in the kinetic metric.
+
+        Refused (ModelError, state unchanged) if the result is out of bounds or
+        cannot be integrated with the current dt.
+        """
         d = self.check_omega(delta_omega, "perturbation")
-        self.set_z(self.z + self.system.reduce_omega(d))
+        z = self.z + self.system.reduce_omega(d)
+        self.check_omega(self.system.full_omega(z), "the perturbed omega")
+        before, pose, reference = self._zt, self.pose, self.energy_reference
+        self.set_z(z)
+        try:
+            self.check_step()
+        except ModelError as exc:
+            self._restart(before, pose)
+            self.energy_reference = reference
+            raise ModelError(f"perturbation refused: {exc}") from None
         # the drift measures the integrator, not what the user did
         self.energy_reference = self.energy
+
+    def kick(self, rng, magnitude):
+        """Add a random delta-omega on the constraints, magnitude x |omega| long; return it."""
+        direction = self.system.project(rng.standard_normal(self.system.n))
+        scale = magnitude * max(np.linalg.norm(self.omega), 1e-12)
+        delta = scale * direction / np.linalg.norm(direction)
+        self.perturb(delta)
+        return delta
+
+    def check_step(self):
+        """Raise ModelError unless one step from the current state stays finite."""
+        try:
+            z1 = self._lookahead()[0]
+        except (ValueError, OverflowError, ZeroDivisionError, ModelError):
+            z1 = (math.nan,)
+        if not all(map(math.isfinite, z1)):
+            raise ModelError(f"the state cannot be integrated: one {self.method.name} step of "
+                             f"dt = {self.dt!r} s from omega = {self.omega.tolist()} is not "
+                             "finite (a smaller |omega| or integration.dt is needed)")
 
     def is_finite(self):
         """Return False once the state has overflowed."""

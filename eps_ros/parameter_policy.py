@@ -1,0 +1,303 @@
+"""The simulator's parameter rules, without ROS: what each value may be and what a change does.
+
+One table per node (:data:`SIMULATOR_PARAMETERS`: the catalog's physics and
+:data:`NODE_PARAMETERS`; :data:`MONITOR_PARAMETERS`) gives every name, default,
+type, range and description; :func:`check` is the one validation of a value
+(type, range, choices), and :class:`ParameterPolicy` decides what a change
+does: which model it rebuilds, whether the running state is kept, and that
+every system a changed value feeds still builds (so a value is refused when
+it is set, not when a later ``system`` switch would use it).  The node only
+carries out the :class:`Change`; the rules run in milliseconds in tests.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .dynamics import catalog
+from .dynamics.catalog import Parameter, build, check_scalar, systems_using
+from .dynamics.errors import ModelError
+from .dynamics.integrators import METHODS, make_method
+from .dynamics.simulation import MAX_OMEGA
+
+#: More integration steps than this per wall second can never run in real time here:
+#: the cheapest step (rk4, p = 2) costs ~3 us on the CI kind of machine.
+MAX_STEPS_PER_SECOND = 2e5
+#: Longest string value (frame ids, file paths).
+MAX_STRING = 4096
+#: Longest array value (the largest catalog array, suslov_son.mass_tensor, has 64).
+MAX_ARRAY = 4096
+
+NODE_PARAMETERS = (
+    Parameter("publish_rate", 100.0, "double",
+              "rate of eps/state, eps/odom and /clock [Hz], in [0.1, 2000]; a change takes "
+              "effect at the next tick (0.1 Hz keeps the node answering within 10 s, 2 kHz "
+              "is what one core sustains)", 0.1, 2000.0),
+    Parameter("real_time_factor", 1.0, "double",
+              "sim seconds per wall second, in [0.01, 100]; real_time_factor / integration.dt"
+              f" must stay <= {MAX_STEPS_PER_SECOND:g} steps per wall second", 0.01, 100.0),
+    Parameter("publish_clock", True, "bool",
+              "publish sim time on /clock, so consumers can run with use_sim_time "
+              "(read-only: set it at start)"),
+    Parameter("frame_id", "odom", "string", "eps/odom header frame"),
+    Parameter("child_frame_id", "base_link", "string", "eps/odom child frame (the body)"),
+    Parameter("perturbation.magnitude", 0.05, "double",
+              "eps/kick size relative to |omega|, in [0, 10]", 0.0, 10.0),
+    Parameter("seed", 0, "integer",
+              "seed of the eps/kick random directions (reseeded on eps/reset), >= 0",
+              0, 2**31 - 1),
+)
+
+MONITOR_PARAMETERS = (
+    Parameter("angle_tolerance", 0.05, "double",
+              "a motion is near a steady half-line when its kinetic-energy angle to it is "
+              "below this [rad], in (0, 0.5]", 0.0, 0.5, True),
+    Parameter("dwell_time", 0.0, "double",
+              "sim seconds a motion must stay near a half-line before it counts, in [0, 3600]",
+              0.0, 3600.0),
+)
+
+SIMULATOR_PARAMETERS = catalog.PARAMETERS + NODE_PARAMETERS
+BY_NAME = {p.name: p for p in SIMULATOR_PARAMETERS + MONITOR_PARAMETERS}
+READ_ONLY = frozenset({"publish_clock"})
+#: Parameters that define the model: a change rebuilds the system.
+PHYSICS = frozenset(p.name for p in catalog.PARAMETERS) - {
+    "initial.omega", "integration.method", "integration.dt"}
+CHOICES = {"system": catalog.SYSTEMS, "integration.method": tuple(METHODS)}
+
+
+class ParameterRefused(ModelError):
+    """A value that is not allowed; ``name`` is the parameter, the message says what is."""
+
+    def __init__(self, name, message):
+        super().__init__(message)
+        self.name = name
+
+
+def type_name(value):
+    """Return the ROS parameter type name of a Python value (as ``ros2 param`` shows it)."""
+    if isinstance(value, bool):
+        return "bool"
+    if isinstance(value, int):
+        return "integer"
+    if isinstance(value, float):
+        return "double"
+    if isinstance(value, str):
+        return "string"
+    if isinstance(value, (bytes, bytearray)):
+        return "byte_array"
+    if isinstance(value, (list, tuple)):
+        kinds = {type_name(v) for v in value}
+        return f"{kinds.pop()}_array" if len(kinds) == 1 else "array"
+    return type(value).__name__
+
+
+def _shown(value):
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def coerce(spec, value):
+    """Return ``value`` as the type ``spec`` declares, or raise ParameterRefused.
+
+    An integer is a double where a double is declared (``-p publish_rate:=100``);
+    an empty array of any type is the empty double array (rclpy types ``[]`` as bytes).
+    """
+    kind, number = spec.kind, (int, float)
+    ok = {
+        "bool": isinstance(value, bool),
+        "integer": isinstance(value, int) and not isinstance(value, bool),
+        "double": isinstance(value, number) and not isinstance(value, bool),
+        "string": isinstance(value, str),
+        "double_array": isinstance(value, (list, tuple, bytes, bytearray)) and (
+            len(value) == 0 or all(isinstance(v, number) and not isinstance(v, bool)
+                                   for v in value)),
+    }[kind]
+    if not ok:
+        raise ParameterRefused(spec.name, f"{spec.name} must be a {kind}; got a "
+                                          f"{type_name(value)} ({_shown(value)})")
+    if kind == "double":
+        return float(value)
+    if kind == "double_array":
+        if len(value) > MAX_ARRAY:
+            raise ParameterRefused(spec.name, f"{spec.name} has {len(value)} values; at most "
+                                              f"{MAX_ARRAY}")
+        return [float(v) for v in value]
+    if kind == "string" and len(value) > MAX_STRING:
+        raise ParameterRefused(spec.name, f"{spec.name} is {len(value)} characters long; "
+                                          f"at most {MAX_STRING}")
+    return value
+
+
+def check(name, value):
+    """Return the value of parameter ``name`` in canonical form, or raise ParameterRefused.
+
+    The one validation of a single value: type, range and choices.  What a value
+    means in a model (an SPD inertia, a constraint of the right length) is
+    checked by building the model (:meth:`ParameterPolicy.change`).
+    """
+    spec = BY_NAME[name]
+    value = coerce(spec, value)
+    try:
+        if spec.kind in ("double", "integer") and spec.minimum is not None:
+            check_scalar(spec, value)
+        if spec.kind == "double_array" and not all(map(math.isfinite, value)):
+            raise ModelError(f"{name} must be finite; it contains NaN or inf")
+    except ModelError as exc:
+        raise ParameterRefused(name, str(exc)) from None
+    allowed = CHOICES.get(name)
+    if allowed is not None and value not in allowed:
+        raise ParameterRefused(name, f"{name} {value!r} is not known; allowed: "
+                                     f"{', '.join(allowed)}")
+    if name in ("frame_id", "child_frame_id") and not value.strip():
+        raise ParameterRefused(name, f"{name} must be a non-empty frame name")
+    return value
+
+
+def check_pacing(params, name="integration.dt"):
+    """Raise ParameterRefused if real_time_factor / dt steps per wall second can never run."""
+    steps = params["real_time_factor"] / params["integration.dt"]
+    if steps > MAX_STEPS_PER_SECOND:
+        raise ParameterRefused(
+            name, f"integration.dt = {params['integration.dt']!r} s at real_time_factor = "
+                  f"{params['real_time_factor']!r} needs {steps:.3g} steps per wall second; "
+                  f"at most {MAX_STEPS_PER_SECOND:g} can run (one step costs at least ~3 us): "
+                  "raise integration.dt or lower real_time_factor")
+
+
+def start_omega(model, params):
+    """Return the initial omega the model starts from: initial.omega, or [] for the default.
+
+    An initial.omega of another length is a start left over from another
+    system (set before a ``system`` switch): the new one takes its default start.
+    """
+    omega = params["initial.omega"]
+    return omega if len(omega) == model.system.n else []
+
+
+def check_initial(model, params, omega=None):
+    """Raise ParameterRefused unless initial.omega is empty or a state that can be integrated.
+
+    Beyond length and finiteness: every component is at most MAX_OMEGA and one
+    step of the chosen method from it stays finite, so eps/reset never restarts
+    into a halt.
+    """
+    omega = params["initial.omega"] if omega is None else omega
+    if len(omega) == 0:
+        return
+    sysm = model.system
+    try:
+        if len(omega) != sysm.n:
+            raise ModelError(f"initial.omega must have n = {sysm.n} values "
+                             f"({', '.join(sysm.labels)}); got {len(omega)}")
+        if max(map(abs, omega)) > MAX_OMEGA:
+            raise ModelError(f"initial.omega must have every |value| <= {MAX_OMEGA:g} rad/s")
+        z = sysm.reduce_omega(omega)
+        z1 = make_method(params["integration.method"], sysm).advance(
+            tuple(z.tolist()), params["integration.dt"])
+        if not all(map(math.isfinite, z1)):
+            raise ModelError("initial.omega cannot be integrated: one step of "
+                             f"{params['integration.method']} with dt = "
+                             f"{params['integration.dt']!r} s from it is not finite")
+    except (ValueError, OverflowError, ZeroDivisionError) as exc:
+        raise ParameterRefused("initial.omega", str(exc)) from None
+
+
+def _blamed(exc, names):
+    """Return ParameterRefused for a model error, on the parameter its message names."""
+    text = str(exc)
+    for name in names:
+        if name in text:
+            return ParameterRefused(name, text)
+    # EPSSystem says "inertia", not "suslov.inertia": name the parameter for the user
+    return ParameterRefused(names[0], f"{names[0]}: {text}")
+
+
+@dataclass
+class Change:
+    """What an accepted parameter change does; the node carries it out."""
+
+    params: dict          # every parameter after the change
+    changed: frozenset    # the names whose value changed
+    model: object = None  # the rebuilt catalog Model, None if the model stays
+    keep_state: bool = True   # a rebuilt model takes over the running state
+
+    def touches(self, *names):
+        """Return True if any of ``names`` changed."""
+        return bool(self.changed.intersection(names))
+
+
+class ParameterPolicy:
+    """Validate parameter sets and changes of the simulator; build the models they ask for.
+
+    ``resolve_path`` maps ``custom.file`` to the file to read (the node looks
+    under share/eps_ros for a relative path).
+    """
+
+    def __init__(self, resolve_path=None):
+        self.resolve_path = resolve_path or (lambda path: path)
+
+    def physics(self, params, system=None):
+        """Return the catalog's flat parameters of ``params`` (custom.file resolved)."""
+        out = {name: params[name] for name in catalog.PARAMETER_BY_NAME}
+        out["custom.file"] = self.resolve_path(out["custom.file"])
+        if system is not None:
+            out["system"] = system
+        return out
+
+    def build(self, params, system=None):
+        """Return the catalog Model ``params`` select (or of ``system``), ModelError if none."""
+        return build(self.physics(params, system))
+
+    def start(self, params):
+        """Return the Change that starts from ``params`` (every value checked)."""
+        params = {name: check(name, params[name]) for name in BY_NAME if name in params}
+        check_pacing(params)
+        try:
+            model = self.build(params)
+        except ModelError as exc:
+            raise ParameterRefused("system", str(exc)) from None
+        check_initial(model, params)
+        return Change(params, frozenset(params), model, keep_state=False)
+
+    def change(self, params, changes, running, rebuild=False):
+        """Return the Change that ``changes`` make to ``params``, or raise ParameterRefused.
+
+        ``running`` is the Model the node integrates; names this policy does not
+        own (rclpy's ``use_sim_time``) are not its business and pass unchanged.
+        ``rebuild`` forces a new model (a build is still under way).
+        """
+        checked = {}
+        for name, value in changes.items():
+            if name not in BY_NAME:
+                continue
+            if name in READ_ONLY:
+                raise ParameterRefused(name, f"{name} is read-only: set it at start")
+            checked[name] = check(name, value)
+        new = {**params, **checked}
+        changed = frozenset(k for k, v in checked.items() if v != params.get(k))
+        if changed & {"integration.dt", "real_time_factor"}:
+            check_pacing(new, "integration.dt" if "integration.dt" in changed
+                         else "real_time_factor")
+        physics = PHYSICS & changed
+        try:
+            # a value for a system that is not running is refused now, not at the switch
+            for name in physics:
+                for system in systems_using(name):
+                    if system != new["system"] and not (system == "custom" and not new[name]):
+                        self.build(new, system)
+            rebuild = rebuild or "system" in changed or any(
+                new["system"] in systems_using(name) for name in physics)
+            model = self.build(new) if rebuild else running
+            if "initial.omega" in changed:
+                check_initial(model, new)
+            elif rebuild or changed & {"integration.method", "integration.dt"}:
+                check_initial(model, new, start_omega(model, new))
+        except ParameterRefused:
+            raise
+        except ModelError as exc:
+            raise _blamed(exc, sorted(physics) or sorted(changed) or ["system"]) from None
+        keep = rebuild and "system" not in changed and "initial.omega" not in changed and \
+            model.system.n == running.system.n
+        return Change(new, changed, model if rebuild else None, keep_state=keep)
