@@ -7,7 +7,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export ROS_DOMAIN_ID ?= 42
 export PYTHONDONTWRITEBYTECODE = 1
 
-.PHONY: venv run test bench lint clean
+.PHONY: venv run test fuzz bench soak lint clean
 
 venv: $(VENV)/.installed
 
@@ -28,10 +28,18 @@ test: venv
 	$(PY) -m ruff check eps_ros test bench examples
 	$(PY) -m pytest -q test
 
+# the property-based tests with 20x the examples of make test
+fuzz: venv
+	HYPOTHESIS_PROFILE=deep $(PY) -m pytest -q test/test_parameter_policy.py
+
 bench: venv
 	$(PY) bench/run.py
 	$(PY) bench/node.py
 	$(PY) bench/monitor.py
+
+# 10 minutes of mixed use of a running simulator: bench/results/soak.json
+soak: venv
+	$(PY) bench/soak.py --minutes 10
 
 lint: venv
 	$(PY) -m ruff check eps_ros test bench examples

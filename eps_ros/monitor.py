@@ -104,6 +104,7 @@ class MonitorNode(Node):
         self.params = {spec.name: read(self, spec.name) for spec in MONITOR_PARAMETERS}
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.detector = None        # made with the first usable description
+        self.simulator_paused = False
         self._unmatched_since = None
         self.states = 0
         self.events = 0
@@ -176,6 +177,7 @@ class MonitorNode(Node):
         if old is not None and old.recording_id == lines.recording_id and \
                 lines.revision <= old.revision:
             return               # a repeat of what we follow
+        self.simulator_paused = doc.get("paused") is True
         if self.detector is None:
             self.detector = ReversalDetector(lines, self.params["angle_tolerance"],
                                              self.params["dwell_time"])
@@ -276,7 +278,9 @@ class MonitorNode(Node):
                 values.update(line=half.line, half=half.half, angle=angle,
                               stability=half.stability, energy=energy,
                               near=self.detector.near is not None)
-            if silent > SILENCE:
+            if self.simulator_paused:
+                level, message = "OK", "the simulator is paused"
+            elif silent > SILENCE:
                 level, message = "WARN", f"no eps/state for {silent:.1f} s"
             elif not self.lines.trackable:
                 level, message = "OK", "no isolated steady line: nothing to report"

@@ -93,6 +93,10 @@ def type_name(value):
     return type(value).__name__
 
 
+def _article(word):
+    return "an" if word[:1] in "aeiou" else "a"
+
+
 def _shown(value):
     text = repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
@@ -115,8 +119,9 @@ def coerce(spec, value):
                                    for v in value)),
     }[kind]
     if not ok:
-        raise ParameterRefused(spec.name, f"{spec.name} must be a {kind}; got a "
-                                          f"{type_name(value)} ({_shown(value)})")
+        given = type_name(value)
+        raise ParameterRefused(spec.name, f"{spec.name} must be {_article(kind)} {kind}; got "
+                                          f"{_article(given)} {given} ({_shown(value)})")
     if kind == "double":
         return float(value)
     if kind == "double_array":
@@ -276,7 +281,9 @@ class ParameterPolicy:
                 raise ParameterRefused(name, f"{name} is read-only: set it at start")
             checked[name] = check(name, value)
         new = {**params, **checked}
-        changed = frozenset(k for k, v in checked.items() if v != params.get(k))
+        # setting initial.omega restarts from it even when the value is the same
+        changed = frozenset(k for k, v in checked.items()
+                            if v != params.get(k) or k == "initial.omega")
         if changed & {"integration.dt", "real_time_factor"}:
             check_pacing(new, "integration.dt" if "integration.dt" in changed
                          else "real_time_factor")

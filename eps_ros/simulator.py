@@ -44,6 +44,10 @@ LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                      reliability=ReliabilityPolicy.RELIABLE)
 #: Service requests queue this deep before DDS drops one (rclpy's default is 10).
 SERVICE_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+#: A new system whose build takes longer than this [s] is swapped in when ready, so a
+#: parameter call is answered at once; quicker ones (every catalog system but
+#: suslov_son with n >= 7) are running when the call returns.
+SYNC_BUILD = 0.25
 #: Share of a tick period the integration may take; the rest publishes and serves.
 WORK_SHARE = 0.5
 #: A repeated refusal (eps/perturb, parameters) is logged once per this many seconds.
@@ -87,8 +91,9 @@ class Build:
         except ModelError as exc:
             self.error = exc
 
-    def done(self):
+    def done(self, wait=0.0):
         """Return True once the build has finished (with a result or an error)."""
+        self._thread.join(wait)
         return not self._thread.is_alive()
 
 
@@ -170,6 +175,12 @@ class SimulatorNode(Node):
             restart = not change.keep_state or (self.building is not None and
                                                 self.building.restart)
             self.building = Build(change, restart)
+            if self.building.done(wait=SYNC_BUILD):
+                self._finish_build()    # the common case: done before the caller hears back
+            else:
+                self.get_logger().info(
+                    f"{change.model.name}: searching its steady motions in the background; "
+                    f"{self.sim.model.name} goes on meanwhile")
         else:
             self._apply(change)
         return SetParametersResult(successful=True)
@@ -332,7 +343,8 @@ class SimulatorNode(Node):
 
     def _publish_description(self):
         doc = describe(self.sim, parameters=dict(self.params))
-        doc.update(revision=self.revision, recording_id=self.recording_id, sim_time=self.sim.t)
+        doc.update(revision=self.revision, recording_id=self.recording_id, sim_time=self.sim.t,
+                   paused=self.paused)
         self.pub_description.publish(String(data=json.dumps(doc)))
 
     # -- services and input ---------------------------------------------------
@@ -348,6 +360,8 @@ class SimulatorNode(Node):
             return response
         self.halted, self.state_changed = None, True
         self.pacer.anchor(time.monotonic(), self.sim.t)
+        self.revision += 1      # a new trajectory_start: the monitor restarts its tracking
+        self._publish_description()
         response.success = True
         response.message = f"reset to omega = {_fmt(self.sim.omega)} at t = {self.sim.t:.6g}"
         return response
@@ -378,7 +392,10 @@ class SimulatorNode(Node):
         return response
 
     def _on_pause(self, request, response):
-        self.paused = bool(request.data)
+        if self.paused != bool(request.data):
+            self.paused = bool(request.data)
+            self.revision += 1      # the description says so: consumers see why states stop
+            self._publish_description()
         if not self.paused:
             self.pacer.anchor(time.monotonic(), self.sim.t)
         response.success = True

@@ -139,6 +139,7 @@ def start_simulator(simulator_exe, node_logs, ros_context):
     yield start
     for sim in started:
         sim.stop()
+        assert "Traceback" not in sim.log(), sim.log()
 
 
 @pytest.fixture

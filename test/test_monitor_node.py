@@ -82,7 +82,9 @@ def test_suslov_default_start_reverses_with_the_closed_form_numbers(probe, start
     inertia = np.array(doc["inertia"])
     rate = suslov_rate(inertia, unstable.f("energy"))
     np.testing.assert_allclose(unstable.f("e_folding_time"), 1.0 / rate, rtol=1e-9)
-    assert unstable.stamp < SPACING and unstable.f("angle") < TOL          # the restart
+    # the first state of the restarted trajectory (sim time goes on from trajectory_start)
+    assert 0.0 < unstable.stamp - doc["trajectory_start"] <= SPACING + 1e-9
+    assert unstable.f("angle") < TOL
     assert (unstable.values["line"], unstable.values["half"]) == ("0", "-1")
     assert departure.values["half"] == "-1" and departure.f("angle") >= TOL
     # chi' = K sin chi from the departure angle to the arrival angle
@@ -307,15 +309,17 @@ def test_monitor_joins_late_follows_a_restarted_simulator_and_a_system_switch(
     events = watch.wait_events(["unstable_steady", "departure", "reversal"], 2, monitor=mon)
     check_common(events, "chaplygin_sleigh", 2)
     assert "heading_change" in events[2].values
-    # paused: the same state keeps coming, so still tracking, no WARN, no new events
+    # paused: no states come, and the monitor knows why (the description says so): OK
     assert probe.call(SetBool, sim2.topic("eps/pause"), SetBool.Request(data=True)).success
     seen = len(events_of(watch.events))
     probe.spin(2.5)
-    assert watch.tracking(mon)["level"] == 0 and len(events_of(watch.events)) == seen
+    tracking = watch.tracking(mon)
+    assert tracking["level"] == 0 and tracking["message"] == "the simulator is paused"
+    assert len(events_of(watch.events)) == seen
     assert probe.call(SetBool, sim2.topic("eps/pause"), SetBool.Request(data=False)).success
     # another dimension: n = 6
     assert probe.set_one(sim2.node, "system", "suslov_son").successful
-    watch.wait_tracking(mon, system="suslov_son", revision=3)
+    watch.wait_tracking(mon, system="suslov_son", revision=5)
     assert int(watch.tracking(mon)["ignored_states"]) == 0
 
 

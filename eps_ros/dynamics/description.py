@@ -50,6 +50,7 @@ def describe(simulation, parameters=None):
         "group": simulation.model.group,
         "initial_omega": [float(x) for x in sysm.full_omega(simulation.z_initial)],
         "energy": float(sysm.energy(simulation.z_initial)),
+        "trajectory_start": simulation.trajectory_start,
         "method": simulation.method.name,
         "dt": simulation.dt,
         "all_steady": steady.all_steady,

@@ -75,8 +75,9 @@ class SteadyLines:
     """
 
     def __init__(self, system, halves, name, group, labels, revision=0, recording_id="",
-                 all_steady=False):
+                 all_steady=False, trajectory_start=0.0):
         self.system = system
+        self.trajectory_start = float(trajectory_start)
         self.halves = tuple(halves)
         self.name, self.group, self.labels = name, group, tuple(labels)
         self.revision, self.recording_id = revision, recording_id
@@ -138,7 +139,7 @@ class SteadyLines:
             raise DescriptionError(f"revision must be an integer; got {revision!r}")
         return cls(system, halves, str(doc["system"]), str(doc.get("group", "none")),
                    labels, revision, str(doc.get("recording_id", "")),
-                   bool(doc.get("all_steady", False)))
+                   bool(doc.get("all_steady", False)), float(doc.get("trajectory_start", 0.0)))
 
     # -- geometry ------------------------------------------------------------
     @property
@@ -264,7 +265,7 @@ class ReversalDetector:
     arrival (eps/odom is a separate topic whose message for a tick comes just
     after the state), so it and the events after it are held until the pose of
     its sim time is in, at most :data:`POSE_WAIT_STATES` further states.  Sim
-    time running backwards (eps/reset) restarts tracking.
+    time running backwards (a simulator restarted) restarts tracking.
     """
 
     def __init__(self, lines, angle_tolerance=0.05, dwell_time=0.0):
@@ -293,10 +294,12 @@ class ReversalDetector:
         change that kept the state): the half the motion was near is re-found
         from the next state, which reports ``stability_changed`` if its stability
         differs; a transit under way is dropped (its line may be gone).
-        Otherwise (another system, a restarted simulator): tracking restarts.
+        Otherwise (another system, a restarted simulator, a trajectory restarted
+        by eps/reset or initial.omega: a new ``trajectory_start``): tracking restarts.
         """
         old, self.lines = self.lines, lines
-        if old.labels != lines.labels or old.recording_id != lines.recording_id:
+        if old.labels != lines.labels or old.recording_id != lines.recording_id or \
+                old.trajectory_start != lines.trajectory_start:
             self._restart()
             self._poses.clear()
         elif old.same_physics(lines):

@@ -92,6 +92,7 @@ class Simulation:
         self.steps = 0
         if t is not None:
             self.t = float(t)
+        self.trajectory_start = self.t
         self._restart(self.z_initial, make_pose(self.model.group, self.system.algebra))
         self.energy_reference = self.energy
 
@@ -105,6 +106,7 @@ class Simulation:
             raise ModelError(f"cannot continue a state of dimension {other.system.n} "
                              f"in a system of dimension {self.system.n}")
         self.steps, self.t = other.steps, other.t
+        self.trajectory_start = other.trajectory_start
         pose = make_pose(self.model.group, self.system.algebra)
         if other.model.group == self.model.group and pose is not None:
             if not isinstance(pose, MatrixPose) or other.pose.g.shape == pose.g.shape:

@@ -1,0 +1,227 @@
+"""The simulator node against a hostile or careless user, through its real ROS interfaces.
+
+Each class of crash and stall found by trying (huge values, files that are not
+YAML or are built to be expensive, rclpy's own parameters, wrong-typed start
+values, rates that stall, work that cannot run in real time, floods of
+requests and bad messages, signals, a second node of the same name) is tried
+once here against a real node over DDS.  The many-values side of the same
+rules runs without ROS in test_parameter_policy.py.
+"""
+
+import signal
+import time
+
+import numpy as np
+import pytest
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.executors import SingleThreadedExecutor
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import SetBool, Trigger
+from test_simulator_systems import our_diagnostics, stamp, wait_description
+
+from eps_ros.dynamics.bounded_yaml import MAX_BYTES
+
+
+def running(probe, sim, seconds=0.5, rate=50):
+    """Assert the node is alive and eps/state flows at ``rate`` Hz or more."""
+    state = probe.listen(JointState, sim.topic("eps/state"))
+    probe.spin_until(lambda: len(state) > 0, what="eps/state")
+    state.clear()
+    probe.spin(seconds)
+    assert len(state) >= rate * seconds, len(state)
+    assert sim.proc.poll() is None
+    state.close()
+
+
+def test_refused_files_and_values_leave_the_node_running(probe, start_simulator, tmp_path):
+    sim = start_simulator()
+    wait_description(probe, sim)
+    files = {
+        "not_utf8.yaml": b"name: \xff\xfe\n",
+        "deep.yaml": b"[" * 20000 + b"]" * 20000,
+        "big.yaml": b"# " + b"x" * (3 * 1024 * 1024) + b"\n",
+        "aliases.yaml": b"a: &a [1,1,1,1,1,1,1,1,1]\nb: &b [*a,*a,*a,*a,*a,*a,*a,*a,*a]\n"
+                        b"c: &c [*b,*b,*b,*b,*b,*b,*b,*b,*b]\nd: &d [*c,*c,*c,*c,*c,*c,*c,*c,*c]\n"
+                        b"e: &e [*d,*d,*d,*d,*d,*d,*d,*d,*d]\nname: [*e,*e,*e,*e,*e,*e,*e,*e]\n",
+    }
+    reasons = {"not_utf8.yaml": "not UTF-8", "deep.yaml": "nested more than",
+               "big.yaml": f"at most {MAX_BYTES} are read", "aliases.yaml": "stands for more"}
+    for name, payload in files.items():
+        path = tmp_path / name
+        path.write_bytes(payload)
+        t0 = time.monotonic()
+        result = probe.set_parameters(sim.node, {"custom.file": str(path), "system": "custom"})
+        assert not result[0].successful and reasons[name] in result[0].reason, result[0].reason
+        assert time.monotonic() - t0 < 5.0        # answered, not blocked for 17 s
+    # values for a system that is not running are refused when set, not at the switch
+    for name, value in (("sleigh.inertia", 1e308), ("sleigh.mass", 1e308),
+                        ("euler_top.inertia", [1e308] * 9)):
+        assert not probe.set_one(sim.node, name, value).successful
+    assert probe.set_one(sim.node, "system", "chaplygin_sleigh").successful
+    assert wait_description(probe, sim, revision=1)["system"] == "chaplygin_sleigh"
+    # rclpy's own parameter: accepted, and the node goes on
+    assert probe.set_one(sim.node, "use_sim_time", True).successful
+    running(probe, sim)
+    assert "Traceback" not in sim.log()
+
+
+@pytest.mark.parametrize("params,expected", [
+    ({"publish_rate": 0.0}, "publish_rate must be in [0.1, 2000]; got 0.0"),
+    ({"publish_rate": "fast"}, "publish_rate must be a double; got a string ('fast')"),
+    ({"seed": 1.5}, "seed must be an integer; got a double (1.5)"),
+    ({"sleigh.inertia": 1e308}, "sleigh.inertia must be in (0, 1e6]; got 1e+308"),
+    ({"integration.dt": 1e-5, "real_time_factor": 100.0}, "steps per wall second"),
+])
+def test_a_bad_start_value_is_one_line_and_exit_1(start_simulator, params, expected):
+    sim = start_simulator(params=params)
+    assert sim.proc.wait(30) == 1
+    log = sim.log()
+    assert "cannot start" in log and expected in log and "Traceback" not in log, log
+    assert len(log.strip().splitlines()) == 1, log
+
+
+def test_a_bad_params_file_is_one_line_and_exit_1(start_simulator, tmp_path):
+    path = tmp_path / "params.yaml"
+    path.write_text("/**:\n  ros__parameters:\n    publish_rate: 0.0\n")
+    sim = start_simulator(params_file=path)
+    assert sim.proc.wait(30) == 1
+    log = sim.log()
+    assert "cannot start" in log and "publish_rate" in log and "Traceback" not in log, log
+
+
+def test_an_integer_where_a_double_is_declared_is_taken(probe, start_simulator):
+    sim = start_simulator(params={"publish_rate": 100, "real_time_factor": 2})
+    wait_description(probe, sim)
+    assert probe.get(sim.node, "publish_rate", "real_time_factor") == [100.0, 2.0]
+    result = probe.set_one(sim.node, "publish_rate", 200)      # ros2 param set ... 200
+    assert result.successful, result.reason
+    assert probe.get(sim.node, "publish_rate") == [200.0]
+    running(probe, sim, rate=150)
+
+
+def test_a_rate_change_takes_effect_at_once(probe, start_simulator):
+    sim = start_simulator()
+    wait_description(probe, sim)
+    assert not probe.set_one(sim.node, "publish_rate", 1e-9).successful
+    assert probe.set_one(sim.node, "publish_rate", 0.1).successful
+    probe.spin(1.0)
+    t0 = time.monotonic()
+    assert probe.set_one(sim.node, "publish_rate", 100.0).successful
+    state = probe.listen(JointState, sim.topic("eps/state"))
+    probe.spin_until(lambda: len(state) > 10, timeout=5, what="eps/state at 100 Hz again")
+    assert time.monotonic() - t0 < 3.0
+
+
+def test_work_that_cannot_run_in_real_time_is_refused_or_degrades_visibly(probe,
+                                                                          start_simulator):
+    sim = start_simulator(params={"system": "suslov_son", "suslov_son.n": 6})
+    wait_description(probe, sim)
+    result = probe.set_parameters(sim.node, {"integration.dt": 1e-4, "real_time_factor": 100.0})
+    assert result[0].successful and not result[1].successful
+    assert "steps per wall second" in result[1].reason
+    assert not probe.set_one(sim.node, "integration.dt", 1e-7).successful
+    # 1e4 steps per second of so(6) work: more than half a core can do
+    diags = probe.listen(DiagnosticArray, "/diagnostics")
+    assert probe.set_one(sim.node, "real_time_factor", 1.0).successful
+    probe.spin_until(lambda: any(s.level == b"\x01" for s, _ in our_diagnostics(diags, sim)),
+                     timeout=20, what="WARN with the achieved factor")
+    status, values = [(s, v) for s, v in our_diagnostics(diags, sim) if s.level == b"\x01"][-1]
+    assert "x real time instead of 1" in status.message
+    assert float(values["real_time_factor"]) < 0.95
+    running(probe, sim, seconds=1.0, rate=50)      # the state still comes at its rate
+
+
+def test_every_service_request_is_answered_under_a_hammer(probe, start_simulator):
+    """5 clients, 6 bursts of 100 concurrent requests each: 3000 requests, 3000 answers."""
+    sim = start_simulator()
+    wait_description(probe, sim)
+    node = rclpy.create_node(f"hammer_{time.monotonic_ns()}")
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    diags = probe.listen(DiagnosticArray, "/diagnostics")
+    kinds = [(Trigger, "eps/reverse"), (Trigger, "eps/kick"), (Trigger, "eps/reverse"),
+             (SetBool, "eps/pause"), (Trigger, "eps/reverse")]
+    clients = [(node.create_client(kind, sim.topic(name)), kind) for kind, name in kinds]
+    for client, _ in clients:
+        assert client.wait_for_service(10.0)
+    answered, futures = 0, []
+    t0 = time.monotonic()
+    for _ in range(6):
+        burst = [client.call_async(kind.Request()) for client, kind in clients
+                 for _ in range(100)]
+        futures += burst
+        end = time.monotonic() + 60
+        while not all(f.done() for f in burst) and time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+            probe.spin(0.0)
+        answered += sum(f.done() for f in burst)
+    elapsed = time.monotonic() - t0
+    executor.remove_node(node)
+    node.destroy_node()
+    assert answered == 3000
+    assert probe.call(SetBool, sim.topic("eps/pause"), SetBool.Request(data=False)).success
+    probe.spin(1.5)
+    # health messages kept coming while the requests were served
+    ours = our_diagnostics(diags, sim)
+    assert len(ours) >= elapsed * 0.5, (len(ours), elapsed)
+    running(probe, sim)
+
+
+def test_a_flood_of_bad_perturbations_is_logged_once_per_interval(probe, start_simulator):
+    sim = start_simulator()
+    wait_description(probe, sim)
+    pub = probe.node.create_publisher(Float64MultiArray, sim.topic("eps/perturb"), 1000)
+    probe.spin_until(lambda: pub.get_subscription_count() > 0, what="eps/perturb subscriber")
+    bad = Float64MultiArray(data=[1.0, 2.0])
+    good = Float64MultiArray(data=[0.0, 1e-4, 0.0])
+    end = time.monotonic() + 3.0
+    sent = 0
+    while time.monotonic() < end:
+        for k in range(20):
+            pub.publish(bad if k % 3 == 0 else good)
+            sent += 1
+        probe.spin(0.01)
+    probe.spin(1.0)
+    refusals = sim.log().count("eps/perturb refused")
+    assert sent > 3000 and 1 <= refusals <= 2, (sent, refusals)
+    running(probe, sim)
+
+
+def test_two_nodes_of_one_name_are_warned_about(probe, start_simulator):
+    first = start_simulator()
+    second = start_simulator(namespace=first.namespace)
+    wait_description(probe, first)
+    probe.spin_until(lambda: "another node named" in first.log() + second.log(), timeout=15,
+                     what="the warning about the name")
+
+
+def test_sighup_ends_the_node_cleanly(probe, start_simulator):
+    sim = start_simulator()
+    wait_description(probe, sim)
+    rc, seconds = sim.stop(signal.SIGHUP)
+    assert rc == 0 and seconds < 2.0 and "Traceback" not in sim.log()
+
+
+def test_a_signal_during_a_long_build_ends_it(start_simulator):
+    sim = start_simulator(params={"system": "suslov_son", "suslov_son.n": 8})
+    time.sleep(1.0)                     # its steady-motion search takes seconds
+    rc, seconds = sim.stop(signal.SIGTERM)
+    assert rc == 0 and seconds < 2.0 and "Traceback" not in sim.log(), sim.log()
+
+
+def test_a_system_switch_never_stops_the_state_stream(probe, start_simulator):
+    sim = start_simulator()
+    wait_description(probe, sim)
+    state = probe.listen(JointState, sim.topic("eps/state"))
+    probe.spin_until(lambda: len(state) > 0, what="eps/state")
+    result = probe.set_parameters(sim.node, {"suslov_son.n": 8, "system": "suslov_son"})
+    assert all(r.successful for r in result)
+    doc = wait_description(probe, sim, revision=2)
+    assert doc["n"] == 28
+    arrivals = [t for t, _ in state.items]
+    # the old system went on while the new one's steady motions were searched
+    assert np.diff(arrivals).max() < 0.5, np.diff(arrivals).max()
+    stamps = [stamp(m) for m in state.messages()]
+    assert all(b > a for a, b in zip(stamps, stamps[1:]))
