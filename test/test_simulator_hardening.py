@@ -16,6 +16,7 @@ import pytest
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
@@ -143,7 +144,11 @@ def test_every_service_request_is_answered_under_a_hammer(probe, start_simulator
     diags = probe.listen(DiagnosticArray, "/diagnostics")
     kinds = [(Trigger, "eps/reverse"), (Trigger, "eps/kick"), (Trigger, "eps/reverse"),
              (SetBool, "eps/pause"), (Trigger, "eps/reverse")]
-    clients = [(node.create_client(kind, sim.topic(name)), kind) for kind, name in kinds]
+    # a client with 100 requests in flight needs a response queue that deep (rclpy's
+    # default keeps 10): the node's own request queue is 1000 deep
+    deep = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    clients = [(node.create_client(kind, sim.topic(name), qos_profile=deep), kind)
+               for kind, name in kinds]
     for client, _ in clients:
         assert client.wait_for_service(10.0)
     answered, futures = 0, []
@@ -152,7 +157,7 @@ def test_every_service_request_is_answered_under_a_hammer(probe, start_simulator
         burst = [client.call_async(kind.Request()) for client, kind in clients
                  for _ in range(100)]
         futures += burst
-        end = time.monotonic() + 60
+        end = time.monotonic() + 30
         while not all(f.done() for f in burst) and time.monotonic() < end:
             executor.spin_once(timeout_sec=0.05)
             probe.spin(0.0)

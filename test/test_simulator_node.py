@@ -292,6 +292,7 @@ def test_method_and_dt_change_live(probe, node):
 def test_sim_time_follows_wall_time_times_real_time_factor(probe, node, factor):
     assert probe.set_one(node.node, "real_time_factor", factor).successful
     inbox = probe.listen(JointState, node.topic("eps/state"))
+    diags = probe.listen(DiagnosticArray, "/diagnostics")
     probe.spin(0.5)
     inbox.clear()
     probe.spin(4.0)
@@ -302,9 +303,15 @@ def test_sim_time_follows_wall_time_times_real_time_factor(probe, node, factor):
     w_first, w_last = items[0][0] + 1.0, items[-1][0] - 1.0
     w0, m0 = min((i for i in items if i[0] < w_first), key=lambda i: i[0] - stamp(i[1]) / factor)
     w1, m1 = min((i for i in items if i[0] > w_last), key=lambda i: i[0] - stamp(i[1]) / factor)
-    achieved = (stamp(m1) - stamp(m0)) / (w1 - w0)
-    assert abs(achieved / factor - 1.0) < 0.02, achieved
+    # a stall of this machine (50-200 ms happen here) is caught up only 4 ticks' worth, by
+    # design: the sim time given up so is on /diagnostics and is added back here
+    lost = [float(v["lost_sim_time"]) for t, m in diags.items for s in m.status
+            if s.name.startswith(node.status_name) and w0 - 1.0 <= t <= w1 + 1.0
+            for v in [{kv.key: kv.value for kv in s.values}]]
+    achieved = (stamp(m1) - stamp(m0) + (lost[-1] - lost[0])) / (w1 - w0)
+    assert abs(achieved / factor - 1.0) < 0.02, (achieved, lost)
     inbox.close()
+    diags.close()
     assert probe.set_one(node.node, "real_time_factor", 1.0).successful
 
 
