@@ -61,7 +61,9 @@ def main():
     from diagnostic_msgs.msg import DiagnosticArray
     from rcl_interfaces.msg import Parameter as ParameterMsg
     from rcl_interfaces.srv import SetParameters
+    from rclpy.experimental import EventsExecutor
     from rclpy.parameter import Parameter
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray
     from std_srvs.srv import SetBool, Trigger
@@ -73,18 +75,23 @@ def main():
                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     rclpy.init()
     node = rclpy.create_node("soak_driver")
+    executor = EventsExecutor()
+    executor.add_node(node)
+    # the driver must keep up with 1 kHz states and every answer: deep queues
+    deep = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
     states, diags, rss, pauses = [], [], [], []
     node.create_subscription(JointState, f"{namespace}/eps/state",
-                             lambda m: states.append(time.monotonic()), 100)
+                             lambda m: states.append(time.monotonic()), deep)
     node.create_subscription(
         DiagnosticArray, "/diagnostics",
         lambda m: diags.append(time.monotonic()) if any(
             s.name.startswith(namespace.lstrip("/")) for s in m.status) else None, 10)
     perturb = node.create_publisher(Float64MultiArray, f"{namespace}/eps/perturb", 10)
-    clients = {name: node.create_client(kind, f"{namespace}/eps/{name}")
+    clients = {name: node.create_client(kind, f"{namespace}/eps/{name}", qos_profile=deep)
                for name, kind in (("reverse", Trigger), ("kick", Trigger), ("reset", Trigger),
                                   ("pause", SetBool))}
-    params = node.create_client(SetParameters, f"{namespace}/eps_simulator/set_parameters")
+    params = node.create_client(SetParameters, f"{namespace}/eps_simulator/set_parameters",
+                                qos_profile=deep)
     for client in (*clients.values(), params):
         client.wait_for_service(30.0)
     rng = random.Random(0)
@@ -94,7 +101,7 @@ def main():
     end = start + 60.0 * args.minutes
     next_action, next_rss = start, start
     while time.monotonic() < end and sim.poll() is None:
-        rclpy.spin_once(node, timeout_sec=0.005)
+        executor.spin_once(timeout_sec=0.002)
         now = time.monotonic()
         if now >= next_rss:
             rss.append((now - start, rss_kib(sim.pid)))
@@ -131,11 +138,12 @@ def main():
     alive = sim.poll() is None
     drain = time.monotonic() + 10.0
     while not all(f.done() for f in futures) and time.monotonic() < drain:
-        rclpy.spin_once(node, timeout_sec=0.05)
+        executor.spin_once(timeout_sec=0.05)
     answered = sum(f.done() for f in futures)
     sim.send_signal(signal.SIGINT)
     rc = sim.wait(10)
     traceback = "Traceback" in sim.stderr.read()
+    executor.remove_node(node)
     node.destroy_node()
     rclpy.try_shutdown()
 

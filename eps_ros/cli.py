@@ -10,6 +10,7 @@ import sys
 from .dynamics import catalog
 from .dynamics.errors import ModelError
 from .dynamics.simulation import Simulation
+from .parameter_policy import check
 from .params_file import load_params_file, parse_assignment
 
 
@@ -22,7 +23,7 @@ def _parameters(args):
         params[name] = value
     known = set(catalog.PARAMETER_BY_NAME)
     # node-only parameters (publish_rate, frame ids, ...) may share a params file
-    return {k: v for k, v in params.items() if k in known}
+    return {k: check(k, v) for k, v in params.items() if k in known}
 
 
 def simulation_from_args(args):
@@ -30,14 +31,9 @@ def simulation_from_args(args):
     params = catalog.defaults()
     params.update(_parameters(args))
     model = catalog.build(params)
-    sim = Simulation(model, method=params["integration.method"],
-                     dt=_dt(params["integration.dt"]),
+    sim = Simulation(model, method=params["integration.method"], dt=params["integration.dt"],
                      initial_omega=params["initial.omega"])
     return sim, params
-
-
-def _dt(value):
-    return catalog.check_scalar(catalog.PARAMETER_BY_NAME["integration.dt"], value)
 
 
 def _analyze(args):

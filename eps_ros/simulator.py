@@ -46,8 +46,8 @@ LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
 SERVICE_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 #: A new system whose build takes longer than this [s] is swapped in when ready, so a
 #: parameter call is answered at once; quicker ones (every catalog system but
-#: suslov_son with n >= 7) are running when the call returns.
-SYNC_BUILD = 0.25
+#: suslov_son with n >= 5) are running when the call returns.
+SYNC_BUILD = 0.1
 #: Share of a tick period the integration may take; the rest publishes and serves.
 WORK_SHARE = 0.5
 #: A repeated refusal (eps/perturb, parameters) is logged once per this many seconds.

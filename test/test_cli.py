@@ -77,3 +77,13 @@ def test_simulate_so3_columns(tmp_path):
     assert rows[0][-4:] == ["qx", "qy", "qz", "qw"]
     q = np.array(rows[-1][-4:], dtype=float)
     assert abs(np.linalg.norm(q) - 1.0) < 1e-14
+
+
+@pytest.mark.parametrize("payload,reason", [(b"name: \xff\n", "not UTF-8"),
+                                            (b"[" * 20000 + b"]" * 20000, "nested more than")])
+def test_a_hostile_custom_file_is_one_line(tmp_path, payload, reason):
+    path = tmp_path / "system.yaml"
+    path.write_bytes(payload)
+    res = run("analyze", "--set", "system=custom", "--set", f"custom.file={path}", check=False)
+    assert res.returncode == 2 and reason in res.stderr and "Traceback" not in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1, res.stderr
