@@ -15,14 +15,17 @@ import time
 import numpy as np
 import pytest
 import yaml
-from hypothesis import HealthCheck, example, given, settings
+from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
+from hypothesis.control import currently_in_test_context
 
 from eps_ros.dynamics import catalog
 from eps_ros.dynamics.bounded_yaml import MAX_BYTES, load_yaml
 from eps_ros.dynamics.errors import ModelError
 from eps_ros.dynamics.simulation import Simulation
 from eps_ros.parameter_policy import (
+    BY_NAME,
+    CHOICES,
     MAX_STEPS_PER_SECOND,
     SIMULATOR_PARAMETERS,
     ParameterPolicy,
@@ -45,6 +48,11 @@ ALLOWED = ("must", "allowed", "at most", "read-only", "cannot", "needs", "out of
            "not valid", "not UTF-8", "nested", "expected", "unknown", "give exactly",
            "required", "linearly dependent", "is not a Lie algebra", "stands for")
 
+def spd(n, seed):
+    a = np.random.default_rng(seed).standard_normal((n, n))
+    return (a @ a.T + n * np.eye(n)).ravel().tolist()
+
+
 floats = st.one_of(st.floats(allow_nan=True, allow_infinity=True),
                    st.sampled_from([0.0, -0.0, 1e308, -1e308, 1e-308, 5e-324, 1e-7, 0.1000001,
                                     1e6, 1e12, 1e13]))
@@ -55,12 +63,39 @@ arrays = st.one_of(st.lists(floats, max_size=70), st.lists(st.integers(-10, 10),
 values = st.one_of(scalars, arrays)
 
 
-def spd(n, seed):
-    a = np.random.default_rng(seed).standard_normal((n, n))
-    return (a @ a.T + n * np.eye(n)).ravel().tolist()
+def near_valid(name):
+    """Values of the right type, mostly inside the range: the accepted paths get exercised."""
+    spec = BY_NAME[name]
+    lo = -10.0 if spec.minimum is None else spec.minimum
+    hi = 10.0 if spec.maximum is None else spec.maximum
+    if spec.kind == "double":
+        return st.floats(lo, hi)
+    if spec.kind == "integer":
+        return st.integers(int(lo), int(min(hi, 50)))
+    if spec.kind == "bool":
+        return st.booleans()
+    if spec.kind == "string":
+        return st.sampled_from(CHOICES.get(name, ("odom", "base_link", "map")))
+    sizes = {"suslov.inertia": 9, "euler_top.inertia": 9, "suslov.constraint": 3,
+             "initial.omega": 3, "suslov_son.mass_tensor": 16}
+    n = sizes[name]
+    if n in (9, 16):
+        side = int(n ** 0.5)
+        return st.integers(0, 10**6).map(lambda seed: spd(side, seed))
+    return st.lists(st.floats(-5.0, 5.0), min_size=n, max_size=n)
+
+
+assignments = st.sampled_from(NAMES).flatmap(
+    lambda name: st.tuples(st.just(name), st.one_of(near_valid(name), near_valid(name), values)))
+
+
+def note(kind):
+    if currently_in_test_context():
+        event(kind)
 
 
 def assert_refusal_is_clear(exc, names):
+    note("refused")
     text = str(exc)
     assert exc.name in names, (exc.name, names)
     assert exc.name in text or exc.name.split(".")[-1] in text, text
@@ -69,6 +104,7 @@ def assert_refusal_is_clear(exc, names):
 
 def assert_runs(change):
     """An accepted change builds a Simulation whose state stays finite for a few steps."""
+    note("accepted, rebuilt" if change.model else "accepted")
     model = change.model or DEFAULTS.model
     if model.system.p > 5:
         return      # the steady-motion search of p > 5 takes seconds; its model was built
@@ -81,20 +117,21 @@ def assert_runs(change):
     assert params["real_time_factor"] / params["integration.dt"] <= MAX_STEPS_PER_SECOND
 
 
-@given(st.sampled_from(NAMES), values)
-@example("sleigh.mass", 1e308)
-@example("sleigh.inertia", 1e308)
-@example("suslov.inertia", [1e308, 0, 0, 0, 1e308, 0, 0, 0, 1e308])
-@example("euler_top.inertia", [1e308] * 9)
-@example("integration.dt", 1e-7)
-@example("integration.dt", 0.1000001)
-@example("publish_rate", 1e-9)
-@example("publish_rate", 0.0)
-@example("publish_rate", 100)
-@example("initial.omega", [1e150, 0.0, 0.0])
-@example("system", "custom")
-@example("use_sim_time", True)
-def test_any_single_value_is_refused_clearly_or_runs(name, value):
+@given(assignments)
+@example(("sleigh.mass", 1e308))
+@example(("sleigh.inertia", 1e308))
+@example(("suslov.inertia", [1e308, 0, 0, 0, 1e308, 0, 0, 0, 1e308]))
+@example(("euler_top.inertia", [1e308] * 9))
+@example(("integration.dt", 1e-7))
+@example(("integration.dt", 0.1000001))
+@example(("publish_rate", 1e-9))
+@example(("publish_rate", 0.0))
+@example(("publish_rate", 100))
+@example(("initial.omega", [1e150, 0.0, 0.0]))
+@example(("system", "custom"))
+@example(("use_sim_time", True))
+def test_any_single_value_is_refused_clearly_or_runs(assignment):
+    name, value = assignment
     try:
         change = POLICY.change(DEFAULTS.params, {name: value}, DEFAULTS.model)
     except ParameterRefused as exc:
@@ -106,8 +143,9 @@ def test_any_single_value_is_refused_clearly_or_runs(name, value):
         assert type(change.params[name]) is type(check(name, change.params[name]))
 
 
-@given(st.dictionaries(st.sampled_from(NAMES), values, min_size=2, max_size=5))
-def test_any_parameter_set_is_refused_clearly_or_runs(changes):
+@given(st.lists(assignments, min_size=2, max_size=5))
+def test_any_parameter_set_is_refused_clearly_or_runs(assignments):
+    changes = dict(assignments)
     try:
         change = POLICY.change(DEFAULTS.params, changes, DEFAULTS.model)
     except ParameterRefused as exc:
@@ -229,23 +267,28 @@ def test_the_bounded_reader_reads_what_a_user_writes(tmp_path):
 
 # -- perturbations ---------------------------------------------------------------
 
-@pytest.fixture(scope="module")
-def suslov():
-    return Simulation(catalog.build({"system": "suslov"}))
+SUSLOV = Simulation(catalog.build({"system": "suslov"}))
 
 
 @given(st.one_of(st.lists(floats, max_size=6), st.lists(st.integers(-2**70, 2**70), max_size=4),
                  st.lists(scalars, max_size=4)))
 @example([1e300, 0.0, 0.0])
 @example([1e6, 1e6, 0.0])
-def test_any_perturbation_is_refused_clearly_or_keeps_the_state_finite(suslov, delta):
-    z = suslov.z
+@example([362, -8325, 362])
+def test_any_perturbation_is_refused_clearly_or_integrated_or_halts(delta):
+    sim = Simulation(SUSLOV.model, steady=SUSLOV.steady)
+    z = sim.z
     try:
-        suslov.perturb(delta)
+        sim.perturb(delta)
     except ModelError as exc:
         assert "perturb" in str(exc) and any(word in str(exc) for word in ALLOWED)
-        np.testing.assert_array_equal(suslov.z, z)     # refused: the state is unchanged
+        np.testing.assert_array_equal(sim.z, z)     # refused: the state is unchanged
         return
-    suslov.step(3)
-    assert suslov.is_finite() and math.isfinite(suslov.energy)
-    suslov.set_z(z)
+    try:
+        sim.step(3)
+    except ModelError as exc:
+        # |omega| dt far from small: the node halts with this reason until eps/reset
+        assert "non-finite" in str(exc) or "converge" in str(exc), exc
+        sim.reset()
+        sim.step(3)
+    assert sim.is_finite() and math.isfinite(sim.energy)
