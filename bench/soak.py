@@ -20,6 +20,7 @@ import random
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 
 import numpy as np
@@ -69,10 +70,12 @@ def main():
     from std_srvs.srv import SetBool, Trigger
 
     namespace = f"/soak{os.getpid()}"
+    # the node's log goes to a file: a pipe nobody reads fills in minutes and blocks it
+    log = tempfile.TemporaryFile(mode="w+")
     sim = subprocess.Popen([os.path.join(os.path.dirname(sys.executable), "simulator"),
                             "--ros-args", "-r", f"__ns:={namespace}", "-p",
                             f"publish_rate:={args.rate}"],
-                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+                           stdout=log, stderr=subprocess.STDOUT, text=True)
     rclpy.init()
     node = rclpy.create_node("soak_driver")
     executor = EventsExecutor()
@@ -95,7 +98,7 @@ def main():
     for client in (*clients.values(), params):
         client.wait_for_service(30.0)
     rng = random.Random(0)
-    sent, futures = 0, []
+    sent, futures, labels = 0, [], []
     paused_until = None
     start = time.monotonic()
     end = start + 60.0 * args.minutes
@@ -108,6 +111,7 @@ def main():
             next_rss += 5.0
         if paused_until is not None and now >= paused_until:
             futures.append(clients["pause"].call_async(SetBool.Request(data=False)))
+            labels.append((now - start, "resume"))
             pauses[-1] = (pauses[-1][0], now + 0.2)
             paused_until = None
             sent += 1
@@ -121,6 +125,7 @@ def main():
             request = SetParameters.Request(parameters=[ParameterMsg(
                 name=name, value=Parameter(name, value=value).get_parameter_value())])
             futures.append(params.call_async(request))
+            labels.append((now - start, f"set {name}={value}"))
         elif roll < 0.75:
             n = rng.choice([2, 3, 3, 3, 10])
             data = [rng.gauss(0.0, 0.05) for _ in range(n)]
@@ -130,8 +135,10 @@ def main():
         elif roll < 0.98 or paused_until is not None:
             name = rng.choice(["reverse", "kick", "reset"])
             futures.append(clients[name].call_async(Trigger.Request()))
+            labels.append((now - start, name))
         else:
             futures.append(clients["pause"].call_async(SetBool.Request(data=True)))
+            labels.append((now - start, "pause"))
             paused_until = now + 1.0
             pauses.append((now, None))
         sent += 1
@@ -142,7 +149,9 @@ def main():
     answered = sum(f.done() for f in futures)
     sim.send_signal(signal.SIGINT)
     rc = sim.wait(10)
-    traceback = "Traceback" in sim.stderr.read()
+    log.seek(0)
+    text = log.read()
+    traceback, log_lines = "Traceback" in text, len(text.splitlines())
     executor.remove_node(node)
     node.destroy_node()
     rclpy.try_shutdown()
@@ -161,7 +170,7 @@ def main():
         "minutes": args.minutes, "publish_rate_hz": args.rate,
         "requests_sent": sent, "service_and_parameter_requests": len(futures),
         "answered": answered, "alive_at_end": alive, "exit_code_on_sigint": rc,
-        "traceback": traceback,
+        "traceback": traceback, "log_lines": log_lines,
         "rss_mib": {"second_minute": float(np.mean(first)) / 1024,
                     "last_minute": float(np.mean(last)) / 1024,
                     "max": max(r for _, r in rss) / 1024},
@@ -169,6 +178,7 @@ def main():
         "longest_state_gap_s_outside_pauses": float(max(gaps)),
         "longest_diagnostics_gap_s": float(np.diff(diags).max()),
         "pauses": len(pauses),
+        "first_unanswered": [label for f, label in zip(futures, labels) if not f.done()][:10],
         "rss_samples": rss,
     }
     os.makedirs(os.path.join(HERE, "results"), exist_ok=True)

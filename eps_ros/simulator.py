@@ -168,20 +168,27 @@ class SimulatorNode(Node):
             self.refusals.log(f"parameter {exc.name}", f"parameter change refused: {exc}")
             return SetParametersResult(successful=False, reason=str(exc))
         self.params = change.params
-        self.revision += 1      # one per accepted change; published when it is carried out
         if change.model is not None:
             # the steady-motion search runs off the executor; the old system runs meanwhile
             self.model = change.model
             restart = not change.keep_state or (self.building is not None and
                                                 self.building.restart)
-            self.building = Build(change, restart)
-            if self.building.done(wait=SYNC_BUILD):
+            self.building = build = Build(change, restart)
+            if build.done(wait=SYNC_BUILD) and build.error is not None:
+                # refused like any bad value: the caller hears why, nothing changes
+                self.building, self.params, self.model = None, self.running_params, self.sim.model
+                reason = f"{change.model.name} cannot run: {build.error}"
+                self.refusals.log("system build", f"parameter change refused: {reason}")
+                return SetParametersResult(successful=False, reason=reason)
+            self.revision += 1  # one per accepted change; published when it is carried out
+            if build.done():
                 self._finish_build()    # the common case: done before the caller hears back
             else:
                 self.get_logger().info(
                     f"{change.model.name}: searching its steady motions in the background; "
                     f"{self.sim.model.name} goes on meanwhile")
         else:
+            self.revision += 1
             self._apply(change)
         return SetParametersResult(successful=True)
 
@@ -213,6 +220,7 @@ class SimulatorNode(Node):
         self.building = None
         old, change = self.sim, build.change
         if build.error is not None:
+            # a background build that failed: the call was answered long ago
             self.get_logger().error(f"{change.model.name} cannot run: {build.error}; "
                                     f"{old.model.name} goes on, parameters restored")
             return self._restore()
