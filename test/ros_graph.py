@@ -106,6 +106,7 @@ class Probe:
 
     def __init__(self):
         self.node = rclpy.create_node(f"probe_{os.getpid()}_{next(_names)}")
+        self._clients = {}
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)
 
@@ -133,15 +134,21 @@ class Probe:
             self.executor.spin_once(timeout_sec=0.05)
 
     def call(self, srv_type, name, request=None, timeout=15.0):
-        """Call a service and return its response."""
-        client = self.node.create_client(srv_type, name)
-        try:
+        """Call a service and return its response.
+
+        Clients are kept: a new client's response reader may not be matched yet when
+        the server answers (rmw: "failed to send response (timeout)"), so a new one
+        waits a moment after the service is ready, once.
+        """
+        client = self._clients.get((srv_type, name))
+        if client is None:
+            client = self.node.create_client(srv_type, name)
             self.spin_until(client.service_is_ready, timeout, f"service {name}")
-            future = client.call_async(request if request is not None else srv_type.Request())
-            self.spin_until(future.done, timeout, f"response of {name}")
-            return future.result()
-        finally:
-            self.node.destroy_client(client)
+            self.spin(0.3)
+            self._clients[(srv_type, name)] = client
+        future = client.call_async(request if request is not None else srv_type.Request())
+        self.spin_until(future.done, timeout, f"response of {name}")
+        return future.result()
 
     def description(self, namespace, revision=0, why=""):
         """Return the latched eps/description of ``namespace`` once its revision >= ``revision``."""

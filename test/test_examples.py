@@ -87,6 +87,12 @@ def test_example_listener_prints_energy_and_events(probe, start_simulator, start
     out = Output(proc)
     try:
         out.wait_for("system suslov (revision 0)", 30)
+        # the monitor's events and the listener must have found each other (a loaded
+        # machine takes a while) before the run that must be seen starts
+        events = sim.topic("eps/events")
+        probe.spin_until(lambda: probe.node.count_publishers(events) > 0 and
+                         probe.node.count_subscribers(events) > 0, what="eps/events matched")
+        probe.spin(0.5)
         # the listener joined at some point of the run: restart it from the default start
         from std_srvs.srv import Trigger
         assert probe.call(Trigger, sim.topic("eps/reset")).success
