@@ -123,14 +123,15 @@ def test_work_that_cannot_run_in_real_time_is_refused_or_degrades_visibly(probe,
     assert result[0].successful and not result[1].successful
     assert "steps per wall second" in result[1].reason
     assert not probe.set_one(sim.node, "integration.dt", 1e-7).successful
-    # 1e4 steps per second of so(6) work: more than half a core can do
+    # the most the rules allow, 2e5 steps per wall second, of so(6) work (~60 us a step
+    # here): ~12 core-seconds per second, more than any laptop has by far
     diags = probe.listen(DiagnosticArray, "/diagnostics")
-    assert probe.set_one(sim.node, "real_time_factor", 1.0).successful
+    assert probe.set_one(sim.node, "real_time_factor", 20.0).successful
     probe.spin_until(lambda: any(s.level == b"\x01" for s, _ in our_diagnostics(diags, sim)),
                      timeout=20, what="WARN with the achieved factor")
     status, values = [(s, v) for s, v in our_diagnostics(diags, sim) if s.level == b"\x01"][-1]
-    assert "x real time instead of 1" in status.message
-    assert float(values["real_time_factor"]) < 0.95
+    assert "x real time instead of 20" in status.message
+    assert float(values["real_time_factor"]) < 0.95 * 20.0
     running(probe, sim, seconds=1.0, rate=50)      # the state still comes at its rate
 
 
