@@ -116,6 +116,9 @@ class SimulatorNode(Node):
         self.params = start.params          # what the parameters say
         self.running_params = start.params  # what the running Simulation was built from
         self.model = start.model            # the model the parameters describe
+        # the steady-motion search can take seconds (p >= 6): say what the wait is for
+        self.get_logger().info(f"{start.model.name}: n = {start.model.system.n}, p = "
+                               f"{start.model.system.p}: finding its steady motions")
         self.sim = new_simulation(start.model, start.params)
         self.msgs = StateMessages(self.sim, self.params["frame_id"],
                                   self.params["child_frame_id"])
