@@ -37,7 +37,7 @@ def ctrl_c(proc, timeout=10.0):
     return proc.wait(timeout)
 
 
-def test_make_run_shows_the_reversal_and_one_ctrl_c_stops_both_nodes():
+def test_make_run_shows_the_reversal_and_one_ctrl_c_stops_both_nodes(probe):
     """In a terminal (a pseudo-terminal here), Ctrl-C is the character the driver turns into
     SIGINT for the foreground process group: exactly what a user's keyboard does."""
     import pty
@@ -64,9 +64,18 @@ def test_make_run_shows_the_reversal_and_one_ctrl_c_stops_both_nodes():
                     break
     try:
         read_until("SLSM 0", 60)                            # the analysis comes first
+        # on a loaded machine the monitor may find eps/state only after the default start
+        # has left the unstable half (10x real time): restart the run once it is tracking
+        read_until("revision 0", 60)
+        from std_srvs.srv import Trigger
+        assert probe.call(Trigger, f"{namespace}/eps/reset").success
         read_until("reversed onto the asymptotically stable half", 60)
         os.write(fd, b"\x03")                               # Ctrl-C
         read_until("eps_simulator exited with status", 15)
+    except BaseException:
+        os.killpg(pid, signal.SIGKILL)                      # a failure must not hang the suite
+        subprocess.run(["pkill", "-9", "-f", f"__ns:={namespace}"])
+        raise
     finally:
         _, status = os.waitpid(pid, 0)
         os.close(fd)
