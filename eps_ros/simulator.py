@@ -50,6 +50,9 @@ SERVICE_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 SYNC_BUILD = 0.1
 #: Share of a tick period the integration may take; the rest publishes and serves.
 WORK_SHARE = 0.5
+#: How long after start-up the graph is searched for a second node of this name [s]
+#: (discovery on a loaded machine can take several seconds).
+NAME_CHECK_SECONDS = 30.0
 #: A repeated refusal (eps/perturb, parameters) is logged once per this many seconds.
 LOG_INTERVAL = 10.0
 
@@ -151,6 +154,7 @@ class SimulatorNode(Node):
 
         self.pacer = Pacer(self.params["real_time_factor"], self.period)
         self.create_timer(1.0, self._publish_diagnostics, clock=wall)
+        self._started = time.monotonic()
         self._name_checks = self.create_timer(1.0, self._check_name, clock=wall)
         self._window = (time.monotonic(), self.sim.t, self.pacer.overruns)
         self._publish_description()
@@ -303,7 +307,7 @@ class SimulatorNode(Node):
                 "parameter calls reach one of the two and eps/description alternates; start "
                 "this one in another namespace (-r __ns:=/robot2) or under another name "
                 "(-r __node:=eps_simulator2)")
-        if time.monotonic() - self._window[0] > 5.0 or self.name_taken:
+        if time.monotonic() - self._started > NAME_CHECK_SECONDS or self.name_taken:
             self._name_checks.cancel()
 
     def _publish_diagnostics(self):
