@@ -336,6 +336,7 @@ class SimulatorNode(Node):
             "energy_drift": self.sim.energy_drift if math.isfinite(energy) else math.nan,
             "sim_time": t,
             "real_time_factor": achieved,
+            "window": wall - wall0,
             "real_time_factor_target": self.pacer.real_time_factor,
             "overruns": overruns,
             "lost_sim_time": self.pacer.lost_sim_time,

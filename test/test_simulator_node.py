@@ -329,7 +329,15 @@ def test_diagnostics_report_health_about_once_a_second(probe, node):
         assert key in values, key
     assert ours[-1].level == b"\x00" and ours[-1].hardware_id == "suslov"
     assert abs(float(values["energy_drift"])) < 1e-12
-    assert abs(float(values["real_time_factor"]) - 1.0) < 0.05
+    # the achieved factor is the sim time advanced over the report's own wall window (a
+    # window after a stall of this machine catches up: test_sim_time_follows_wall_time...
+    # measures the rate itself); here, it must be what the two reports' numbers say
+    for before, after in zip(ours, ours[1:]):
+        v0, v1 = ({kv.key: kv.value for kv in s.values} for s in (before, after))
+        advanced = float(v1["sim_time"]) - float(v0["sim_time"])
+        assert float(v1["real_time_factor"]) * float(v1["window"]) == pytest.approx(
+            advanced, rel=1e-9, abs=1e-9)
+        assert 0.2 < float(v1["window"]) < 5.0
 
 
 def test_publish_rate_changes_live(probe, node):
