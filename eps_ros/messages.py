@@ -16,14 +16,13 @@ from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
+from .stamps import split
+
 
 def stamp(t):
     """Return sim time t [s] as a builtin_interfaces/Time."""
-    sec = math.floor(t)
-    nanosec = int(round((t - sec) * 1e9))
-    if nanosec >= 1_000_000_000:
-        sec, nanosec = sec + 1, nanosec - 1_000_000_000
-    return Time(sec=int(sec), nanosec=nanosec)
+    sec, nanosec = split(t)
+    return Time(sec=sec, nanosec=nanosec)
 
 
 class StateMessages:

@@ -24,6 +24,21 @@ from .thread_pools import limit_thread_pools
 SPIN_TIMEOUT = 0.1
 
 
+def leveled(logger):
+    """Return ``log(level, text)`` writing to an rclpy logger (level 'INFO', 'WARN', 'ERROR').
+
+    rclpy ties one call site to one severity: one call per level.
+    """
+    def log(level, text):
+        if level == "ERROR":
+            logger.error(text)
+        elif level == "WARN":
+            logger.warning(text)
+        else:
+            logger.info(text)
+    return log
+
+
 def run_node(make_node, name, args=None, loop=None):
     """Build the node with ``make_node()``, spin it until a signal; return the exit status.
 

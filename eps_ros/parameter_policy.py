@@ -20,6 +20,7 @@ from .dynamics.catalog import Parameter, build, check_scalar, systems_using
 from .dynamics.errors import ModelError
 from .dynamics.integrators import METHODS, make_method
 from .dynamics.simulation import MAX_OMEGA
+from .mirror.settings import DEFAULT_URL, MODES, viewer_address
 
 #: More integration steps than this per wall second can never run in real time here:
 #: the cheapest step (rk4, p = 2) costs ~3 us on the CI kind of machine.
@@ -58,13 +59,26 @@ MONITOR_PARAMETERS = (
               0.0, 3600.0),
 )
 
-SIMULATOR_PARAMETERS = catalog.PARAMETERS + NODE_PARAMETERS
+#: Both nodes' Rerun mirror (README, "Rerun recordings"); set at start.
+RERUN_PARAMETERS = (
+    Parameter("rerun.mode", "off", "string",
+              "mirror into Rerun: off, save (a file at rerun.path), connect (a viewer at "
+              "rerun.url), spawn (start a viewer here); read-only: set it at start"),
+    Parameter("rerun.path", "", "string",
+              "save: the .rrd file; empty = recordings/<system>-<UTC time>-<node>.rrd "
+              "(read-only)"),
+    Parameter("rerun.url", DEFAULT_URL, "string",
+              "connect/spawn: the viewer's gRPC URL, rerun+http://HOST:PORT/proxy (read-only)"),
+)
+
+SIMULATOR_PARAMETERS = catalog.PARAMETERS + NODE_PARAMETERS + RERUN_PARAMETERS
+MONITOR_PARAMETERS = MONITOR_PARAMETERS + RERUN_PARAMETERS
 BY_NAME = {p.name: p for p in SIMULATOR_PARAMETERS + MONITOR_PARAMETERS}
-READ_ONLY = frozenset({"publish_clock"})
+READ_ONLY = frozenset({"publish_clock"} | {p.name for p in RERUN_PARAMETERS})
 #: Parameters that define the model: a change rebuilds the system.
 PHYSICS = frozenset(p.name for p in catalog.PARAMETERS) - {
     "initial.omega", "integration.method", "integration.dt"}
-CHOICES = {"system": catalog.SYSTEMS, "integration.method": tuple(METHODS)}
+CHOICES = {"system": catalog.SYSTEMS, "integration.method": tuple(METHODS), "rerun.mode": MODES}
 
 
 class ParameterRefused(ModelError):
@@ -157,6 +171,11 @@ def check(name, value):
                                      f"{', '.join(allowed)}")
     if name in ("frame_id", "child_frame_id") and not value.strip():
         raise ParameterRefused(name, f"{name} must be a non-empty frame name")
+    if name == "rerun.url":
+        try:
+            viewer_address(value)
+        except ValueError as exc:
+            raise ParameterRefused(name, str(exc)) from None
     return value
 
 

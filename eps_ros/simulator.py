@@ -33,8 +33,9 @@ from .dynamics.description import describe
 from .dynamics.errors import ModelError
 from .dynamics.simulation import Simulation
 from .messages import StateMessages, diagnostic_status, diagnostics, stamp
+from .mirror.simulator_mirror import SimulatorMirror
 from .node_parameters import declare_all, read, ros_parameter, value_of
-from .node_runner import run_node
+from .node_runner import leveled, run_node
 from .pacing import Pacer, spin_at_rate
 from .parameter_policy import SIMULATOR_PARAMETERS, ParameterPolicy, ParameterRefused, start_omega
 from .repeated_log import RepeatedLog
@@ -136,6 +137,12 @@ class SimulatorNode(Node):
         self.name_taken = False
         self._restoring = False
         self.refusals = RepeatedLog(self.get_logger().error, LOG_INTERVAL)
+        self.mirror = None
+        try:
+            self.mirror = SimulatorMirror.open(self.params, self.recording_id, start.model.name,
+                                               NODE_NAME, leveled(self.get_logger()))
+        except (OSError, RuntimeError) as exc:
+            raise ParameterRefused("rerun.path", f"cannot mirror into Rerun: {exc}") from None
         wall = Clock(clock_type=ClockType.STEADY_TIME)
 
         self.pub_state = self.create_publisher(JointState, "eps/state", 10)
@@ -148,7 +155,7 @@ class SimulatorNode(Node):
                                      ("eps/reverse", Trigger, self._on_reverse),
                                      ("eps/kick", Trigger, self._on_kick),
                                      ("eps/pause", SetBool, self._on_pause)):
-            self.create_service(kind, name, callback, qos_profile=SERVICE_QOS)
+            self.create_service(kind, name, self._noted(name, callback), qos_profile=SERVICE_QOS)
         self.create_subscription(Float64MultiArray, "eps/perturb", self._on_perturb, 10)
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
@@ -173,6 +180,7 @@ class SimulatorNode(Node):
                                         rebuild=self.building is not None)
         except ParameterRefused as exc:
             self.refusals.log(f"parameter {exc.name}", f"parameter change refused: {exc}")
+            self._note(f"parameter change refused: {exc}", "WARN")
             return SetParametersResult(successful=False, reason=str(exc))
         self.params = change.params
         if change.model is not None:
@@ -197,6 +205,8 @@ class SimulatorNode(Node):
         else:
             self.revision += 1
             self._apply(change)
+        self._note("set " + ", ".join(f"{name} = {value!r}" for name, value in changes.items()
+                                      if name in change.params))
         return SetParametersResult(successful=True)
 
     def _apply(self, change):
@@ -285,16 +295,41 @@ class SimulatorNode(Node):
 
     def _publish_state(self):
         self.published_t, self.state_changed = self.sim.t, False
-        self.msgs.fill(self.sim)
-        self.pub_state.publish(self.msgs.state)
-        if self.msgs.odom is not None:
-            self.pub_odom.publish(self.msgs.odom)
+        msgs = self.msgs
+        msgs.fill(self.sim)
+        self.pub_state.publish(msgs.state)
+        if msgs.odom is not None:
+            self.pub_odom.publish(msgs.odom)
         if self.pub_clock is not None:
-            self.pub_clock.publish(self.msgs.clock)
+            self.pub_clock.publish(msgs.clock)
+        if self.mirror is not None:
+            self.mirror.state(self.sim.t, msgs.state.velocity, msgs.state.effort,
+                              self.sim.pose.values() if msgs.odom is not None else None)
+
+    def _noted(self, name, callback):
+        """Return a service callback that also puts its answer into the recording."""
+        def served(request, response):
+            response = callback(request, response)
+            self._note(f"{name}: {response.message}", "INFO" if response.success else "WARN")
+            return response
+        return served
+
+    def _note(self, text, level="INFO"):
+        """Put a command, change or refusal into the recording at the current sim time."""
+        if self.mirror is not None:
+            self.mirror.note(self.sim.t, text, level)
+
+    def destroy_node(self):
+        """Close the recording (a file gets its footer), then destroy the node."""
+        if self.mirror is not None:
+            self.mirror.close()
+            self.mirror = None
+        super().destroy_node()
 
     def _halt(self, reason):
         self.halted = f"{reason}; integration stopped, call eps/reset"
         self.get_logger().error(self.halted)
+        self._note(self.halted, "ERROR")
         self._publish_diagnostics()
 
     def _check_name(self):
@@ -312,6 +347,8 @@ class SimulatorNode(Node):
 
     def _publish_diagnostics(self):
         self.refusals.flush()
+        if self.mirror is not None:
+            self.mirror.flush(force=True)   # paused or slow: rows wait at most a second
         wall, t, overruns = time.monotonic(), self.sim.t, self.pacer.overruns
         wall0, t0, overruns0 = self._window
         self._window = (wall, t, overruns)
@@ -362,6 +399,8 @@ class SimulatorNode(Node):
         doc.update(revision=self.revision, recording_id=self.recording_id, sim_time=self.sim.t,
                    paused=self.paused)
         self.pub_description.publish(String(data=json.dumps(doc)))
+        if self.mirror is not None:
+            self.mirror.describe(doc)
 
     # -- services and input ---------------------------------------------------
     def _on_reset(self, request, response):
@@ -424,8 +463,10 @@ class SimulatorNode(Node):
                 raise ModelError(self.halted)
             self.sim.perturb(msg.data)
             self.state_changed = True
+            self._note(f"eps/perturb: delta omega = {_fmt(msg.data)}")
         except ModelError as exc:
             self.refusals.log("eps/perturb", f"eps/perturb refused: {exc}")
+            self._note(f"eps/perturb refused: {exc}", "WARN")
 
 
 def _fmt(v):

@@ -1,0 +1,60 @@
+"""The default layout sent with a recording: what a user sees without arranging panels."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import rerun.blueprint as rrb
+
+#: Entities drawn as trails: every segment up to the time cursor stays visible.
+PHASE_TRAIL = "/phase/trajectory"
+AXIS_TRAIL = "/world/axis_trace"
+CONTACT_TRAIL = "/plane/ground/contact_path"
+MASS_TRAIL = "/plane/ground/com_path"
+
+
+@dataclass(frozen=True)
+class Views:
+    """Which views a system has: its group's picture, a phase portrait, a reaction."""
+
+    group: str            # 'so3', 'se2' or anything without a picture
+    phase: bool           # the reduced phase space fits in 3D
+    constrained: bool     # A is not empty: the reaction is worth a plot
+
+
+def _trails(*paths):
+    everything = rrb.VisibleTimeRanges(
+        timeline="sim_time", start=rrb.TimeRangeBoundary.infinite(),
+        end=rrb.TimeRangeBoundary.cursor_relative())
+    return {path: everything for path in paths}
+
+
+def default_blueprint(views: Views):
+    """Return the Blueprint of a system with these ``views``."""
+    top = []
+    if views.phase:
+        top.append(rrb.Spatial3DView(
+            origin="/phase", name="phase space: energy level, steady lines (green = "
+                                  "asymptotically stable, red = unstable), trajectory",
+            overrides=_trails(PHASE_TRAIL)))
+    if views.group == "so3":
+        top.append(rrb.Spatial3DView(
+            origin="/world", name="the body and the trace of its rotation axis in space",
+            overrides=_trails(AXIS_TRAIL)))
+    elif views.group == "se2":
+        top.append(rrb.Spatial2DView(
+            origin="/plane", name="the sleigh from above: blade, centre of mass, paths",
+            overrides=_trails(CONTACT_TRAIL, MASS_TRAIL)))
+    plots = [rrb.TimeSeriesView(origin="/plots/omega", name="quasi-velocities omega"),
+             rrb.TimeSeriesView(origin="/plots/angle",
+                                name="angle to the nearest steady half-line [rad], events")]
+    if views.constrained:
+        plots.append(rrb.TimeSeriesView(origin="/plots/reaction",
+                                        name="constraint reaction A^T lambda"))
+    plots.append(rrb.TimeSeriesView(origin="/plots/energy", name="kinetic energy T"))
+    side = rrb.Vertical(rrb.TextLogView(origin="/log", name="events, commands, changes"),
+                        rrb.TextDocumentView(origin="/description", name="the system"),
+                        row_shares=[1, 1])
+    bottom = rrb.Horizontal(rrb.Vertical(*plots), side, column_shares=[3, 2])
+    layout = rrb.Vertical(rrb.Horizontal(*top), bottom, row_shares=[1, 1]) if top else bottom
+    return rrb.Blueprint(layout, collapse_panels=True)

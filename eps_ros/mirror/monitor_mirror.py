@@ -1,0 +1,95 @@
+"""The monitor's half of a recording: the angle it tracks and the events it reports.
+
+It joins the simulator's recording (same application and recording id, taken
+from eps/description), so the two files merge into one; a new simulator run
+(another recording id) starts a new file.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+
+import numpy as np
+import rerun as rr
+
+from ..stamps import nanoseconds
+from .recording import LEVELS, Recording, set_time, time_column
+from .settings import default_path
+
+#: Marker shape of each event kind on the angle plot.
+MARKERS = {"unstable_steady": "Cross", "departure": "Down", "reversal": "Up", "flip": "Diamond",
+           "transition": "Square", "stability_changed": "Asterisk"}
+
+
+class MonitorMirror:
+    """Mirror the monitor's tracking and events into the simulator's recording."""
+
+    def __init__(self, mode, path, url, node, log):
+        self.mode, self.path, self.url, self.node, self.log = mode, path, url, node, log
+        self.recording = None
+        self.recording_id = None
+        self.files = []         # every file written, in order
+        self.rows = []          # (t_ns, angle)
+        self._last_flush = time.monotonic()
+
+    def describe(self, system, recording_id, sim_time):
+        """Follow a description: a new simulator run (recording id) opens a new recording."""
+        if recording_id == self.recording_id:
+            return
+        self.close()
+        self.recording_id = recording_id
+        path = ""
+        if self.mode == "save":
+            path = self.path or default_path(system, self.node)
+            if self.files:      # a given path holds the first run; later runs go beside it
+                stem, ext = os.path.splitext(path)
+                path = f"{stem}-{len(self.files) + 1}{ext}"
+            self.files.append(path)
+        self.recording = Recording(self.mode, recording_id, path=path, url=self.url,
+                                   log=self.log)
+        self.note(sim_time, f"{self.node} follows {system} (recording {recording_id})")
+
+    def angle(self, t, angle):
+        """Keep the angle to the nearest half-line at sim time ``t``."""
+        if self.recording is None:
+            return
+        self.rows.append((nanoseconds(t), angle))
+        if time.monotonic() - self._last_flush >= self.recording.batch_period:
+            self.flush()
+
+    def event(self, t, kind, level, text, angle):
+        """Log an event as a text line and as a marker on the angle plot, at sim time ``t``."""
+        if self.recording is None or not self.recording.live:
+            return
+        stream = self.recording.stream
+        set_time(stream, nanoseconds(t))
+        stream.log("log/monitor", rr.TextLog(f"{kind}: {text}", level=LEVELS[level]))
+        stream.log(f"plots/angle/{kind}", rr.Scalars(angle),
+                   rr.SeriesPoints(markers=MARKERS[kind], marker_sizes=8.0, names=kind))
+
+    def note(self, t, text, level="INFO"):
+        """Log a line of the monitor at sim time ``t``."""
+        if self.recording is not None and self.recording.live:
+            set_time(self.recording.stream, nanoseconds(t))
+            self.recording.stream.log("log/monitor", rr.TextLog(text, level=LEVELS[level]))
+
+    def flush(self):
+        """Send the kept angles as one batch."""
+        self._last_flush = time.monotonic()
+        if self.recording is None:
+            return
+        self.recording.poll()
+        rows, self.rows = self.rows, []
+        if rows and self.recording.live:
+            ns = np.array([r[0] for r in rows], dtype=np.int64)
+            self.recording.stream.send_columns(
+                "plots/angle", time_column(ns),
+                rr.Scalars.columns(scalars=np.array([r[1] for r in rows], dtype=float)))
+
+    def close(self):
+        """Send what is kept and close the recording."""
+        if self.recording is not None:
+            self.flush()
+            self.recording.close()
+            self.recording = None
