@@ -29,8 +29,9 @@ from std_msgs.msg import String
 
 from .dynamics.reversal import POSE_GROUPS, DescriptionError, ReversalDetector, SteadyLines
 from .messages import diagnostic_status, diagnostics, serialized_stamp, stamp
+from .mirror.monitor_mirror import MonitorMirror
 from .node_parameters import declare_all, read
-from .node_runner import run_node
+from .node_runner import leveled, run_node
 from .parameter_policy import MONITOR_PARAMETERS, ParameterRefused, check
 from .repeated_log import RepeatedLog
 
@@ -99,6 +100,7 @@ class MonitorNode(Node):
 
     def __init__(self):
         self._log_lines = deque()   # first: destroy_node may run if construction fails
+        self.mirror = None
         super().__init__(NODE_NAME)
         declare_all(self, MONITOR_PARAMETERS)
         self.params = {spec.name: read(self, spec.name) for spec in MONITOR_PARAMETERS}
@@ -112,6 +114,9 @@ class MonitorNode(Node):
         self._ignored_log = RepeatedLog(self.get_logger().warning, LOG_INTERVAL)
         self._last_state_wall = None
         self._started = time.monotonic()
+        self.mirror = None if self.params["rerun.mode"] == "off" else MonitorMirror(
+            self.params["rerun.mode"], self.params["rerun.path"], self.params["rerun.url"],
+            NODE_NAME, leveled(self.get_logger()))
 
         self.pub_events = self.create_publisher(DiagnosticArray, "eps/events", STREAM)
         self.pub_diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
@@ -185,12 +190,27 @@ class MonitorNode(Node):
             self.detector.set_lines(lines)
         self._unmatched_since = None
         self._follow_odom(lines.group in POSE_GROUPS)
+        if self.mirror is not None:
+            self._mirror_description(lines, doc)
         stabilities = "; ".join(f"line {h.line} half {h.half}: {h.stability}"
                                 for h in lines.halves)
         note = stabilities if lines.trackable else \
             "no isolated steady line (every motion is steady or the spectra are degenerate): " \
             "no events"
         self.get_logger().info(f"{lines.name} revision {lines.revision}: {note}")
+
+    def _mirror_description(self, lines, doc):
+        """Join the simulator's recording; a file that cannot be written stops the mirror."""
+        sim_time = doc.get("sim_time", 0.0)
+        try:
+            self.mirror.describe(lines.name, lines.recording_id, sim_time)
+        except (OSError, RuntimeError, ValueError) as exc:
+            self.get_logger().error(f"cannot mirror into Rerun: {exc}; the monitor goes on "
+                                    "without a recording")
+            self.mirror = None
+            return
+        self.mirror.note(sim_time, f"revision {lines.revision}: " + "; ".join(
+            f"line {h.line} half {h.half}: {h.stability}" for h in lines.halves))
 
     def _follow_odom(self, wanted):
         if wanted and self._odom is None:
@@ -215,8 +235,10 @@ class MonitorNode(Node):
                                          f"{lines.name} has n = {lines.n}")
         if not all(map(math.isfinite, omega)):
             return self._ignore("state", "eps/state velocity contains NaN or inf")
-        self._publish(self.detector.observe_state(seconds(msg.header.stamp), omega),
-                      msg.header.stamp)
+        t = seconds(msg.header.stamp)
+        self._publish(self.detector.observe_state(t, omega), msg.header.stamp)
+        if self.mirror is not None and self.detector.last is not None:
+            self.mirror.angle(t, self.detector.last[1])
         return None
 
     def _on_odom(self, data):
@@ -245,6 +267,8 @@ class MonitorNode(Node):
             when = header_stamp if header_stamp is not None and \
                 seconds(header_stamp) == event.t else stamp(event.t)
             self.pub_events.publish(diagnostics(when, status))
+            if self.mirror is not None:
+                self.mirror.event(seconds(when), event.kind, event.level, text, event.angle)
             # a log line costs ~0.6 ms here (console and /rosout): written from a timer,
             # not while the next state and its eps/odom wait
             self._log_lines.append((event.level, text))
@@ -252,9 +276,14 @@ class MonitorNode(Node):
     def destroy_node(self):
         """Write the event lines still queued, then destroy the node."""
         self._flush_log()
+        if self.mirror is not None:
+            self.mirror.close()
+            self.mirror = None
         super().destroy_node()
 
     def _flush_log(self):
+        if self.mirror is not None:
+            self.mirror.flush()
         while self._log_lines:
             level, text = self._log_lines.popleft()
             # rclpy ties one call site to one severity: two calls

@@ -112,6 +112,7 @@ class SimulatorNode(Node):
     """
 
     def __init__(self):
+        self.mirror = None      # first: destroy_node may run if construction fails
         super().__init__(NODE_NAME)
         declare_all(self, SIMULATOR_PARAMETERS)
         self.policy = ParameterPolicy(resolve_custom_file)
@@ -137,7 +138,6 @@ class SimulatorNode(Node):
         self.name_taken = False
         self._restoring = False
         self.refusals = RepeatedLog(self.get_logger().error, LOG_INTERVAL)
-        self.mirror = None
         try:
             self.mirror = SimulatorMirror.open(self.params, self.recording_id, start.model.name,
                                                NODE_NAME, leveled(self.get_logger()))

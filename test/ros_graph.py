@@ -32,7 +32,7 @@ class NodeProcess:
     node_name = "node"
 
     def __init__(self, exe, log_dir, params=None, params_file=None, namespace=None,
-                 cwd=None):
+                 cwd=None, env=None):
         self.namespace = namespace or f"/t{os.getpid()}_{next(_names)}"
         args = [exe, "--ros-args", "-r", f"__ns:={self.namespace}"]
         if params_file:
@@ -43,7 +43,7 @@ class NodeProcess:
             log_dir, f"{self.namespace.strip('/')}-{self.node_name}-{next(_names)}.log")
         self._log = open(self.log_path, "w")
         self.proc = subprocess.Popen(args, stdout=self._log, stderr=subprocess.STDOUT,
-                                     cwd=cwd, env=dict(os.environ))
+                                     cwd=cwd, env=env or dict(os.environ))
 
     def topic(self, name):
         """Return the absolute name of a relative topic or service."""

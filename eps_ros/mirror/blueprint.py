@@ -29,6 +29,13 @@ def _trails(*paths):
     return {path: everything for path in paths}
 
 
+def _series(origin, name):
+    """Return a time series view that shows the whole run up to the time cursor."""
+    whole_run = rrb.TimeAxis(view_range=rrb.TimeRange(start=rrb.TimeRangeBoundary.infinite(),
+                                                  end=rrb.TimeRangeBoundary.cursor_relative()))
+    return rrb.TimeSeriesView(origin=origin, name=name, axis_x=whole_run)
+
+
 def default_blueprint(views: Views):
     """Return the Blueprint of a system with these ``views``."""
     top = []
@@ -45,13 +52,11 @@ def default_blueprint(views: Views):
         top.append(rrb.Spatial2DView(
             origin="/plane", name="the sleigh from above: blade, centre of mass, paths",
             overrides=_trails(CONTACT_TRAIL, MASS_TRAIL)))
-    plots = [rrb.TimeSeriesView(origin="/plots/omega", name="quasi-velocities omega"),
-             rrb.TimeSeriesView(origin="/plots/angle",
-                                name="angle to the nearest steady half-line [rad], events")]
+    plots = [_series("/plots/omega", "quasi-velocities omega"),
+             _series("/plots/angle", "angle to the nearest steady half-line [rad], events")]
     if views.constrained:
-        plots.append(rrb.TimeSeriesView(origin="/plots/reaction",
-                                        name="constraint reaction A^T lambda"))
-    plots.append(rrb.TimeSeriesView(origin="/plots/energy", name="kinetic energy T"))
+        plots.append(_series("/plots/reaction", "constraint reaction A^T lambda"))
+    plots.append(_series("/plots/energy", "kinetic energy T"))
     side = rrb.Vertical(rrb.TextLogView(origin="/log", name="events, commands, changes"),
                         rrb.TextDocumentView(origin="/description", name="the system"),
                         row_shares=[1, 1])

@@ -48,6 +48,8 @@ class MonitorMirror:
             self.files.append(path)
         self.recording = Recording(self.mode, recording_id, path=path, url=self.url,
                                    log=self.log)
+        if self.recording.live:
+            self.recording.stream.log("plots/angle", rr.SeriesLines(names="angle"), static=True)
         self.note(sim_time, f"{self.node} follows {system} (recording {recording_id})")
 
     def angle(self, t, angle):
@@ -55,8 +57,7 @@ class MonitorMirror:
         if self.recording is None:
             return
         self.rows.append((nanoseconds(t), angle))
-        if time.monotonic() - self._last_flush >= self.recording.batch_period:
-            self.flush()
+        self.flush()
 
     def event(self, t, kind, level, text, angle):
         """Log an event as a text line and as a marker on the angle plot, at sim time ``t``."""
@@ -64,7 +65,8 @@ class MonitorMirror:
             return
         stream = self.recording.stream
         set_time(stream, nanoseconds(t))
-        stream.log("log/monitor", rr.TextLog(f"{kind}: {text}", level=LEVELS[level]))
+        stream.log("log/monitor", rr.TextLog(f"{kind}: {text}",
+                                             level=LEVELS["WARN" if level == "WARN" else "INFO"]))
         stream.log(f"plots/angle/{kind}", rr.Scalars(angle),
                    rr.SeriesPoints(markers=MARKERS[kind], marker_sizes=8.0, names=kind))
 
@@ -74,12 +76,15 @@ class MonitorMirror:
             set_time(self.recording.stream, nanoseconds(t))
             self.recording.stream.log("log/monitor", rr.TextLog(text, level=LEVELS[level]))
 
-    def flush(self):
-        """Send the kept angles as one batch."""
-        self._last_flush = time.monotonic()
+    def flush(self, force=False):
+        """Send the kept angles as one batch once a batch period has passed (or ``force``)."""
         if self.recording is None:
             return
         self.recording.poll()
+        now = time.monotonic()
+        if not force and now - self._last_flush < self.recording.batch_period:
+            return
+        self._last_flush = now
         rows, self.rows = self.rows, []
         if rows and self.recording.live:
             ns = np.array([r[0] for r in rows], dtype=np.int64)
@@ -90,6 +95,6 @@ class MonitorMirror:
     def close(self):
         """Send what is kept and close the recording."""
         if self.recording is not None:
-            self.flush()
+            self.flush(force=True)
             self.recording.close()
             self.recording = None

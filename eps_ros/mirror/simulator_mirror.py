@@ -171,7 +171,7 @@ class SimulatorMirror:
                 vectors=np.diag(half + 0.15), colors=[(230, 80, 80), (80, 200, 80),
                                                       (80, 120, 230)],
                 labels=[f"I{k + 1} = {m:.3g}" for k, m in enumerate(moments)]))
-            stream.log(AXIS_TRAIL, rr.Points3D.from_fields(radii=0.006, colors=[TRAIL]),
+            stream.log(AXIS_TRAIL, rr.Points3D.from_fields(radii=0.01, colors=[TRAIL]),
                        static=True)
             stream.log("world/rotation_axis", rr.Arrows3D.from_fields(
                 colors=[TRAIL], labels=["rotation axis"]), static=True)
@@ -206,7 +206,7 @@ class SimulatorMirror:
             stream.log(f"phase/steady/{k}", rr.LineStrips3D(
                 [segment], colors=[scene.STABILITY_COLORS[stability]], radii=0.012,
                 labels=[label]))
-        stream.log(PHASE_TRAIL, rr.Points3D.from_fields(radii=0.006, colors=[TRAIL]), static=True)
+        stream.log(PHASE_TRAIL, rr.Points3D.from_fields(radii=0.01, colors=[TRAIL]), static=True)
         stream.log("phase/state", rr.Points3D.from_fields(radii=0.03, colors=[TRAIL]),
                    static=True)
         stream.log("phase/axes", rr.Arrows3D(
