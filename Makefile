@@ -19,10 +19,12 @@ $(VENV)/.installed: setup.py package.xml
 
 # make run SYSTEM=chaplygin_sleigh: any config/<system>.yaml; ROS_ARGS go to both nodes,
 # e.g. make run ROS_ARGS="-p real_time_factor:=5.0 -r __ns:=/robot1"
+# Both nodes save Rerun recordings under $(RECORDINGS) (RECORDINGS= records nothing).
 SYSTEM ?= suslov
 ROS_ARGS ?=
+RECORDINGS ?= recordings
 run: venv
-	$(VENV)/bin/eps-ros run --params-file config/$(SYSTEM).yaml --ros-args $(ROS_ARGS)
+	$(VENV)/bin/eps-ros run --params-file config/$(SYSTEM).yaml --recordings '$(RECORDINGS)' --ros-args $(ROS_ARGS)
 
 test: venv
 	$(PY) -m ruff check eps_ros test bench examples

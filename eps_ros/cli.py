@@ -95,7 +95,7 @@ def _run(args):
         raise ModelError("eps-ros run needs --params-file (e.g. config/suslov.yaml)")
     _analyze(args)
     sys.stdout.flush()
-    return run_nodes(args.params_file, args.ros_args)
+    return run_nodes(args.params_file, args.ros_args, args.recordings)
 
 
 def build_parser():
@@ -112,6 +112,9 @@ def build_parser():
                        help="override a parameter; VALUE is YAML, e.g. suslov.constraint=[0,1,1]")
     sub.choices["analyze"].add_argument("--json", action="store_true", help="print JSON")
     sub.choices["run"].set_defaults(json=False)
+    sub.choices["run"].add_argument("--recordings", default="recordings", metavar="DIR",
+                                    help="folder of the two nodes' Rerun files (default "
+                                         "recordings); '' records nothing")
     sub.choices["run"].add_argument("--ros-args", nargs=argparse.REMAINDER, default=[],
                                     dest="ros_args",
                                     help="ROS arguments for both nodes, e.g. -p "

@@ -10,12 +10,16 @@ the command exits 0.  The terminal is handed back on exit.
 from __future__ import annotations
 
 import os
+import shlex
 import shutil
 import signal
 import subprocess
 import sys
 from contextlib import contextmanager
+from datetime import datetime, timezone
 from pathlib import Path
+
+from .params_file import load_params_file
 
 #: Seconds a node may take to exit after SIGINT before it is killed.
 STOP_TIMEOUT = 5.0
@@ -73,15 +77,40 @@ def _stop(proc, grace):
         return proc.wait()
 
 
-def run_nodes(params_file, ros_args=()):
-    """Run the monitor and the simulator until Ctrl-C (or one of them ends); return 0 if clean."""
+def recording_paths(params_file, folder, ros_args=(), when=None):
+    """Return {node: .rrd path} under ``folder`` for this run, or {} when nothing is recorded.
+
+    Nothing is recorded when ``folder`` is empty or the ROS arguments set
+    ``rerun.mode`` themselves (the user chose another mirror).
+    """
+    if not folder or any("rerun.mode" in arg for arg in ros_args):
+        return {}
+    system = load_params_file(params_file).get("system", "suslov")
+    when = when or datetime.now(timezone.utc)
+    return {node: os.path.join(folder, f"{system}-{when:%Y%m%dT%H%M%SZ}-{node}.rrd")
+            for node in ("eps_simulator", "eps_monitor")}
+
+
+def _mirror_args(path):
+    return ["-p", "rerun.mode:=save", "-p", f"rerun.path:={path}"] if path else []
+
+
+def run_nodes(params_file, ros_args=(), recordings="recordings"):
+    """Run the monitor and the simulator until Ctrl-C (or one of them ends); return 0 if clean.
+
+    Both nodes save their Rerun recordings under ``recordings``; the paths and
+    the command that opens them together are printed at the end.
+    """
     stop = []
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.append(True))
+    paths = recording_paths(params_file, recordings, ros_args)
     with foreground_job():
-        monitor = subprocess.Popen([executable("monitor"), "--ros-args", *ros_args])
+        monitor = subprocess.Popen([executable("monitor"), "--ros-args", *ros_args,
+                                    *_mirror_args(paths.get("eps_monitor"))])
         simulator = subprocess.Popen([executable("simulator"), "--ros-args", "--params-file",
-                                      str(params_file), *ros_args])
+                                      str(params_file), *ros_args,
+                                      *_mirror_args(paths.get("eps_simulator"))])
         nodes = {"eps_monitor": monitor, "eps_simulator": simulator}
         while not stop and all(p.poll() is None for p in nodes.values()):
             try:
@@ -92,4 +121,8 @@ def run_nodes(params_file, ros_args=()):
                     for name, proc in nodes.items()}
     print("; ".join(f"{name} exited with status {rc}" for name, rc in statuses.items()),
           file=sys.stderr)
+    saved = [path for path in paths.values() if os.path.isfile(path)]
+    if saved:
+        print("Rerun recordings: " + ", ".join(saved) + "\nopen them together with: rerun " +
+              " ".join(shlex.quote(path) for path in saved), file=sys.stderr)
     return 0 if all(rc == 0 for rc in statuses.values()) else 1

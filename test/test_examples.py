@@ -9,6 +9,8 @@ import threading
 import time
 from pathlib import Path
 
+from recordings import Recording, verify
+
 REPO = Path(__file__).resolve().parents[1]
 
 
@@ -37,7 +39,7 @@ def ctrl_c(proc, timeout=10.0):
     return proc.wait(timeout)
 
 
-def test_make_run_shows_the_reversal_and_one_ctrl_c_stops_both_nodes(probe):
+def test_make_run_shows_the_reversal_and_one_ctrl_c_stops_both_nodes(probe, tmp_path):
     """In a terminal (a pseudo-terminal here), Ctrl-C is the character the driver turns into
     SIGINT for the foreground process group: exactly what a user's keyboard does."""
     import pty
@@ -48,6 +50,7 @@ def test_make_run_shows_the_reversal_and_one_ctrl_c_stops_both_nodes(probe):
     if pid == 0:                                            # the child: a shell's `make run`
         os.chdir(REPO)
         os.execvp("make", ["make", "--no-print-directory", "run", f"VENV={venv}",
+                           f"RECORDINGS={tmp_path}",
                            f"ROS_ARGS=-p real_time_factor:=10.0 -r __ns:={namespace}"])
     text = ""
 
@@ -71,7 +74,7 @@ def test_make_run_shows_the_reversal_and_one_ctrl_c_stops_both_nodes(probe):
         assert probe.call(Trigger, f"{namespace}/eps/reset").success
         read_until("reversed onto the asymptotically stable half", 60)
         os.write(fd, b"\x03")                               # Ctrl-C
-        read_until("eps_simulator exited with status", 15)
+        read_until("open them together with: rerun", 15)
     except BaseException:
         os.killpg(pid, signal.SIGKILL)                      # a failure must not hang the suite
         subprocess.run(["pkill", "-9", "-f", f"__ns:={namespace}"])
@@ -84,6 +87,13 @@ def test_make_run_shows_the_reversal_and_one_ctrl_c_stops_both_nodes(probe):
     assert "Traceback" not in text and "Interrupt" not in text
     left = subprocess.run(["pgrep", "-f", f"__ns:={namespace}"], capture_output=True)
     assert left.returncode == 1, left.stdout                # no node left running
+    # the two recordings it names are valid files of one recording, opened by one command
+    command = text.split("open them together with: ", 1)[1].splitlines()[0].split()
+    files = sorted(tmp_path.glob("suslov-*.rrd"))
+    assert command[0] == "rerun" and sorted(map(Path, command[1:])) == files and len(files) == 2
+    verify(*files)
+    stores = [Recording(f).stores for f in files]
+    assert stores[0] == stores[1] and stores[0][0][0] == "eps_ros"
 
 
 def test_example_listener_prints_energy_and_events(probe, start_simulator, start_monitor):

@@ -183,7 +183,8 @@ def test_spawn_without_a_display_warns_and_keeps_publishing(probe, start_simulat
 
 
 @pytest.mark.parametrize("params, says", [
-    ({"rerun.mode": "video"}, "rerun.mode 'video' is not known; allowed: off, save, connect, spawn"),
+    ({"rerun.mode": "video"},
+     "rerun.mode 'video' is not known; allowed: off, save, connect, spawn"),
     ({"rerun.mode": "connect", "rerun.url": "http://localhost:9876"},
      "is not a Rerun gRPC URL; expected rerun+http://HOST:PORT/proxy"),
     ({"rerun.mode": "save", "rerun.path": "/proc/eps_ros/sim.rrd"}, "cannot mirror into Rerun"),
