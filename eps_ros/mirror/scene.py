@@ -113,9 +113,11 @@ def body_box(inertia):
 
     A homogeneous box with half sizes a_i has I_i = m/3 (a_j^2 + a_k^2), so
     a_i^2 is proportional to I_j + I_k - I_i; the box is scaled to fit in the
-    unit sphere the rotation axis is traced on.
+    unit sphere the rotation axis is traced on.  An inertia that breaks the
+    triangle inequality I_i <= I_j + I_k (the catalog's Suslov top does) belongs
+    to no rigid body: its box gets the thinnest side drawn, 0.04.
     """
-    moments, axes = np.linalg.eigh(np.asarray(inertia, dtype=float))
+    moments, axes = np.linalg.eigh(np.asarray(inertia, dtype=float).reshape(3, 3))
     total = moments.sum()
     squares = np.maximum(total - 2.0 * moments, 0.0)
     half = np.sqrt(squares / squares.max()) if squares.max() > 0 else np.ones(3)

@@ -1,0 +1,122 @@
+"""The mirror's geometry and stamps, checked against their defining equations (no ROS)."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from eps_ros.dynamics import catalog
+from eps_ros.dynamics.description import describe
+from eps_ros.dynamics.reversal import SteadyLines
+from eps_ros.dynamics.simulation import Simulation
+from eps_ros.messages import stamp
+from eps_ros.mirror import scene
+from eps_ros.mirror.document import markdown
+from eps_ros.mirror.settings import viewer_address
+from eps_ros.stamps import nanoseconds
+
+
+def described(system, **params):
+    sim = Simulation(catalog.build({**catalog.defaults(), "system": system, **params}))
+    doc = describe(sim)
+    return doc, SteadyLines.from_description(doc)
+
+
+@given(st.floats(min_value=0.0, max_value=1e7, allow_nan=False))
+def test_the_timeline_is_the_ros_stamp_to_the_nanosecond(t):
+    msg = stamp(t)
+    assert nanoseconds(t) == msg.sec * 1_000_000_000 + msg.nanosec
+    assert 0 <= msg.nanosec < 1_000_000_000
+
+
+@pytest.mark.parametrize("system, coordinates, curve", [
+    ("suslov", "omega", True), ("chaplygin_sleigh", "omega", True),
+    ("euler_top", "omega", False), ("caratheodory_sleigh", "omega", False),
+    ("suslov_son", "z", False)])
+def test_the_drawn_energy_level_and_half_lines_are_at_the_described_energy(
+        system, coordinates, curve):
+    doc, lines = described(system)
+    space = scene.phase_space(lines)
+    T, inertia, N = doc["energy"], np.array(doc["inertia"]), lines.system.N
+    assert (space.curve is not None) == curve
+    # a point drawn at x has kinetic energy 1/2 omega.I.omega = T, omega recovered from x
+    to_omega = (lambda x: x) if coordinates == "omega" else (lambda x: N @ x[:N.shape[1]])
+    if space.surface is not None:
+        for strip in scene.ellipsoid_wireframe(space.surface, 2 * T):
+            for x in strip:
+                w = to_omega(x)
+                assert 0.5 * w @ inertia @ w == pytest.approx(T, rel=1e-12)
+    if curve:
+        metric, basis = space.curve
+        for x in scene.ellipse(metric, 2 * T, basis):
+            w = to_omega(x)
+            assert 0.5 * w @ inertia @ w == pytest.approx(T, rel=1e-12)
+            assert np.allclose(lines.system.constraints @ w, 0.0, atol=1e-12)
+    segments = scene.half_line_segments(lines, space, T)
+    assert len(segments) == 2 * len(doc["steady_motions"])
+    for (label, segment, stability), half in zip(segments, lines.halves):
+        w = to_omega(segment[1])
+        assert 0.5 * w @ inertia @ w == pytest.approx(T, rel=1e-12)
+        # along the half-line's own direction, not the opposite one
+        d = half.direction
+        assert np.allclose(w / np.linalg.norm(w), d / np.linalg.norm(d), atol=1e-12)
+        assert stability == half.stability
+        assert stability.replace("_", " ") in label
+
+
+def test_the_body_box_has_the_principal_moments_of_the_inertia_up_to_scale():
+    rotation = np.linalg.qr(np.array([[1.0, 2.0, 0.5], [0.3, -1.0, 2.0], [1.5, 0.2, 1.0]]))[0]
+    inertia = rotation @ np.diag([2.0, 3.0, 4.0]) @ rotation.T
+    half, axes, moments = scene.body_box(inertia)
+    assert np.allclose(axes @ np.diag(moments) @ axes.T, inertia, atol=1e-12)
+    assert np.linalg.det(axes) == pytest.approx(1.0)
+    # a homogeneous box: I_i = m/3 (a_j^2 + a_k^2)
+    box = np.array([half[1]**2 + half[2]**2, half[0]**2 + half[2]**2, half[0]**2 + half[1]**2])
+    assert np.allclose(box / box.sum(), moments / moments.sum(), rtol=1e-12)
+
+
+def test_an_inertia_no_rigid_body_has_is_drawn_with_a_thin_side():
+    # the catalog's Suslov top: principal moments 1.51, 2.75, 4.73 break I1 + I2 >= I3
+    half, _, moments = scene.body_box(catalog.defaults()["suslov.inertia"])
+    assert moments[0] + moments[1] < moments[2]
+    assert np.isclose(half.min(), 0.04) and np.isclose(half.max(), 0.5)
+
+
+@pytest.mark.parametrize("xi, eta", [(0.4, 0.0), (-0.3, -0.2), (0.0, 0.0), (5.0, 1.0)])
+def test_the_sleigh_outline_holds_the_blade_point_and_the_centre_of_mass(xi, eta):
+    hull, blade = scene.sleigh_outline(xi, eta)
+    (x0, y0), (x1, y1) = hull.min(axis=0), hull.max(axis=0)
+    for x, y in [(0.0, 0.0), (xi, eta), *blade]:
+        assert x0 < x < x1 and y0 < y < y1
+    assert np.all(blade[:, 1] == 0.0)       # the blade lies along the body's x axis
+    placed = scene.planar([[xi, eta]], 1.0, 2.0, math.pi / 2)
+    assert np.allclose(placed, [[1.0 - eta, 2.0 + xi]])
+
+
+def test_the_description_page_lists_every_half_line_and_the_index_sum():
+    doc, _ = described("euler_top")
+    page = markdown(doc)
+    assert page.startswith("# euler_top\n")
+    rows = [line for line in page.splitlines() if line.startswith("| ") and
+            line.split("|")[1].strip().isdigit()]
+    assert len(rows) == 3
+    for row, motion in zip(rows, doc["steady_motions"]):
+        assert f"| {motion['stability'][0]} |" in row and f"| {motion['index']} |" in row
+    assert f"Index sum {doc['index_sum']}" in page
+
+
+@pytest.mark.parametrize("url, address", [
+    ("rerun+http://127.0.0.1:9876/proxy", ("127.0.0.1", 9876)),
+    ("rerun+https://viewer.lab:443/proxy", ("viewer.lab", 443)),
+    ("rerun://laptop/proxy", ("laptop", 9876))])
+def test_a_viewer_url_gives_its_host_and_port(url, address):
+    assert viewer_address(url) == address
+
+
+@pytest.mark.parametrize("url", ["http://127.0.0.1:9876", "rerun+http://:9876/proxy",
+                                 "rerun+http://host:99999/proxy", "viewer"])
+def test_a_url_that_is_not_a_viewer_is_refused_with_the_form_expected(url):
+    with pytest.raises(ValueError, match="rerun"):
+        viewer_address(url)
