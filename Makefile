@@ -7,7 +7,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export ROS_DOMAIN_ID ?= 42
 export PYTHONDONTWRITEBYTECODE = 1
 
-.PHONY: venv run test fuzz bench soak lint clean
+.PHONY: venv run test fuzz bench soak screenshots lint clean
 
 venv: $(VENV)/.installed
 
@@ -27,7 +27,7 @@ run: venv
 	$(VENV)/bin/eps-ros run --params-file config/$(SYSTEM).yaml --recordings '$(RECORDINGS)' --ros-args $(ROS_ARGS)
 
 test: venv
-	$(PY) -m ruff check eps_ros test bench examples
+	$(PY) -m ruff check eps_ros test bench examples docs
 	$(PY) -m pytest -q test
 
 # the property-based tests with 20x the examples of make test
@@ -38,13 +38,18 @@ bench: venv
 	$(PY) bench/run.py
 	$(PY) bench/node.py
 	$(PY) bench/monitor.py
+	$(PY) bench/mirror.py
 
 # 10 minutes of mixed use of a running simulator: bench/results/soak.json
 soak: venv
 	$(PY) bench/soak.py --minutes 10
 
+# docs/images/*.png: what Rerun shows of three default runs (needs mesa-vulkan-drivers)
+screenshots: venv
+	$(PY) docs/screenshots.py
+
 lint: venv
-	$(PY) -m ruff check eps_ros test bench examples
+	$(PY) -m ruff check eps_ros test bench examples docs
 
 clean:
 	rm -rf build install log .pytest_cache

@@ -157,6 +157,8 @@ def check(name, value):
     checked by building the model (:meth:`ParameterPolicy.change`).
     """
     spec = BY_NAME[name]
+    if name == "rerun.mode" and value is False:
+        value = "off"       # YAML 1.1 reads an unquoted off as false: -p rerun.mode:=off
     value = coerce(spec, value)
     try:
         if spec.kind in ("double", "integer") and spec.minimum is not None:

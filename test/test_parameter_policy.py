@@ -292,3 +292,10 @@ def test_any_perturbation_is_refused_clearly_or_integrated_or_halts(delta):
         sim.reset()
         sim.step(3)
     assert sim.is_finite() and math.isfinite(sim.energy)
+
+
+def test_an_unquoted_off_is_the_mirror_mode_off():
+    # `-p rerun.mode:=off` and `rerun: {mode: off}` reach the node as YAML's false
+    assert check("rerun.mode", False) == "off"
+    with pytest.raises(ParameterRefused, match="rerun.mode must be a string; got a bool"):
+        check("rerun.mode", True)

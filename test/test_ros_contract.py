@@ -17,7 +17,7 @@ from ros_graph import LATCHED
 from std_msgs.msg import String
 
 from eps_ros.dynamics.catalog import SYSTEMS
-from eps_ros.parameter_policy import BY_NAME, MONITOR_PARAMETERS, SIMULATOR_PARAMETERS
+from eps_ros.parameter_policy import BY_NAME, MONITOR_PARAMETERS, SIMULATOR_PARAMETERS, check
 from eps_ros.params_file import load_params_file
 
 DECLARED = {"simulator": {p.name for p in SIMULATOR_PARAMETERS},
@@ -72,7 +72,9 @@ def test_launch_file_matches_installed_executables_and_parameters(ros_install, s
                     assert set(names) <= declared, set(names) - declared
                 else:
                     assert param.get("name") in DECLARED[node.get("exec")], param.get("name")
-                    value = yaml.safe_load(substitute(param.get("value"), share, args))
+                    # what the node makes of the value as ros2 launch passes it (YAML)
+                    value = check(param.get("name"),
+                                  yaml.safe_load(substitute(param.get("value"), share, args)))
                     assert isinstance(value, type(BY_NAME[param.get("name")].default))
 
 

@@ -20,6 +20,7 @@ class Views:
     group: str            # 'so3', 'se2' or anything without a picture
     phase: bool           # the reduced phase space fits in 3D
     constrained: bool     # A is not empty: the reaction is worth a plot
+    energy: float         # of the initial condition: the energy axis spans [0, 1.25 T]
 
 
 def _trails(*paths):
@@ -29,11 +30,11 @@ def _trails(*paths):
     return {path: everything for path in paths}
 
 
-def _series(origin, name):
+def _series(origin, name, axis_y=None):
     """Return a time series view that shows the whole run up to the time cursor."""
     whole_run = rrb.TimeAxis(view_range=rrb.TimeRange(start=rrb.TimeRangeBoundary.infinite(),
-                                                  end=rrb.TimeRangeBoundary.cursor_relative()))
-    return rrb.TimeSeriesView(origin=origin, name=name, axis_x=whole_run)
+                                                      end=rrb.TimeRangeBoundary.cursor_relative()))
+    return rrb.TimeSeriesView(origin=origin, name=name, axis_x=whole_run, axis_y=axis_y)
 
 
 def default_blueprint(views: Views):
@@ -41,8 +42,9 @@ def default_blueprint(views: Views):
     top = []
     if views.phase:
         top.append(rrb.Spatial3DView(
-            origin="/phase", name="phase space: energy level, steady lines (green = "
-                                  "asymptotically stable, red = unstable), trajectory",
+            origin="/phase", name="phase space: energy level (white on the constraint), "
+                                  "steady lines (green asymptotically stable, blue stable, red "
+                                  "unstable), trajectory (yellow)",
             overrides=_trails(PHASE_TRAIL)))
     if views.group == "so3":
         top.append(rrb.Spatial3DView(
@@ -50,13 +52,16 @@ def default_blueprint(views: Views):
             overrides=_trails(AXIS_TRAIL)))
     elif views.group == "se2":
         top.append(rrb.Spatial2DView(
-            origin="/plane", name="the sleigh from above: blade, centre of mass, paths",
+            origin="/plane", name="the sleigh from above: its blade at O (blue) and the path of "
+                                  "O, its centre of mass (yellow) and its path",
             overrides=_trails(CONTACT_TRAIL, MASS_TRAIL)))
     plots = [_series("/plots/omega", "quasi-velocities omega"),
              _series("/plots/angle", "angle to the nearest steady half-line [rad], events")]
     if views.constrained:
         plots.append(_series("/plots/reaction", "constraint reaction A^T lambda"))
-    plots.append(_series("/plots/energy", "kinetic energy T"))
+    # from 0: a conserved energy is a flat line, not its rounding (1e-15) blown up
+    plots.append(_series("/plots/energy", "kinetic energy T",
+                         rrb.ScalarAxis(range=(0.0, 1.25 * views.energy))))
     side = rrb.Vertical(rrb.TextLogView(origin="/log", name="events, commands, changes"),
                         rrb.TextDocumentView(origin="/description", name="the system"),
                         row_shares=[1, 1])

@@ -27,6 +27,10 @@ from .settings import default_path
 #: Geometry rows (trails, body, sleigh) per wall second at most.
 GEOMETRY_RATE = 60.0
 FAINT = (120, 120, 140, 90)
+#: Distinct colours of the components of omega and of the reaction (matplotlib's tab10).
+SERIES_COLORS = ((31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40),
+                 (148, 103, 189), (140, 86, 75), (227, 119, 194), (127, 127, 127),
+                 (188, 189, 34), (23, 190, 207))
 TRAIL = (255, 210, 60)
 
 
@@ -58,7 +62,8 @@ class SimulatorMirror:
         self.flush(force=True)
         lines = SteadyLines.from_description(doc)
         space = scene.phase_space(lines)
-        views = Views(str(doc.get("group", "none")), space is not None, lines.system.m > 0)
+        views = Views(str(doc.get("group", "none")), space is not None, lines.system.m > 0,
+                      float(doc["energy"]))
         self.doc, self.lines, self.space = doc, lines, space
         if views != self.views:
             self.views = views
@@ -67,9 +72,12 @@ class SimulatorMirror:
             self._draw(nanoseconds(doc["sim_time"]))
 
     def state(self, t, omega, reaction, pose=None):
-        """Keep one published state (sim time [s], omega, A^T lambda, pose values or None)."""
-        self.rows.append((nanoseconds(t), tuple(omega), tuple(reaction),
-                          None if pose is None else tuple(pose)))
+        """Keep one published state (sim time [s], omega, A^T lambda, pose values or None).
+
+        The vectors are kept as given, not copied: the node hands over the arrays it
+        has just published and makes new ones for the next message.
+        """
+        self.rows.append((nanoseconds(t), omega, reaction, pose))
         now = time.monotonic()
         if now - self._last_flush >= self.recording.batch_period:
             self.flush(now=now)
@@ -152,8 +160,9 @@ class SimulatorMirror:
         set_time(stream, ns)
         stream.log("description", rr.TextDocument(markdown(doc), media_type="text/markdown"))
         names = [str(label) for label in lines.labels]
-        stream.log("plots/omega", rr.SeriesLines(names=names))
-        stream.log("plots/reaction", rr.SeriesLines(names=names))
+        colors = [SERIES_COLORS[k % len(SERIES_COLORS)] for k in range(len(names))]
+        stream.log("plots/omega", rr.SeriesLines(names=names, colors=colors))
+        stream.log("plots/reaction", rr.SeriesLines(names=names, colors=colors))
         stream.log("plots/energy", rr.SeriesLines(names="T"), static=True)
         stream.log("phase", rr.Clear(recursive=True))
         if space is not None:
@@ -181,11 +190,11 @@ class SimulatorMirror:
             hull, blade = scene.sleigh_outline(*self._sleigh_geometry())
             xi, eta = self._sleigh_geometry()
             stream.log("plane/ground/sleigh/hull", rr.LineStrips2D(
-                [hull], colors=[(200, 200, 210)], radii=0.01, labels=["sleigh"]))
+                [hull], colors=[(200, 200, 210)], radii=0.01))
             stream.log("plane/ground/sleigh/blade", rr.LineStrips2D(
-                [blade], colors=[(80, 150, 255)], radii=0.03, labels=["blade at O"]))
+                [blade], colors=[(80, 150, 255)], radii=0.03))
             stream.log("plane/ground/sleigh/centre_of_mass", rr.Points2D(
-                [[xi, eta]], radii=0.04, colors=[TRAIL], labels=["centre of mass"]))
+                [[xi, eta]], radii=0.04, colors=[TRAIL]))
             stream.log(CONTACT_TRAIL, rr.Points2D.from_fields(
                 radii=0.01, colors=[(80, 150, 255)]), static=True)
             stream.log(MASS_TRAIL, rr.Points2D.from_fields(radii=0.01, colors=[TRAIL]),
@@ -198,9 +207,9 @@ class SimulatorMirror:
                 scene.ellipsoid_wireframe(space.surface, two_t), colors=[FAINT], radii=0.002))
         if space.curve is not None:
             metric, basis = space.curve
+            # no label: a closed curve's label sits at its centre, on the lines' labels
             stream.log("phase/constraint", rr.LineStrips3D(
-                [scene.ellipse(metric, two_t, basis)], colors=[(200, 200, 210)], radii=0.005,
-                labels=["energy level on the constraint"]))
+                [scene.ellipse(metric, two_t, basis)], colors=[(200, 200, 210)], radii=0.005))
         for k, (label, segment, stability) in enumerate(
                 scene.half_line_segments(lines, space, two_t / 2.0)):
             stream.log(f"phase/steady/{k}", rr.LineStrips3D(
