@@ -23,7 +23,7 @@ import tempfile
 import time
 
 import numpy as np
-from node import cpu_seconds
+from node import cpu_while, write_results
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
@@ -49,12 +49,8 @@ def measure(rate, mode, seconds, folder, warmup=4.0):
         sub = subprocess.Popen([sys.executable, os.path.join(HERE, "node.py"), "--subscribe",
                                 f"{namespace}/eps/state", str(seconds)], stdout=subprocess.PIPE)
         time.sleep(1.0)                 # discovery; the window is the subscriber's rest
-        cpu0 = {p.pid: cpu_seconds(p.pid) for p in (simulator, monitor)}
-        w0 = time.monotonic()
-        out, _ = sub.communicate(timeout=seconds + 60)
-        w1 = time.monotonic()
-        cpu = {p.pid: 100.0 * (cpu_seconds(p.pid) - cpu0[p.pid]) / (w1 - w0)
-               for p in (simulator, monitor)}
+        (out, _), cpu = cpu_while([simulator, monitor],
+                                  lambda: sub.communicate(timeout=seconds + 60))
     finally:
         for p in (simulator, monitor):
             p.send_signal(signal.SIGINT)
@@ -110,12 +106,8 @@ def main():
                 "cpu_percent_of_every_run": {mode: [[m["simulator_cpu_percent"],
                                                      m["monitor_cpu_percent"]] for m in ms]
                                              for mode, ms in runs.items()}})
-    from run import machine
-    doc = {"machine": machine(), "seconds": args.seconds, "repeats": args.repeats,
-           "results": results}
-    os.makedirs(os.path.join(HERE, "results"), exist_ok=True)
-    with open(os.path.join(HERE, "results", "mirror.json"), "w") as fh:
-        json.dump(doc, fh, indent=2)
+    write_results("mirror", {"seconds": args.seconds, "repeats": args.repeats,
+                             "results": results})
     print("| rate | rerun.mode | achieved Hz (held) | gap p50 / p99 / max [ms] | CPU simulator "
           "/ monitor | MB per minute (simulator + monitor) |")
     print("|---|---|---|---|---|---|")

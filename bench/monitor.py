@@ -33,7 +33,7 @@ import sys
 import time
 
 import numpy as np
-from node import cpu_seconds
+from node import cpu_while, write_results
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 RTF = 100.0
@@ -144,12 +144,8 @@ def measure(rate, seconds, observer, warmup=4.0):
         listener = subprocess.Popen([sys.executable, __file__, "--listen", namespace,
                                      str(seconds + 2.0)], stdout=subprocess.PIPE)
         time.sleep(2.0)                     # discovery; the window is the listener's rest
-        cpu0 = {p.pid: cpu_seconds(p.pid) for p in (monitor, simulator)}
-        w0 = time.monotonic()
-        out, _ = listener.communicate(timeout=seconds + 60)
-        w1 = time.monotonic()
-        cpu = {p.pid: 100.0 * (cpu_seconds(p.pid) - cpu0[p.pid]) / (w1 - w0)
-               for p in (monitor, simulator)}
+        (out, _), cpu = cpu_while([monitor, simulator],
+                                  lambda: listener.communicate(timeout=seconds + 60))
     finally:
         for p in (simulator, monitor):
             p.send_signal(signal.SIGINT)
@@ -212,12 +208,9 @@ def main():
                         "p99_ratio": ours["latency_ms"]["p99"] / bare["latency_ms"]["p99"],
                         "p99_ms_of_every_run": {who: [m["latency_ms"]["p99"] for m in ms]
                                                 for who, ms in runs.items()}})
-    from run import machine
-    doc = {"machine": machine(), "seconds": args.seconds, "system": "euler_top",
-           "initial_omega": START, "real_time_factor": RTF, "results": results}
-    os.makedirs(os.path.join(HERE, "results"), exist_ok=True)
-    with open(os.path.join(HERE, "results", "monitor.json"), "w") as fh:
-        json.dump(doc, fh, indent=2)
+    write_results("monitor", {"seconds": args.seconds, "system": "euler_top",
+                              "initial_omega": START, "real_time_factor": RTF,
+                              "results": results})
     print("| rate | observer | events | latency p50 / p99 / max [ms] | state period [ms] | "
           "states (dropped by the monitor) | CPU observer / simulator |")
     print("|---|---|---|---|---|---|---|")

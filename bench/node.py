@@ -99,6 +99,23 @@ def cpu_seconds(pid):
     return (int(fields[11]) + int(fields[12])) / TICK
 
 
+def cpu_while(procs, wait):
+    """Return (what ``wait()`` returned, {pid: CPU % of each process while it waited})."""
+    cpu0 = {p.pid: cpu_seconds(p.pid) for p in procs}
+    w0 = time.monotonic()
+    out = wait()
+    w1 = time.monotonic()
+    return out, {p.pid: 100.0 * (cpu_seconds(p.pid) - cpu0[p.pid]) / (w1 - w0) for p in procs}
+
+
+def write_results(name, doc):
+    """Write ``doc`` with the machine's description to bench/results/<name>.json."""
+    from run import machine
+    os.makedirs(os.path.join(HERE, "results"), exist_ok=True)
+    with open(os.path.join(HERE, "results", f"{name}.json"), "w") as fh:
+        json.dump({"machine": machine(), **doc}, fh, indent=2)
+
+
 def measure(cmd, rate, seconds, warmup=4.0):
     env = dict(os.environ)
     pub = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -108,9 +125,7 @@ def measure(cmd, rate, seconds, warmup=4.0):
                                 str(seconds)], env=env, stdout=subprocess.PIPE)
         # the window starts when the subscriber sees its first message (~1 s discovery)
         time.sleep(1.0)
-        c0, w0 = cpu_seconds(pub.pid), time.monotonic()
-        out, _ = sub.communicate(timeout=seconds + 60)
-        c1, w1 = cpu_seconds(pub.pid), time.monotonic()
+        (out, _), cpu = cpu_while([pub], lambda: sub.communicate(timeout=seconds + 60))
     finally:
         pub.send_signal(signal.SIGINT)
         pub.wait(10)
@@ -131,7 +146,7 @@ def measure(cmd, rate, seconds, warmup=4.0):
         "gap_ms": {"p50": float(np.percentile(gaps, 50)), "p99": float(np.percentile(gaps, 99)),
                    "max": float(gaps.max())},
         "real_time_factor_error": float(-drift / span),
-        "cpu_percent": 100.0 * (c1 - c0) / (w1 - w0),
+        "cpu_percent": cpu[pub.pid],
     }
 
 
@@ -187,12 +202,8 @@ def main():
                             "p99_ms_of_every_run": [m["gap_ms"]["p99"] for m in runs[name]],
                             "bare_p99_ms_of_every_run": [m["gap_ms"]["p99"]
                                                          for m in runs["bare"]]})
-    from run import machine
-    doc = {"machine": machine(), "seconds": args.seconds, "repeats": args.repeats,
-           "results": results}
-    os.makedirs(os.path.join(HERE, "results"), exist_ok=True)
-    with open(os.path.join(HERE, "results", "node.json"), "w") as fh:
-        json.dump(doc, fh, indent=2)
+    write_results("node", {"seconds": args.seconds, "repeats": args.repeats,
+                           "results": results})
     print("| rate | system | achieved Hz (held) | gap p50 / p99 / max [ms] | RTF error "
           "| CPU | p99 / CPU vs bare |")
     print("|---|---|---|---|---|---|---|")

@@ -164,8 +164,10 @@ def test_connect_without_a_viewer_keeps_publishing_and_connects_when_one_listens
     mirrored = dict(rec.series("/plots/omega"))
     published = {ns(m.header.stamp): list(m.velocity) for m in states.messages()}
     assert len(mirrored) >= 100
-    assert all(published[t] == v for t, v in mirrored.items() if t in published)
-    assert set(mirrored) <= set(published) | {max(mirrored)}
+    # from the connection on, the states the probe received are all there, as published
+    since = [t for t in published if t >= min(mirrored)]
+    assert len(since) >= 100 and all(mirrored[t] == published[t] for t in since)
+    assert {t for t in mirrored if t <= max(published)} <= set(published)
 
 
 def test_spawn_without_a_display_warns_and_keeps_publishing(probe, start_simulator):
