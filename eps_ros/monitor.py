@@ -47,6 +47,11 @@ SILENCE = 2.0
 LOG_INTERVAL = 10.0
 #: Event lines are logged this often [s], off the message callbacks.
 LOG_PERIOD = 0.05
+#: No state for GAP_PERIODS of the stream's own period, and at least GAP_MIN seconds, is a
+#: gap (a partition, a stalled publisher): tracking restarts and a transit under way is
+#: not measured across it.  GAP_MIN is above this kind of machine's stalls (50-200 ms).
+GAP_PERIODS = 5.0
+GAP_MIN = 0.5
 #: States that do not match the description are normal for a moment (a new simulator's
 #: first states overtake its latched description); only this long a run is a problem [s].
 UNMATCHED_GRACE = 1.0
@@ -65,6 +70,12 @@ def sentence(event, system):
                 f"it leaves with e-folding time {v['e_folding_time']:.4g} s")
     if event.kind == "departure":
         return f"{system} left the unstable {where} at t = {event.t:.6g} s"
+    if event.kind == "gap":
+        after = "" if math.isnan(v["resumed_at"]) else \
+            f" until t = {v['resumed_at']:.6g} s ({v['gap_seconds']:.4g} s)"
+        why = "sim time jumped" if v["reason"] == "sim_time_jump" else "no eps/state came"
+        dropped = "; the departure under way is not measured" if v["transit_dropped"] else ""
+        return f"{system}: states missing after t = {event.t:.6g} s{after} ({why}){dropped}"
     if event.kind == "stability_changed":
         return f"the {where} that {system} is near changed from {v['old']} to {v['new']}"
     came = (f"{v['duration']:.4g} s after leaving half {v['from_half']} of line "
@@ -113,6 +124,9 @@ class MonitorNode(Node):
         self.ignored = Counter()
         self._ignored_log = RepeatedLog(self.get_logger().warning, LOG_INTERVAL)
         self._last_state_wall = None
+        self._last_state_t = None   # sim time of the last state tracked
+        self._period = None         # wall seconds between states, smoothed
+        self._silence_reported = False
         self._started = time.monotonic()
         self.mirror = None if self.params["rerun.mode"] == "off" else MonitorMirror(
             self.params["rerun.mode"], self.params["rerun.path"], self.params["rerun.url"],
@@ -128,7 +142,7 @@ class MonitorNode(Node):
         SteadyLines.warm_up()
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0, self._publish_diagnostics, clock=steady)
-        self.create_timer(LOG_PERIOD, self._flush_log, clock=steady)
+        self.create_timer(LOG_PERIOD, self._every_log_period, clock=steady)
         self.get_logger().info(
             f"waiting for eps/description; angle_tolerance {self.params['angle_tolerance']:g} "
             f"rad, dwell_time {self.params['dwell_time']:g} s")
@@ -223,7 +237,12 @@ class MonitorNode(Node):
 
     def _on_state(self, msg):
         self.states += 1
-        self._last_state_wall = time.monotonic()
+        now = time.monotonic()
+        if self._last_state_wall is not None and not self._silence_reported:
+            step = now - self._last_state_wall
+            self._period = step if self._period is None else \
+                self._period + 0.05 * (step - self._period)
+        self._last_state_wall, self._silence_reported = now, False
         lines = self.lines
         names = tuple(msg.name)
         if lines is None or names != lines.labels:
@@ -236,6 +255,7 @@ class MonitorNode(Node):
         if not all(map(math.isfinite, omega)):
             return self._ignore("state", "eps/state velocity contains NaN or inf")
         t = seconds(msg.header.stamp)
+        self._last_state_t = t
         self._publish(self.detector.observe_state(t, omega), msg.header.stamp)
         if self.mirror is not None and self.detector.last is not None:
             self.mirror.angle(t, self.detector.last[1])
@@ -280,6 +300,20 @@ class MonitorNode(Node):
             self.mirror.close()
             self.mirror = None
         super().destroy_node()
+
+    def _check_silence(self):
+        """Report a gap once when states stop coming while the simulator is not paused."""
+        if self.detector is None or self._silence_reported or self.simulator_paused or \
+                self._period is None or self._last_state_t is None:
+            return
+        silent = time.monotonic() - self._last_state_wall
+        if silent > max(GAP_PERIODS * self._period, GAP_MIN):
+            self._silence_reported = True
+            self._publish(self.detector.gap(self._last_state_t), None)
+
+    def _every_log_period(self):
+        self._check_silence()
+        self._flush_log()
 
     def _flush_log(self):
         if self.mirror is not None:

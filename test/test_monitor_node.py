@@ -397,11 +397,13 @@ def test_bad_states_and_descriptions_are_counted_logged_once_and_survived(probe,
     while time.monotonic() < end:        # a sender with other labels, for long
         state([1.0, 0.0, 0.0], names=("a", "b", "c"))
         probe.spin(0.01)
-    # still tracking the good description: the unstable half is reported
+    # still tracking the good description: the unstable half is reported; the good
+    # states stopped for seconds meanwhile (only bad ones came): that is a gap
     for _ in range(5):
         state(-stable)
-    events = watch.wait_events(["unstable_steady"], 0, monitor=mon)
-    assert events[0].hardware_id == "suslov"
+    events = watch.wait_events(["gap", "unstable_steady"], 0, monitor=mon)
+    assert events[0].values["reason"] == "silence" and events[0].hardware_id == "suslov"
+    assert events[1].hardware_id == "suslov"
 
     def counts():
         tr = watch.tracking(mon)

@@ -251,3 +251,78 @@ def test_transition_to_another_line_matches_an_independent_integration():
     arrived = min(others, key=lambda h: lines.angle(w_end, h))
     assert arrived.key == transition.half.key
     assert abs(sol.t_events[0][0] - transition.values["duration"]) <= 0.01 + 1e-6
+
+
+def feed(detector, sim, seconds, dt=0.01, skip=None):
+    """Step ``sim`` for ``seconds``, feeding states (and poses) except those in ``skip``."""
+    events = []
+    for _ in range(int(round(seconds / dt))):
+        if skip is None or not skip[0] <= sim.t < skip[1]:
+            events += detector.observe_state(sim.t, sim.omega)
+            events += detector.observe_pose(sim.t, sim.pose.q)
+        sim.step()
+    return events
+
+
+def suslov_detector():
+    sim = Simulation(catalog.build({"system": "suslov"}), dt=0.01)
+    lines = SteadyLines.from_description(json.loads(json.dumps(describe(sim))))
+    return sim, ReversalDetector(lines, TOL)
+
+
+def test_missing_states_during_a_transit_are_a_gap_and_never_a_reversal():
+    sim, detector = suslov_detector()
+    events = feed(detector, sim, 8.0)             # departure at t = 3.48 s
+    assert kinds(events) == ["unstable_steady", "departure"]
+    # 1.5 s of states lost mid-transit (a partition): the arrival is not measured
+    events = feed(detector, sim, 40.0, skip=(8.0, 9.5))
+    assert kinds(events) == ["gap"]
+    gap = events[0]
+    assert gap.values["reason"] == "sim_time_jump" and gap.values["transit_dropped"]
+    assert gap.t == pytest.approx(7.99) and gap.values["resumed_at"] == pytest.approx(9.5)
+    assert gap.values["gap_seconds"] == pytest.approx(1.51)
+    # tracking resumed: omega -> -omega (eps/reverse) brings a reversal with the closed form
+    sim.reverse()
+    events = feed(detector, sim, 60.0)
+    assert kinds(events) == ["unstable_steady", "departure", "reversal"]
+    unstable, departure, reversal = events
+    rate = suslov_rate(np.array(catalog.defaults()["suslov.inertia"]).reshape(3, 3),
+                       unstable.energy)
+    np.testing.assert_allclose(reversal.values["duration"],
+                               suslov_transit(rate, departure.angle, reversal.angle), rtol=1e-7)
+
+
+def test_a_silence_the_node_saw_restarts_tracking_and_the_next_transit_is_measured():
+    sim, detector = suslov_detector()
+    events = feed(detector, sim, 1.0)
+    assert kinds(events) == ["unstable_steady"]
+    last_t = sim.t - 0.01
+    events = detector.gap(last_t)                 # no state for a while, nothing lost
+    assert kinds(events) == ["gap"] and events[0].values["reason"] == "silence"
+    assert not events[0].values["transit_dropped"] and events[0].t == last_t
+    assert math.isnan(events[0].values["gap_seconds"])
+    events = feed(detector, sim, 60.0)
+    assert kinds(events) == ["unstable_steady", "departure", "reversal"]
+    # on the stable half now: a gap says where it was, with no transit to drop
+    (gap,) = detector.gap(sim.t - 0.01)
+    assert gap.half.stability == "asymptotically_stable" and not gap.values["transit_dropped"]
+    assert detector.gap(sim.t - 0.01) == []      # right after: nothing tracked to speak of
+
+
+def test_a_new_publish_spacing_announced_by_a_revision_is_not_a_gap():
+    sim, detector = suslov_detector()
+    assert kinds(feed(detector, sim, 2.0)) == ["unstable_steady"]
+    doc = describe(sim)
+    doc["revision"] = 1                           # publish_rate 100 -> 10 Hz
+    detector.set_lines(SteadyLines.from_description(json.loads(json.dumps(doc))))
+    events = []
+    for _ in range(400):
+        for _ in range(10):
+            sim.step()
+        events += detector.observe_state(sim.t, sim.omega)
+    assert "gap" not in kinds(events) and "reversal" in kinds(events)
+
+
+def test_a_gap_before_anything_is_tracked_says_nothing():
+    _, detector = suslov_detector()
+    assert detector.gap(0.0) == []

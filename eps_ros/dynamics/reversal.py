@@ -11,7 +11,9 @@ follows a stream of states (and poses) of one described system and reports
 - ``reversal``: it arrived on the opposite half of the same line, asymptotically stable;
 - ``flip``: the same, but that half is not asymptotically stable (Euler top's middle axis);
 - ``transition``: it arrived near a different line;
-- ``stability_changed``: a new description changed the stability of the half it is near.
+- ``stability_changed``: a new description changed the stability of the half it is near;
+- ``gap``: states are missing (sim time jumped, or the node saw none for a while):
+  tracking restarts, and a departure under way is never completed across the gap.
 
 Distances are angles in the kinetic-energy metric,
 ``angle(w, d) = arccos(w.I.d / sqrt(w.I.w d.I.d))``, so they do not depend on the
@@ -40,6 +42,10 @@ from .steady_motions import STABILITIES
 POSE_GROUPS = ("se2", "so3")
 #: States after an arrival without a matching pose before it is reported without one.
 POSE_WAIT_STATES = 2
+#: A step of sim time more than this many times the usual spacing of states is a gap.
+GAP_SPACINGS = 5.0
+#: States seen before the usual spacing is trusted.
+SPACING_STATES = 8
 
 
 class DescriptionError(ModelError):
@@ -226,8 +232,8 @@ class Event:
 
     @property
     def level(self):
-        """Return 'WARN' for an unstable motion or a change towards instability, else 'OK'."""
-        warn = self.kind == "unstable_steady" or (
+        """Return 'WARN' for an unstable motion, a change towards instability or a gap."""
+        warn = self.kind in ("unstable_steady", "gap") or (
             self.kind == "stability_changed" and self.values.get("new") == "unstable")
         return "WARN" if warn else "OK"
 
@@ -276,11 +282,16 @@ class ReversalDetector:
         self._restart()
 
     def _restart(self):
+        self._spacing, self._spaced = None, 0   # usual sim time between states
+        self._queue = deque()      # events not yet returned (an arrival may wait for a pose)
+        self._last_t = None
+        self._forget()
+
+    def _forget(self):
+        """Drop what tracking knows of the motion (after a gap the states are not all in)."""
         self.near = None           # the HalfLine the motion is near (dwell done)
         self._candidate = None     # (HalfLine, since) while dwelling
         self.origin = None         # _Origin after a departure, until an arrival
-        self._queue = deque()      # events not yet returned (an arrival may wait for a pose)
-        self._last_t = None
         self._changed_from = None  # stability of the half near before a physics change
         self.last = None           # (half, angle, energy) of the latest state
         self._yaw = self._yaw_t = None   # E(2): yaw unwrapped since the departure, and when
@@ -303,6 +314,8 @@ class ReversalDetector:
             self._restart()
             self._poses.clear()
         elif old.same_physics(lines):
+            # a node setting changed (maybe the publish rate: the spacing of states)
+            self._spacing, self._spaced = None, 0
             # the same lines in the same order: carry the halves over by key
             if self.near is not None:
                 self.near = lines.half(*self.near.key)
@@ -319,6 +332,16 @@ class ReversalDetector:
         t = float(t)
         if self._last_t is not None and t < self._last_t:
             self._restart()
+        elif self._last_t is not None:
+            step = t - self._last_t
+            if self._spaced >= SPACING_STATES and step > GAP_SPACINGS * self._spacing:
+                self._gap(self._last_t, t, "sim_time_jump")
+            elif self._spacing is None:
+                self._spacing, self._spaced = step, 1
+            else:
+                # the usual spacing follows a publish-rate change within a few states
+                self._spacing += 0.25 * (step - self._spacing)
+                self._spaced += 1
         self._last_t = t
         for item in self._queue:
             if item.origin is not None:
@@ -363,6 +386,29 @@ class ReversalDetector:
         if half.stability == "unstable":
             self._emit("unstable_steady", t, half, angle, energy,
                        e_folding_time=self.lines.e_folding_time(half, energy))
+
+    def gap(self, last_t, next_t=math.nan, reason="silence"):
+        """Report that states between sim times ``last_t`` and ``next_t`` are missing.
+
+        ``reason`` is ``sim_time_jump`` (found here) or what the node saw (``silence``:
+        no state for longer than its threshold).  A ``gap`` event is emitted when the
+        motion was being tracked; a departure under way is dropped (its arrival
+        would be measured across the gap), and tracking restarts from the next state.
+        """
+        self._gap(last_t, next_t, reason)
+        return self._drain()
+
+    def _gap(self, last_t, next_t, reason):
+        queued = [item for item in self._queue if item.origin is not None]
+        for item in queued:
+            self._measure(item, None)       # held arrivals are released without a pose
+        last, origin = self.last, self.origin
+        if last is not None:
+            half, angle, energy = last
+            self._emit("gap", last_t, half, angle, energy, reason=reason,
+                       resumed_at=float(next_t), gap_seconds=float(next_t) - last_t,
+                       transit_dropped=origin is not None)
+        self._forget()
 
     def observe_pose(self, t, pose):
         """Take the pose at sim time t: E(2) yaw [rad], SO(3) quaternion (x, y, z, w).

@@ -19,7 +19,7 @@ from .settings import default_path
 
 #: Marker shape of each event kind on the angle plot.
 MARKERS = {"unstable_steady": "Cross", "departure": "Down", "reversal": "Up", "flip": "Diamond",
-           "transition": "Square", "stability_changed": "Asterisk"}
+           "transition": "Square", "stability_changed": "Asterisk", "gap": "Plus"}
 
 
 class MonitorMirror:
