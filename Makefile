@@ -39,6 +39,7 @@ bench: venv
 	$(PY) bench/node.py
 	$(PY) bench/monitor.py
 	$(PY) bench/mirror.py
+	$(PY) bench/hosts.py
 
 # 10 minutes of mixed use of a running simulator: bench/results/soak.json
 soak: venv

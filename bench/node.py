@@ -69,7 +69,11 @@ def bare(rate):
 
 
 def subscribe(topic, seconds):
-    """Record (arrival, stamp) of JointState on ``topic`` for ``seconds``; print JSON."""
+    """Record (arrival, stamp, arrival in system time) of JointState on ``topic``; print JSON.
+
+    The bare publisher stamps with the system clock, so for it the last column
+    minus the stamp is the delivery latency (one machine, one clock).
+    """
     import rclpy
     from rclpy.experimental import EventsExecutor
     from sensor_msgs.msg import JointState
@@ -80,7 +84,7 @@ def subscribe(topic, seconds):
     node.create_subscription(
         JointState, topic,
         lambda m: rows.append((time.monotonic(), m.header.stamp.sec
-                               + 1e-9 * m.header.stamp.nanosec)), 100)
+                               + 1e-9 * m.header.stamp.nanosec, time.time())), 100)
     executor = EventsExecutor()
     executor.add_node(node)
     while not rows:

@@ -129,6 +129,10 @@ def test_a_simulator_restarted_during_a_partition_is_seen_after_the_heal(
     wait(lambda: "euler_top revision 0" in (tmp_path / "monitor.log").read_text(), 30,
          "the monitor following the new simulator")
     assert "Traceback" not in (tmp_path / "monitor.log").read_text()
+    # a late joiner on b gets the current latched description, not the old one
+    late = Record(hosts.start("b", [sys.executable, PROBE, "record", NS], tmp_path / "late.log"))
+    wait(lambda: late.descriptions(), 30, "the description for a late joiner")
+    assert [d["recording_id"] for d in late.descriptions()] == [latest["recording_id"]]
 
 
 def test_a_rate_limited_link_at_1_khz_delivers_what_it_can_and_the_monitor_says_so(
