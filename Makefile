@@ -7,7 +7,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export ROS_DOMAIN_ID ?= 42
 export PYTHONDONTWRITEBYTECODE = 1
 
-.PHONY: venv run test fuzz bench soak screenshots lint clean
+.PHONY: venv tools run test fuzz bench soak screenshots lint clean
 
 venv: $(VENV)/.installed
 
@@ -26,7 +26,12 @@ RECORDINGS ?= recordings
 run: venv
 	$(VENV)/bin/eps-ros run --params-file config/$(SYSTEM).yaml --recordings '$(RECORDINGS)' --ros-args $(ROS_ARGS)
 
-test: venv
+# ip and tc (iproute2) build the two-host tests' network namespaces (root only)
+tools:
+	@command -v tc >/dev/null && command -v ip >/dev/null || [ "$$(id -u)" != 0 ] || \
+		(apt-get update -q && apt-get install -y -q iproute2)
+
+test: venv tools
 	$(PY) -m ruff check eps_ros test bench examples docs
 	$(PY) -m pytest -q test
 

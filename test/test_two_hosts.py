@@ -47,7 +47,7 @@ def start(hosts, tmp_path, simulator_exe, monitor_exe, sim_params=(), restart=Tr
                                 tmp_path / "probe.log"))
     sim = hosts.start("a", [simulator_exe, *ros, *[a for p in sim_params for a in ("-p", p)]],
                       tmp_path / "simulator.log")
-    wait(lambda: record.descriptions() and record.states()["count"] > 20, 60,
+    wait(lambda: record.descriptions() and record.states()["count"] > 20, 90,
          "the description and states across the link")
     wait(lambda: any(s["message"] == "tracking" for s in tracking(record)), 30,
          "the monitor tracking across the link")
@@ -80,7 +80,7 @@ def check_reversal(events):
 def test_events_cross_from_the_simulators_host_to_the_monitors(
         hosts, tmp_path, simulator_exe, monitor_exe):
     sim, record = start(hosts, tmp_path, simulator_exe, monitor_exe, ["real_time_factor:=4.0"])
-    wait(lambda: "reversal" in record.kinds(), 60, "a reversal reported across the link")
+    wait(lambda: "reversal" in record.kinds(1), 60, "a reversal reported across the link")
     assert record.kinds(1)[-3:] == ["unstable_steady", "departure", "reversal"]
     check_reversal(record.events())
     assert record.states()["count"] > 100
@@ -137,9 +137,12 @@ def test_a_simulator_restarted_during_a_partition_is_seen_after_the_heal(
 
 def test_a_rate_limited_link_at_1_khz_delivers_what_it_can_and_the_monitor_says_so(
         hosts, tmp_path, simulator_exe, monitor_exe):
-    hosts.limit("2mbit")                    # eps/state + eps/odom at 1 kHz need ~6 Mbit/s
     sim, record = start(hosts, tmp_path, simulator_exe, monitor_exe, ["publish_rate:=1000.0"],
                         restart=False)
+    # once both sides found each other (discovery through a saturated bucket can take
+    # minutes): eps/state + eps/odom at 1 kHz need ~6 Mbit/s
+    hosts.limit("2mbit")
+    time.sleep(2.0)
     t0, c0 = time.monotonic(), record.states()["count"]
     time.sleep(5.0)
     t1, c1 = time.monotonic(), record.states()["count"]

@@ -13,6 +13,7 @@ from __future__ import annotations
 import itertools
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -38,6 +39,9 @@ def unavailable():
     """Return why network namespaces cannot be made here, or None."""
     if os.geteuid() != 0:
         return "network namespaces need root"
+    missing = [tool for tool in ("ip", "tc") if shutil.which(tool) is None]
+    if missing:
+        return f"{' and '.join(missing)} (iproute2) not installed"
     probe = f"{PREFIX}probe"
     made = ip("netns", "add", probe, check=False)
     if made.returncode != 0:
