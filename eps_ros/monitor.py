@@ -49,9 +49,9 @@ LOG_INTERVAL = 10.0
 LOG_PERIOD = 0.05
 #: No state for GAP_PERIODS of the stream's own period, and at least GAP_MIN seconds, is a
 #: gap (a partition, a stalled publisher): tracking restarts and a transit under way is
-#: not measured across it.  GAP_MIN is above this kind of machine's stalls (50-200 ms).
+#: not measured across it.  GAP_MIN is well above this kind of machine's stalls (50-200 ms).
 GAP_PERIODS = 5.0
-GAP_MIN = 0.5
+GAP_MIN = 1.0
 #: States that do not match the description are normal for a moment (a new simulator's
 #: first states overtake its latched description); only this long a run is a problem [s].
 UNMATCHED_GRACE = 1.0

@@ -397,13 +397,17 @@ def test_bad_states_and_descriptions_are_counted_logged_once_and_survived(probe,
     while time.monotonic() < end:        # a sender with other labels, for long
         state([1.0, 0.0, 0.0], names=("a", "b", "c"))
         probe.spin(0.01)
-    # still tracking the good description: the unstable half is reported; the good
-    # states stopped for seconds meanwhile (only bad ones came): that is a gap
+    # still tracking the good description: the unstable half is reported.  The good
+    # states stopped for seconds meanwhile: if the first ones were tracked (they may
+    # overtake the description), that is reported as a gap first
     for _ in range(5):
         state(-stable)
-    events = watch.wait_events(["gap", "unstable_steady"], 0, monitor=mon)
-    assert events[0].values["reason"] == "silence" and events[0].hardware_id == "suslov"
-    assert events[1].hardware_id == "suslov"
+    probe.spin_until(lambda: "unstable_steady" in kinds(events_of(watch.events, 0)),
+                     what=f"unstable_steady ({mon.log()})")
+    events = events_of(watch.events, 0)
+    first = kinds(events).index("unstable_steady")
+    assert set(kinds(events)[:first]) <= {"gap"}, kinds(events)
+    assert events[first].hardware_id == "suslov"
 
     def counts():
         tr = watch.tracking(mon)
