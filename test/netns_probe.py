@@ -38,12 +38,11 @@ def statuses(msg):
 
 def record(namespace):
     node = rclpy.create_node("netns_probe")
-    states = {"count": 0, "stamp": None, "gaps": 0}
+    states = {"count": 0, "stamp": None}
 
     def on_state(msg):
-        t = stamp(msg)
         states["count"] += 1
-        states["stamp"] = t
+        states["stamp"] = stamp(msg)
 
     node.create_subscription(String, f"{namespace}/eps/description",
                              lambda m: out(topic="description", doc=json.loads(m.data)), LATCHED)

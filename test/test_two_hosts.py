@@ -62,17 +62,12 @@ def tracking(record):
             if s["name"].endswith("eps_monitor: tracking")]
 
 
-def closed_form_duration(event):
-    rate = suslov_rate(np.array(catalog.defaults()["suslov.inertia"]).reshape(3, 3),
-                       float(event["energy"]))
-    return rate
-
-
 def check_reversal(events):
     """Assert the last departure -> reversal pair has the closed-form duration (Suslov)."""
     departure = [e for e in events if e["kind"] == "departure"][-1]
     reversal = [e for e in events if e["kind"] == "reversal"][-1]
-    rate = closed_form_duration(reversal)
+    rate = suslov_rate(np.array(catalog.defaults()["suslov.inertia"]).reshape(3, 3),
+                       float(reversal["energy"]))
     expected = suslov_transit(rate, float(departure["angle"]), float(reversal["angle"]))
     assert float(reversal["duration"]) == pytest.approx(expected, rel=1e-6)
 
