@@ -239,14 +239,14 @@ def track(H, y, c, tau, tau_end, curve, step, max_step, stats, switch_charts=Tru
 
 
 def _correct(H, y, t, c, dtdtau):
-    """Newton's method at fixed t; return the point, the first correction, convergence,
-    and the tangent dy/dtau from the last matrix (the point moves by < NEWTON_TOL after it).
+    """Run Newton's method at fixed t; return point, first correction, convergence, tangent.
 
-    Converged: the first correction is within the basin (< 1e-2 relative), each later
-    one at most a tenth of the one before (the quadratic convergence of a point on the
-    path it started from; a predictor that jumped to another path rarely shows it), and
-    the last below NEWTON_TOL.  At most NEWTON_ITERATIONS corrections; a path leaves
-    the iteration once it has converged.
+    The tangent dy/dtau comes from the last matrix (the point moves by less than
+    NEWTON_TOL after it).  Converged: the first correction is within the basin (< 1e-2
+    relative), each later one at most a tenth of the one before (the quadratic
+    convergence of a point on the path it started from; a predictor that jumped to
+    another path rarely shows it), and the last below NEWTON_TOL.  At most
+    NEWTON_ITERATIONS corrections; a path leaves the iteration once it has converged.
     """
     y = y.copy()
     slope = np.zeros_like(y)
