@@ -6,10 +6,12 @@ import argparse
 import csv
 import json
 import sys
+import time
 
 from .dynamics import catalog
 from .dynamics.errors import ModelError
 from .dynamics.simulation import Simulation
+from .dynamics.steady_search import SYNC_PATHS, find_steady_motions, search_paths
 from .parameter_policy import check
 from .params_file import load_params_file, parse_assignment
 
@@ -32,8 +34,31 @@ def simulation_from_args(args):
     params.update(_parameters(args))
     model = catalog.build(params)
     sim = Simulation(model, method=params["integration.method"], dt=params["integration.dt"],
-                     initial_omega=params["initial.omega"])
+                     initial_omega=params["initial.omega"], steady=_search(model.system))
     return sim, params
+
+
+def _search(system):
+    """Return the system's SteadySet; a long search reports its progress on stderr."""
+    paths = search_paths(system)
+    if paths <= SYNC_PATHS:
+        return find_steady_motions(system)
+    from tqdm import tqdm
+    started = time.monotonic()
+    terminal = sys.stderr.isatty()
+    if not terminal:
+        print(f"{system.name}: p = {system.p}, tracking {paths} paths for its steady motions",
+              file=sys.stderr, flush=True)
+    with tqdm(total=100, file=sys.stderr, disable=not terminal, unit="%",
+              desc=f"steady motions ({paths} paths)",
+              bar_format="{desc}: {percentage:3.0f}%|{bar}| {elapsed}") as bar:
+        def progress(fraction):
+            bar.update(round(100 * fraction) - bar.n)
+        steady = find_steady_motions(system, progress=progress)
+    if not terminal:
+        print(f"{system.name}: {len(steady.lines)} steady lines in "
+              f"{time.monotonic() - started:.3g} s", file=sys.stderr, flush=True)
+    return steady
 
 
 def _analyze(args):

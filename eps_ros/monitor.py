@@ -208,9 +208,14 @@ class MonitorNode(Node):
             self._mirror_description(lines, doc)
         stabilities = "; ".join(f"line {h.line} half {h.half}: {h.stability}"
                                 for h in lines.halves)
-        note = stabilities if lines.trackable else \
-            "no isolated steady line (every motion is steady or the spectra are degenerate): " \
-            "no events"
+        if lines.pending:
+            note = "steady lines not known yet (the simulator is still searching them): " \
+                "no events until a revision brings them"
+        elif lines.trackable:
+            note = stabilities
+        else:
+            note = "no isolated steady line (every motion is steady or the spectra are " \
+                "degenerate): no events"
         self.get_logger().info(f"{lines.name} revision {lines.revision}: {note}")
 
     def _mirror_description(self, lines, doc):
@@ -345,6 +350,8 @@ class MonitorNode(Node):
                 level, message = "OK", "the simulator is paused"
             elif silent > SILENCE:
                 level, message = "WARN", f"no eps/state for {silent:.1f} s"
+            elif self.lines.pending:
+                level, message = "OK", "steady lines not known yet: the simulator is searching"
             elif not self.lines.trackable:
                 level, message = "OK", "no isolated steady line: nothing to report"
             else:

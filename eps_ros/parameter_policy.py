@@ -287,12 +287,11 @@ class ParameterPolicy:
         check_initial(model, params)
         return Change(params, frozenset(params), model, keep_state=False)
 
-    def change(self, params, changes, running, rebuild=False):
+    def change(self, params, changes, running):
         """Return the Change that ``changes`` make to ``params``, or raise ParameterRefused.
 
         ``running`` is the Model the node integrates; names this policy does not
         own (rclpy's ``use_sim_time``) are not its business and pass unchanged.
-        ``rebuild`` forces a new model (a build is still under way).
         """
         checked = {}
         for name, value in changes.items():
@@ -315,7 +314,7 @@ class ParameterPolicy:
                 for system in systems_using(name):
                     if system != new["system"] and not (system == "custom" and not new[name]):
                         self.build(new, system)
-            rebuild = rebuild or "system" in changed or any(
+            rebuild = "system" in changed or any(
                 new["system"] in systems_using(name) for name in physics)
             model = self.build(new) if rebuild else running
             if "initial.omega" in changed:

@@ -13,7 +13,6 @@ import json
 import math
 import os
 import sys
-import threading
 import time
 import uuid
 
@@ -32,9 +31,11 @@ from std_srvs.srv import SetBool, Trigger
 from .dynamics.description import describe
 from .dynamics.errors import ModelError
 from .dynamics.simulation import Simulation
+from .dynamics.steady_motions import SteadySet
+from .dynamics.steady_search import SYNC_PATHS, SteadySearch, find_steady_motions, search_paths
 from .messages import StateMessages, diagnostic_status, diagnostics, stamp
 from .mirror.simulator_mirror import SimulatorMirror
-from .node_parameters import declare_all, read, ros_parameter, value_of
+from .node_parameters import declare_all, read, value_of
 from .node_runner import leveled, run_node
 from .pacing import Pacer, spin_at_rate
 from .parameter_policy import SIMULATOR_PARAMETERS, ParameterPolicy, ParameterRefused, start_omega
@@ -45,10 +46,6 @@ LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                      reliability=ReliabilityPolicy.RELIABLE)
 #: Service requests queue this deep before DDS drops one (rclpy's default is 10).
 SERVICE_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-#: A new system whose build takes longer than this [s] is swapped in when ready, so a
-#: parameter call is answered at once; quicker ones (every catalog system but
-#: suslov_son with n >= 5) are running when the call returns.
-SYNC_BUILD = 0.1
 #: Share of a tick period the integration may take; the rest publishes and serves.
 WORK_SHARE = 0.5
 #: How long after start-up the graph is searched for a second node of this name [s]
@@ -70,35 +67,22 @@ def resolve_custom_file(path):
     return shared if os.path.exists(shared) else path
 
 
-def new_simulation(model, params):
+def new_simulation(model, params, steady):
     """Return the Simulation of ``model`` with the integration and start ``params`` ask for."""
     return Simulation(model, method=params["integration.method"], dt=params["integration.dt"],
-                      initial_omega=start_omega(model, params))
+                      initial_omega=start_omega(model, params), steady=steady)
 
 
-class Build:
-    """A Simulation built on a daemon thread (its steady-motion search may take seconds).
+def steady_for(model):
+    """Return (SteadySet, SteadySearch or None) for a model about to run.
 
-    A daemon thread, not a ThreadPoolExecutor: the interpreter joins pool threads
-    at exit, so SIGTERM would wait for the search.
+    Up to SYNC_PATHS homotopy paths (p <= 8) the search is done here; a larger one
+    runs in the background and the set is pending meanwhile.  A ModelError says why
+    the search failed.
     """
-
-    def __init__(self, change, restart):
-        self.change, self.restart = change, restart
-        self.result = self.error = None
-        self._thread = threading.Thread(target=self._run, daemon=True, name="eps_build")
-        self._thread.start()
-
-    def _run(self):
-        try:
-            self.result = new_simulation(self.change.model, self.change.params)
-        except ModelError as exc:
-            self.error = exc
-
-    def done(self, wait=0.0):
-        """Return True once the build has finished (with a result or an error)."""
-        self._thread.join(wait)
-        return not self._thread.is_alive()
+    if search_paths(model.system) <= SYNC_PATHS:
+        return find_steady_motions(model.system), None
+    return SteadySet(model.system.p, pending=True), SteadySearch(model.system)
 
 
 class SimulatorNode(Node):
@@ -121,10 +105,8 @@ class SimulatorNode(Node):
         self.params = start.params          # what the parameters say
         self.running_params = start.params  # what the running Simulation was built from
         self.model = start.model            # the model the parameters describe
-        # the steady-motion search can take seconds (p >= 6): say what the wait is for
-        self.get_logger().info(f"{start.model.name}: n = {start.model.system.n}, p = "
-                               f"{start.model.system.p}: finding its steady motions")
-        self.sim = new_simulation(start.model, start.params)
+        steady, self.search = steady_for(start.model)
+        self.sim = new_simulation(start.model, start.params, steady)
         self.msgs = StateMessages(self.sim, self.params["frame_id"],
                                   self.params["child_frame_id"])
         self.rng = np.random.default_rng(self.params["seed"])
@@ -132,7 +114,6 @@ class SimulatorNode(Node):
         self.recording_id = str(uuid.uuid4())
         self.paused = False
         self.halted = None  # why integration stopped on its own, or None
-        self.building = None
         self.published_t = None   # sim time of the last eps/state
         self.state_changed = False  # by a user (service, eps/perturb, parameter) since then
         self.name_taken = False
@@ -167,8 +148,14 @@ class SimulatorNode(Node):
         self._publish_description()
         self.get_logger().info(
             f"{self.sim.model.name}: n = {self.sim.system.n}, p = {self.sim.system.p}, "
-            f"{len(self.sim.steady.lines)} steady lines; {self.sim.method.name} dt = "
+            f"{self._lines_found()}; {self.sim.method.name} dt = "
             f"{self.sim.dt:g} s, publishing at {self.params['publish_rate']:g} Hz")
+
+    def _lines_found(self):
+        if self.sim.steady.pending:
+            return (f"steady motions searched in the background ({search_paths(self.sim.system)} "
+                    "paths; eps/description marks them pending)")
+        return f"{len(self.sim.steady.lines)} steady lines"
 
     # -- parameters -----------------------------------------------------------
     def _on_set_parameters(self, request):
@@ -176,34 +163,22 @@ class SimulatorNode(Node):
         if self._restoring:
             return SetParametersResult(successful=True)
         try:
-            change = self.policy.change(self.params, changes, self.model,
-                                        rebuild=self.building is not None)
-        except ParameterRefused as exc:
-            self.refusals.log(f"parameter {exc.name}", f"parameter change refused: {exc}")
-            self._note(f"parameter change refused: {exc}", "WARN")
-            return SetParametersResult(successful=False, reason=str(exc))
+            change = self.policy.change(self.params, changes, self.model)
+            if change.model is not None:
+                steady, search = steady_for(change.model)
+                sim = new_simulation(change.model, change.params, steady)
+        except ModelError as exc:
+            name = exc.name if isinstance(exc, ParameterRefused) else "system"
+            reason = str(exc) if isinstance(exc, ParameterRefused) else \
+                f"{change.model.name} cannot run: {exc}"
+            self.refusals.log(f"parameter {name}", f"parameter change refused: {reason}")
+            self._note(f"parameter change refused: {reason}", "WARN")
+            return SetParametersResult(successful=False, reason=reason)
         self.params = change.params
+        self.revision += 1
         if change.model is not None:
-            # the steady-motion search runs off the executor; the old system runs meanwhile
-            self.model = change.model
-            restart = not change.keep_state or (self.building is not None and
-                                                self.building.restart)
-            self.building = build = Build(change, restart)
-            if build.done(wait=SYNC_BUILD) and build.error is not None:
-                # refused like any bad value: the caller hears why, nothing changes
-                self.building, self.params, self.model = None, self.running_params, self.sim.model
-                reason = f"{change.model.name} cannot run: {build.error}"
-                self.refusals.log("system build", f"parameter change refused: {reason}")
-                return SetParametersResult(successful=False, reason=reason)
-            self.revision += 1  # one per accepted change; published when it is carried out
-            if build.done():
-                self._finish_build()    # the common case: done before the caller hears back
-            else:
-                self.get_logger().info(
-                    f"{change.model.name}: searching its steady motions in the background; "
-                    f"{self.sim.model.name} goes on meanwhile")
+            self._swap(change, sim, search)
         else:
-            self.revision += 1
             self._apply(change)
         self._note("set " + ", ".join(f"{name} = {value!r}" for name, value in changes.items()
                                       if name in change.params))
@@ -229,42 +204,43 @@ class SimulatorNode(Node):
         self.running_params = params
         self._publish_description()
 
-    def _finish_build(self):
-        """Swap in a finished Build, or report why it failed and keep the running system."""
-        build = self.building
-        if build is None or not build.done():
-            return
-        self.building = None
-        old, change = self.sim, build.change
-        if build.error is not None:
-            # a background build that failed: the call was answered long ago
-            self.get_logger().error(f"{change.model.name} cannot run: {build.error}; "
-                                    f"{old.model.name} goes on, parameters restored")
-            return self._restore()
-        sim = build.result
-        if build.restart:
-            sim.reset(t=old.t)
-        else:
+    def _swap(self, change, sim, search):
+        """Run the new Simulation of a changed model from now on (its search may go on)."""
+        old = self.sim
+        if self.search is not None:
+            self.search.cancel()        # the old system's: nobody needs its lines now
+        self.search, self.model = search, change.model
+        if change.keep_state:
             sim.continue_from(old)
+        else:
+            sim.reset(t=old.t)
         self.sim, self.halted = sim, None
         self.msgs = StateMessages(sim, change.params["frame_id"], change.params["child_frame_id"])
         self.get_logger().info(
-            f"{sim.model.name}: " + ("restarted from its initial condition" if build.restart
-                                     else f"state kept, energy {old.energy:.12g} -> "
-                                          f"{sim.energy:.12g}"))
+            f"{sim.model.name}: " + (f"state kept, energy {old.energy:.12g} -> "
+                                     f"{sim.energy:.12g}" if change.keep_state
+                                     else "restarted from its initial condition")
+            + f"; {self._lines_found()}")
         self._apply(change)
 
-    def _restore(self):
-        """Set the parameters back to those of the running Simulation."""
-        self.params, self.model = self.running_params, self.sim.model
-        back = [ros_parameter(spec, self.running_params[spec.name])
-                for spec in SIMULATOR_PARAMETERS
-                if self.running_params[spec.name] != read(self, spec.name)]
-        self._restoring = True
-        try:
-            self.set_parameters(back)
-        finally:
-            self._restoring = False
+    def _finish_search(self):
+        """Put the lines of a finished background search into the description."""
+        search = self.search
+        if search is None or not search.done():
+            return
+        self.search = None
+        if search.error is not None:
+            self.get_logger().error(f"{self.sim.model.name}: {search.error}; the description "
+                                    "lists no steady motions")
+            steady = SteadySet(self.sim.system.p)
+        else:
+            steady = search.result
+            self.get_logger().info(
+                f"{self.sim.model.name}: {len(steady.lines)} steady lines found in "
+                f"{search.seconds:.3g} s ({search.stats.paths} paths)")
+        self.sim.set_steady(steady)
+        self.revision += 1
+        self._publish_description()
 
     # -- running --------------------------------------------------------------
     @property
@@ -274,7 +250,7 @@ class SimulatorNode(Node):
 
     def tick(self, wall):
         """Integrate the steps due at monotonic time ``wall`` and publish the state."""
-        self._finish_build()
+        self._finish_search()
         if self.halted:
             return
         if self.paused:
@@ -379,7 +355,8 @@ class SimulatorNode(Node):
             "lost_sim_time": self.pacer.lost_sim_time,
             "paused": self.paused,
             "halted": self.halted is not None,
-            "building": self.building.change.model.name if self.building else "",
+            "steady_search": (f"{self.search.fraction:.2f}" if self.search is not None
+                              else "done"),
             "method": self.sim.method.name,
             "dt": self.sim.dt,
             "steps": self.sim.steps,

@@ -87,3 +87,39 @@ def test_a_hostile_custom_file_is_one_line(tmp_path, payload, reason):
     res = run("analyze", "--set", "system=custom", "--set", f"custom.file={path}", check=False)
     assert res.returncode == 2 and reason in res.stderr and "Traceback" not in res.stderr
     assert len(res.stderr.strip().splitlines()) == 1, res.stderr
+
+
+def test_a_long_search_shows_its_progress(tmp_path):
+    """p = 10: a line before and after on a pipe; a bar up to 100 % on a terminal."""
+    import fcntl
+    import pty
+    import struct
+    import termios
+
+    from large_systems import so6_system_file
+    path = so6_system_file(tmp_path / "so6_p10.yaml", 10, seed=10)
+    args = ("analyze", "--set", "system=custom", "--set", f"custom.file={path}")
+    piped = run(*args)
+    assert piped.stderr.splitlines() == [
+        "so6_p10: p = 10, tracking 512 paths for its steady motions",
+        piped.stderr.splitlines()[1]]
+    assert piped.stderr.splitlines()[1].startswith("so6_p10: ")
+    lines = int(piped.stderr.splitlines()[1].split()[1])
+    assert piped.stdout.count("SLSM ") == lines > 0
+    leader, follower = pty.openpty()
+    fcntl.ioctl(follower, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))
+    proc = subprocess.Popen([EXE, *args], cwd=ROOT, stdout=subprocess.DEVNULL, stderr=follower)
+    os.close(follower)
+    shown = b""
+    while True:
+        try:
+            chunk = os.read(leader, 4096)
+        except OSError:        # the terminal closed with the process
+            break
+        if not chunk:
+            break
+        shown += chunk
+    assert proc.wait(timeout=120) == 0
+    os.close(leader)
+    text = shown.decode(errors="replace")
+    assert "steady motions (512 paths):" in text and "100%" in text, text

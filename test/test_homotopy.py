@@ -95,7 +95,7 @@ def test_progress_is_reported_and_can_stop_the_solve():
 
     with pytest.raises(homotopy.Cancelled):
         homotopy.real_projective_solutions(sysm.Q, progress=progress)
-    assert seen == sorted(seen) and 0.0 < seen[0] <= 0.5 < seen[-1] < 1.0
+    assert seen == sorted(seen) and seen[0] == 0.0 and 0.5 < seen[-1] < 1.0
 
 
 def test_paths_that_meet_are_tracked_again(monkeypatch):

@@ -53,6 +53,9 @@ def describe(simulation, parameters=None):
         "trajectory_start": simulation.trajectory_start,
         "method": simulation.method.name,
         "dt": simulation.dt,
+        # fields still being computed: "steady_motions" while the search runs (its
+        # list is empty and index_sum null until a later revision brings them)
+        "pending": ["steady_motions"] if steady.pending else [],
         "all_steady": steady.all_steady,
         "steady_motions": [steady_motion_entry(line) for line in steady.lines],
         "index_sum": steady.index_sum,

@@ -180,11 +180,12 @@ class Loop:
 
 
 def track(H, y, c, tau, tau_end, curve, step, max_step, stats, switch_charts=True,
-          attempts=None):
+          attempts=None, poll=None):
     """Move every path from ``tau`` to ``tau_end`` along ``curve``; return y, c, ok, step.
 
     Each path keeps its own step size (``step`` in, the next one out); a path leaves
     the batch when it arrives, stalls or has made ``attempts`` steps (``ok`` False).
+    ``poll()`` is called before every step (it may raise to stop).
     """
     y, c, tau, step = y.copy(), c.copy(), tau.copy(), step.copy()
     ok = np.ones(len(y), bool)
@@ -201,6 +202,8 @@ def track(H, y, c, tau, tau_end, curve, step, max_step, stats, switch_charts=Tru
         with np.errstate(all="ignore"):
             slope[running] = tangent(y[running], tau[running], c[running])
     while running.size:
+        if poll is not None:
+            poll()
         yb, cb, taub = y[running], c[running], tau[running]
         left = tau_end[running] - taub
         arrive = step[running] >= left
@@ -283,7 +286,7 @@ def _singular(H, y, c):
         return ~(sv[:, -1] > sv[:, 0] / SINGULAR_CONDITION)
 
 
-def _cauchy_endgame(H, y, c, stats):
+def _cauchy_endgame(H, y, c, stats, poll=None):
     """Return the end points at t = 1 of paths standing at t = 1 - ENDGAME_RADIUS.
 
     Also returns which paths closed up within MAX_LOOPS loops.
@@ -301,7 +304,7 @@ def _cauchy_endgame(H, y, c, stats):
         tau = np.full(open_.size, arc * k)
         cur[open_], _, fine, step[open_] = track(H, cur[open_], c[open_], tau, tau + arc, loop,
                                                  step[open_], arc, stats, switch_charts=False,
-                                                 attempts=ARC_ATTEMPTS)
+                                                 attempts=ARC_ATTEMPTS, poll=poll)
         if (k + 1) % LOOP_SAMPLES == 0:
             closed = fine & (_relative(cur[open_] - y[open_], y[open_]) < 1e-8)
             done = open_[closed]
@@ -363,20 +366,23 @@ def _track_paths(H, y0, c0, max_step, stats, progress):
     y, c, ok = y0.copy(), c0.copy(), np.ones(B, bool)
     step = np.full(B, max_step / 4)
     tau = 0.0
-    # up to the endgame circle in a few legs, so that progress is reported (and can stop it)
+
+    def poll():
+        if progress is not None:
+            progress(tau)
+
+    # up to the endgame circle in a few legs, so that progress tells how far they are
     for stop in np.linspace(0.0, 1.0 - ENDGAME_RADIUS, 9)[1:]:
         live = np.flatnonzero(ok)
         y[live], c[live], ok[live], step[live] = track(
             H, y[live], c[live], np.full(live.size, tau), np.full(live.size, stop), Segment(),
-            step[live], max_step, stats)
-        tau = stop
-        if progress is not None:
-            progress(float(stop))
+            step[live], max_step, stats, poll=poll)
+        tau = float(stop)
     at_circle, c_circle, on_circle = y.copy(), c.copy(), ok.copy()
     live = np.flatnonzero(ok)
     y[live], c[live], ok[live], step[live] = track(
         H, y[live], c[live], np.full(live.size, tau), np.ones(live.size), Segment(),
-        step[live], max_step, stats, attempts=FINISH_ATTEMPTS)
+        step[live], max_step, stats, attempts=FINISH_ATTEMPTS, poll=poll)
     ends = np.full_like(y, np.nan)
     how = np.full(B, FAILED)
     done = np.flatnonzero(ok)
@@ -387,7 +393,7 @@ def _track_paths(H, y0, c0, max_step, stats, progress):
     game = np.setdiff1d(np.flatnonzero(on_circle), regular)
     ends[game], how[game] = y[game], SINGULAR
     if game.size:
-        ends_game, closed = _cauchy_endgame(H, at_circle[game], c_circle[game], stats)
+        ends_game, closed = _cauchy_endgame(H, at_circle[game], c_circle[game], stats, poll)
         ends[game[closed]], how[game[closed]] = ends_game[closed], ENDGAME
     if progress is not None:
         progress(1.0)
@@ -403,6 +409,16 @@ def real_projective_solutions(P, seed=0, tol=1e-9, progress=None, stats=None):
     if q == 1:
         return [np.ones(1)] if np.abs(P).max() <= tol * scale else []
     ends = track_all(P / scale, seed=seed, progress=progress, stats=stats)
+    return real_lines(P / scale, ends, tol)
+
+
+def real_lines(P, ends, tol=1e-9):
+    """Return the distinct real solutions among the end points, polished, as unit vectors.
+
+    An end point counts when it is real to 1e-5 (relative) and Gauss-Newton on the
+    whole system P (not the randomised one) takes it to a residual below ``tol``: the
+    spurious solutions of the randomisation and the non-real ones drop out here.
+    """
     found = []
     for y in ends:
         if not np.all(np.isfinite(y)):
@@ -411,8 +427,8 @@ def real_projective_solutions(P, seed=0, tol=1e-9, progress=None, stats=None):
         y = y / y[k]
         if np.linalg.norm(y.imag) > 1e-5 * np.linalg.norm(y):
             continue
-        x = _polish(P / scale, y.real / np.linalg.norm(y.real))
-        if x is None or np.abs(_quad(P / scale, x[None])[0]).max() > tol:
+        x = _polish(P, y.real / np.linalg.norm(y.real))
+        if x is None or np.abs(_quad(P, x[None])[0]).max() > tol:
             continue
         x = x * np.sign(x[np.argmax(np.abs(x))])
         if not any(min(np.linalg.norm(x - f), np.linalg.norm(x + f)) < 1e-6 for f in found):

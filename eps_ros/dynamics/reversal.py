@@ -81,8 +81,9 @@ class SteadyLines:
     """
 
     def __init__(self, system, halves, name, group, labels, revision=0, recording_id="",
-                 all_steady=False, trajectory_start=0.0):
+                 all_steady=False, trajectory_start=0.0, pending=False):
         self.system = system
+        self.pending = pending      # the simulator is still searching the lines
         self.trajectory_start = float(trajectory_start)
         self.halves = tuple(halves)
         self.name, self.group, self.labels = name, group, tuple(labels)
@@ -143,15 +144,20 @@ class SteadyLines:
         revision = doc["revision"] if "revision" in doc else 0
         if isinstance(revision, bool) or not isinstance(revision, int):
             raise DescriptionError(f"revision must be an integer; got {revision!r}")
+        pending = doc.get("pending", [])
+        if not isinstance(pending, list):
+            raise DescriptionError(f"pending must be a list of field names; got {pending!r}")
         return cls(system, halves, str(doc["system"]), str(doc.get("group", "none")),
                    labels, revision, str(doc.get("recording_id", "")),
-                   bool(doc.get("all_steady", False)), float(doc.get("trajectory_start", 0.0)))
+                   bool(doc.get("all_steady", False)), float(doc.get("trajectory_start", 0.0)),
+                   pending="steady_motions" in pending)
 
     # -- geometry ------------------------------------------------------------
     @property
     def trackable(self):
         """Return True when some half-line is isolated (not ``neutral``)."""
-        return not self.all_steady and any(h.stability != "neutral" for h in self.halves)
+        return not self.pending and not self.all_steady and \
+            any(h.stability != "neutral" for h in self.halves)
 
     def half(self, line, sign):
         """Return the HalfLine ``(line, sign)``."""

@@ -15,7 +15,8 @@ from .errors import ModelError
 from .group import MagnusStep, MatrixPose, hermite, make_pose
 from .integrators import make_method
 from .kernels import energy_kernel, reaction_kernel
-from .steady_motions import steady_motions
+from .steady_motions import SteadySet, lines_by_newton
+from .steady_search import find_steady_motions
 
 #: Relative distance of the default start from the unstable half-line.
 DEFAULT_OFFSET = 1e-2
@@ -59,6 +60,13 @@ class Simulation:
     """
 
     def __init__(self, model, method="gauss4", dt=1e-2, initial_omega=None, steady=None):
+        """Build the trajectory of ``model`` from ``initial_omega`` (empty: the default start).
+
+        ``steady``: the model's SteadySet if the caller has it, ``SteadySet(p,
+        pending=True)`` while a :class:`steady_search.SteadySearch` still runs (the
+        default start then comes from :func:`steady_motions.lines_by_newton`), or
+        None: search now.
+        """
         self.model = model
         self.system = model.system
         self.t, self.dt = 0.0, float(dt)
@@ -66,21 +74,24 @@ class Simulation:
         self._reaction1 = reaction_kernel(self.system)
         self._energy1 = energy_kernel(self.system)
         self.method = make_method(method, self.system)
-        try:
-            self.steady = steady if steady is not None else steady_motions(self.system)
-        except (np.linalg.LinAlgError, ValueError, FloatingPointError) as exc:
-            raise ModelError(f"the steady motions of {model.name} cannot be computed from "
-                             f"these values: {exc}") from None
+        self.steady = steady if steady is not None else find_steady_motions(self.system)
         self.set_initial(initial_omega)
         self.reset()
 
     def set_initial(self, initial_omega):
         """Set the initial condition used by :meth:`reset` (empty/None = the default start)."""
         if initial_omega is None or len(initial_omega) == 0:
-            self.z_initial = default_initial_z(self.system, self.steady)
+            steady = self.steady
+            if steady.pending:
+                steady = SteadySet(self.system.p, lines_by_newton(self.system))
+            self.z_initial = default_initial_z(self.system, steady)
         else:
             w0 = self.check_omega(initial_omega, "initial.omega")
             self.z_initial = self.system.reduce_omega(w0)
+
+    def set_steady(self, steady):
+        """Take the SteadySet a background search found; the initial condition stays."""
+        self.steady = steady
 
     # -- state ----------------------------------------------------------------
     def reset(self, t=None):

@@ -77,11 +77,16 @@ def half_stability(unstable, stable, p, degenerate):
 
 @dataclass
 class SteadySet:
-    """All SLSMs of a system, plus the degenerate cases the paper names."""
+    """All SLSMs of a system, plus the degenerate cases the paper names.
+
+    ``pending``: the search is still running (:class:`steady_search.SteadySearch`);
+    ``lines`` is empty until it ends.
+    """
 
     p: int
     lines: list = field(default_factory=list)
     all_steady: bool = False          # v = 0 identically (e.g. Suslov with Ia = rho a)
+    pending: bool = False
 
     @property
     def euler_characteristic(self):
@@ -91,7 +96,7 @@ class SteadySet:
     @property
     def index_sum(self):
         """Return the sum of indices, or None if some SLSM is degenerate."""
-        if self.all_steady or any(line.degenerate for line in self.lines):
+        if self.pending or self.all_steady or any(line.degenerate for line in self.lines):
             return None
         return sum(line.index for line in self.lines)
 
@@ -102,11 +107,13 @@ def _counts(eig, scale):
     return int(np.sum(re > tol)), int(np.sum(re < -tol)), int(np.sum(np.abs(eig) <= tol))
 
 
-def steady_motions(system, seed=0) -> SteadySet:
+def steady_motions(system, seed=0, progress=None, stats=None) -> SteadySet:
     """Return every real SLSM of ``system`` (an :class:`EPSSystem`), ordered deterministically.
 
     Ordering: lines with an asymptotically stable half-line first, then by
     index, then by the direction's coordinates, so "the first SLSM" is stable.
+    ``progress`` and ``stats`` go to :func:`homotopy.track_all` (fraction done; a
+    :class:`homotopy.Tracking` to fill).
     """
     p = system.p
     Q, D = system.Q, system.D
@@ -119,11 +126,50 @@ def steady_motions(system, seed=0) -> SteadySet:
     if W.shape[1] == 0:
         return result
     P = np.einsum("aij,ib,jc->abc", Q, W, W)
-    for y in real_projective_solutions(P, seed=seed):
+    for y in real_projective_solutions(P, seed=seed, progress=progress, stats=stats):
         result.lines.append(_describe(system, W @ y))
-    result.lines.sort(key=lambda s: (not s.asymptotically_stable, -(s.index or 0),
-                                     tuple(np.round(-s.omega, 9))))
+    _order(result.lines)
     return result
+
+
+def _order(lines):
+    lines.sort(key=lambda s: (not s.asymptotically_stable, -(s.index or 0),
+                              tuple(np.round(-s.omega, 9))))
+
+
+def lines_by_newton(system, starts=64, seed=0, iterations=50):
+    """Return some SLSMs of ``system`` quickly: damped Newton from random directions.
+
+    Not complete (that is :func:`steady_motions`' job); used for the default start
+    while the complete search still runs.  Newton on [v(z) = 0, |z|^2 = 1], all
+    starts at once (least squares through the normal equations).
+    """
+    rng = np.random.default_rng(seed)
+    p = system.p
+    z = rng.standard_normal((starts, p))
+    z /= np.linalg.norm(z, axis=1, keepdims=True)
+    scale = max(np.abs(system.Q).max(), np.abs(system.D).max(), 1e-300)
+    with np.errstate(all="ignore"):
+        for _ in range(iterations):
+            res = np.concatenate([system.field(z) / scale,
+                                  (np.einsum("bi,bi->b", z, z) - 1.0)[:, None]], axis=1)
+            J = np.concatenate([system.jacobian(z) / scale, 2.0 * z[:, None, :]], axis=1)
+            Jt = J.transpose(0, 2, 1)
+            try:
+                dz = np.linalg.solve(Jt @ J + 1e-14 * np.eye(p), -(Jt @ res[..., None]))[..., 0]
+            except np.linalg.LinAlgError:
+                break
+            z = z + dz
+        good = np.isfinite(z).all(axis=1)
+        z = z[good] / np.linalg.norm(z[good], axis=1, keepdims=True)
+        steady = np.abs(system.field(z)).max(axis=1) <= 1e-9 * scale if len(z) else []
+    found = []
+    for x in z[steady]:
+        if not any(min(np.linalg.norm(x - f), np.linalg.norm(x + f)) < 1e-6 for f in found):
+            found.append(x)
+    lines = [_describe(system, x) for x in found]
+    _order(lines)
+    return lines
 
 
 def linearization(system, z):

@@ -1,0 +1,232 @@
+"""make bench: the steady-motion search at scale, against its predecessor and Bertini 2.
+
+Writes bench/results/steady.json and prints the Markdown tables of docs/benchmarks.md.
+
+- targets: random so(6)/so(7) systems with random constraints, p = 10 .. 15, wall
+  time of ``steady_motions`` (the complete search: paths, polishing, linearisation);
+  the common-step tracker it replaced (kept as test/reference_homotopy.py) where it
+  finishes in minutes, for the ratio.
+- agreement: 50 random systems per p = 3..8 (test/conftest.random_system), same lines
+  as the reference tracker; the catalog's systems.
+- peer: Bertini 2 (PyPI ``bertini``, ZeroDim Cauchy double precision, total degree) on
+  the same square system (the EPS system's q equations times one real random
+  (q-1) x q matrix, dehomogenised at the last coordinate), p = 4..12: wall time,
+  paths per second, finite end points, real lines after the same polishing.
+
+Usage: python bench/steady.py [--quick] [--no-bertini] [--no-reference]
+"""
+
+import argparse
+import os
+import sys
+import time
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(HERE, "..", "test"))
+sys.path.insert(0, HERE)
+
+import reference_homotopy  # noqa: E402
+from conftest import random_spd, random_system  # noqa: E402
+from node import write_results  # noqa: E402
+
+from eps_ros.dynamics import catalog, homotopy  # noqa: E402
+from eps_ros.dynamics.eps_system import EPSSystem  # noqa: E402
+from eps_ros.dynamics.lie_algebra import LieAlgebra  # noqa: E402
+from eps_ros.dynamics.steady_motions import steady_motions  # noqa: E402
+
+
+def constrained(p, seed):
+    """A random so(k) system with p degrees of freedom: so(5) up to 9, so(6) to 14, so(7)."""
+    rng = np.random.default_rng(seed)
+    k = 5 if p <= 9 else 6 if p <= 14 else 7
+    algebra = LieAlgebra.so(k)
+    n = algebra.n
+    return EPSSystem(algebra, random_spd(rng, n), rng.standard_normal((n - p, n)),
+                     name=f"so({k}), p = {p}")
+
+
+def same_lines(a, b, tol=1e-8):
+    def has(lines, x):
+        return any(min(np.linalg.norm(x - y), np.linalg.norm(x + y)) < tol for y in lines)
+    return len(a) == len(b) and all(has(b, x) for x in a)
+
+
+def timed(f, *args, **kwargs):
+    t0 = time.perf_counter()
+    out = f(*args, **kwargs)
+    return out, time.perf_counter() - t0
+
+
+def targets(ps, reference_up_to):
+    rows = []
+    for p in ps:
+        sysm = constrained(p, seed=p)
+        stats = homotopy.Tracking()
+        steady, seconds = timed(steady_motions, sysm, stats=stats)
+        row = {"system": sysm.name, "p": p, "paths": stats.paths, "seconds": seconds,
+               "paths_per_second": stats.paths / seconds, "lines": len(steady.lines),
+               "steps_per_path": stats.steps / stats.paths, "nonsingular": stats.nonsingular,
+               "endgame": stats.endgame, "singular": stats.singular, "failed": stats.failed,
+               "index_sum": steady.index_sum}
+        if p <= reference_up_to:
+            old, old_seconds = timed(reference_homotopy.real_projective_solutions, sysm.Q)
+            new = [line.z / np.linalg.norm(line.z) for line in steady.lines]
+            row.update(reference_seconds=old_seconds, speedup=old_seconds / seconds,
+                       same_as_reference=same_lines(new, old))
+        rows.append(row)
+        print(row, flush=True)
+    return rows
+
+
+def agreement(samples):
+    rows = []
+    for p in range(3, 9):
+        rng = np.random.default_rng(5000 + p)
+        agree, new_s, old_s, lines = 0, 0.0, 0.0, 0
+        for _ in range(samples):
+            sysm = random_system(rng, p)
+            new, t_new = timed(homotopy.real_projective_solutions, sysm.Q)
+            old, t_old = timed(reference_homotopy.real_projective_solutions, sysm.Q)
+            agree += same_lines(new, old)
+            new_s, old_s, lines = new_s + t_new, old_s + t_old, lines + len(new)
+        rows.append({"p": p, "systems": samples, "same_lines": agree, "lines": lines,
+                     "seconds": new_s, "reference_seconds": old_s,
+                     "speedup": old_s / new_s})
+        print(rows[-1], flush=True)
+    return rows
+
+
+def catalog_rows():
+    rows = []
+    for name in catalog.SYSTEMS:
+        if name == "custom":
+            continue
+        sysm = catalog.build(catalog.defaults() | {"system": name}).system
+        steady, seconds = timed(steady_motions, sysm)
+        old, old_seconds = timed(reference_homotopy.real_projective_solutions, sysm.Q) \
+            if not np.any(sysm.D) else (None, float("nan"))
+        rows.append({"system": name, "p": sysm.p, "lines": len(steady.lines),
+                     "seconds": seconds, "reference_seconds": old_seconds})
+        print(rows[-1], flush=True)
+    return rows
+
+
+def bertini_square(S):
+    """Return a Bertini system for S(y, y) = 0, S real (q-1, q, q), at y_q = 1."""
+    import bertini as pb
+    from bertini.function_tree.symbol import Float
+    r, q, _ = S.shape
+    x = [pb.Variable(f"x{i}") for i in range(q - 1)]
+    system = pb.System()
+    for k in range(r):
+        f = None
+        for i in range(q):
+            for j in range(i, q):
+                c = Float(repr(float(S[k, i, j] * (1.0 if i == j else 2.0))))
+                term = c if i == j == q - 1 else c * x[i] if j == q - 1 else c * x[i] * x[j]
+                f = term if f is None else f + term
+        system.add_function(f)
+    system.add_variable_group(pb.VariableGroup(x))
+    system.homogenize()
+    system.auto_patch()
+    return system
+
+
+def peer(ps):
+    import bertini as pb
+    rows = []
+    for p in ps:
+        sysm = constrained(p, seed=p)
+        P = 0.5 * (sysm.Q + sysm.Q.transpose(0, 2, 1))
+        P = P / np.abs(P).max()
+        rng = np.random.default_rng(p)
+        S = np.einsum("kl,lij->kij", rng.standard_normal((p - 1, p)), P)
+        stats = homotopy.Tracking()
+        ends, ours = timed(homotopy.track_all, S, stats=stats)
+        our_lines = homotopy.real_lines(P, ends)
+        system, build = timed(bertini_square, S)
+        solver = pb.nag_algorithm.ZeroDimCauchyDoublePrecisionTotalDegree(system)
+        _, theirs = timed(solver.solve)
+        points = []
+        for s in solver.solutions():
+            d = np.asarray(system.dehomogenize_point(s), dtype=complex)
+            points.append(np.append(d, 1.0))
+        points = np.array(points)
+        finite = np.isfinite(points).all(axis=1) & (np.abs(points).max(axis=1) < 1e8)
+        their_lines = homotopy.real_lines(P, points[finite])
+        rows.append({"p": p, "paths": stats.paths, "eps_ros_seconds": ours,
+                     "eps_ros_paths_per_second": stats.paths / ours,
+                     "eps_ros_finite": int(np.isfinite(ends).all(axis=1).sum()),
+                     "eps_ros_lines": len(our_lines),
+                     "bertini_seconds": theirs, "bertini_build_seconds": build,
+                     "bertini_paths_per_second": stats.paths / theirs,
+                     "bertini_finite": int(finite.sum()), "bertini_lines": len(their_lines),
+                     "same_lines": same_lines(our_lines, their_lines),
+                     "ratio": theirs / ours})
+        print(rows[-1], flush=True)
+    return rows
+
+
+def families():
+    """so(5) without constraints: the steady motions come in families (not isolated)."""
+    rng = np.random.default_rng(10)
+    sysm = EPSSystem(LieAlgebra.so(5), random_spd(rng, 10), name="so(5) free")
+    stats = homotopy.Tracking()
+    steady, seconds = timed(steady_motions, sysm, stats=stats)
+    row = {"system": sysm.name, "p": 10, "seconds": seconds, "lines": len(steady.lines),
+           "nonsingular": stats.nonsingular, "endgame": stats.endgame,
+           "singular": stats.singular, "failed": stats.failed}
+    print(row, flush=True)
+    return row
+
+
+def markdown(doc):
+    out = ["| system | p | paths | wall [s] | paths/s | lines | steps/path | ends: regular / endgame / singular / failed | common-step tracker [s] | speed-up |",
+           "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in doc["targets"]:
+        ref = f"{r['reference_seconds']:.1f}" if "reference_seconds" in r else "—"
+        sp = f"{r['speedup']:.0f}x" if "speedup" in r else "—"
+        out.append(f"| {r['system']} | {r['p']} | {r['paths']} | {r['seconds']:.2f} | "
+                   f"{r['paths_per_second']:.0f} | {r['lines']} | {r['steps_per_path']:.0f} | "
+                   f"{r['nonsingular']} / {r['endgame']} / {r['singular']} / {r['failed']} | "
+                   f"{ref} | {sp} |")
+    if doc.get("peer"):
+        out += ["", "| p | paths | eps_ros [s] | Bertini 2 [s] | Bertini / eps_ros | paths/s eps_ros / Bertini | finite ends eps_ros / Bertini | real lines eps_ros / Bertini | same lines |",
+                "|---|---|---|---|---|---|---|---|---|"]
+        for r in doc["peer"]:
+            out.append(f"| {r['p']} | {r['paths']} | {r['eps_ros_seconds']:.3f} | "
+                       f"{r['bertini_seconds']:.3f} | {r['ratio']:.0f}x | "
+                       f"{r['eps_ros_paths_per_second']:.0f} / {r['bertini_paths_per_second']:.0f} | "
+                       f"{r['eps_ros_finite']} / {r['bertini_finite']} | "
+                       f"{r['eps_ros_lines']} / {r['bertini_lines']} | {r['same_lines']} |")
+    if doc.get("agreement"):
+        out += ["", "| p | random systems | same lines as the common-step tracker | lines | eps_ros [s] | common-step [s] | speed-up |",
+                "|---|---|---|---|---|---|---|"]
+        for r in doc["agreement"]:
+            out.append(f"| {r['p']} | {r['systems']} | {r['same_lines']} | {r['lines']} | "
+                       f"{r['seconds']:.2f} | {r['reference_seconds']:.2f} | "
+                       f"{r['speedup']:.1f}x |")
+    return "\n".join(out)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="p = 10, 12; 5 systems per p; peer to 8")
+    ap.add_argument("--no-bertini", action="store_true")
+    ap.add_argument("--no-reference", action="store_true",
+                    help="skip the common-step tracker at p = 10 (about a minute)")
+    args = ap.parse_args()
+    ps = [10, 12] if args.quick else [10, 11, 12, 13, 14, 15]
+    doc = {"targets": targets(ps, 0 if args.no_reference else 10),
+           "agreement": agreement(5 if args.quick else 50),
+           "catalog": catalog_rows(), "families": families()}
+    if not args.no_bertini:
+        doc["peer"] = peer(range(4, 9) if args.quick else range(4, 13))
+    write_results("steady", doc)
+    print(markdown(doc))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,125 @@
+"""A large custom system: the simulator runs at once and publishes its lines when found.
+
+Real processes over DDS.  The system is so(6) (n = 15) with random SPD inertia and
+random constraints: p = 12 (2048 homotopy paths, seconds of search), so that what
+happens during the search can be seen; and p = 10, the size users start with.
+"""
+
+import json
+import signal
+import time
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from large_systems import so6_system_file
+from ros_graph import LATCHED
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+from std_srvs.srv import SetBool, Trigger
+
+from eps_ros.dynamics.custom_system import load_custom
+from eps_ros.dynamics.steady_motions import steady_motions
+
+
+def stamp(msg):
+    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+
+
+def values(status):
+    return {kv.key: kv.value for kv in status.values}
+
+
+def test_runs_during_the_search_and_publishes_the_lines_when_found(
+        start_simulator, start_monitor, probe, tmp_path):
+    path = so6_system_file(tmp_path / "so6_p12.yaml", 12)
+    expected = steady_motions(load_custom(str(path)))
+    sim = start_simulator(params={"system": "custom", "custom.file": str(path)})
+    mon = start_monitor(namespace=sim.namespace)
+    docs = probe.listen(String, sim.topic("eps/description"), LATCHED)
+    states = probe.listen(JointState, sim.topic("eps/state"))
+    diagnostics = probe.listen(DiagnosticArray, "/diagnostics")
+
+    def revisions():
+        return [json.loads(m.data) for m in docs.messages()]
+
+    probe.spin_until(lambda: revisions(), timeout=30, what="the first description")
+    first = revisions()[0]
+    assert first["pending"] == ["steady_motions"] and first["steady_motions"] == []
+    assert first["index_sum"] is None and first["p"] == 12
+    # while the search runs: states flow, a service and a parameter call are answered
+    probe.spin_until(lambda: len(states) >= 20, timeout=15, what="states during the search")
+    answer = probe.call(SetBool, sim.topic("eps/pause"), SetBool.Request(data=False))
+    assert answer.success
+    assert probe.get(sim.node, "publish_rate") == [100.0]
+    assert all(d["pending"] for d in revisions()), "the search ended before the checks"
+    probe.spin_until(lambda: any(not d["pending"] for d in revisions()), timeout=120,
+                     what="the complete description")
+    complete = [d for d in revisions() if not d["pending"]][0]
+    assert complete["revision"] > first["revision"]
+    assert complete["trajectory_start"] == first["trajectory_start"]   # no restart
+    assert complete["initial_omega"] == first["initial_omega"]
+    lines = [np.array(s["direction"]) for s in complete["steady_motions"]]
+    assert len(lines) == len(expected.lines) > 0
+    for line, want in zip(lines, expected.lines, strict=True):
+        np.testing.assert_allclose(line, want.omega, rtol=1e-9, atol=1e-12)
+    assert complete["index_sum"] == expected.index_sum == 0     # Theorem 3, p even
+    # integration ran during the search: states stamped before the complete revision
+    assert any(stamp(m) < complete["sim_time"] for m in states.messages())
+    # the monitor said why it reported nothing, then tracks the complete revision
+    probe.spin_until(lambda: any(
+        s.name == f"{mon.status_name}: tracking" and s.message == "tracking"
+        for m in diagnostics.messages() for s in m.status), timeout=15,
+        what="the monitor tracking the complete description")
+    said = [s.message for m in diagnostics.messages() for s in m.status
+            if s.name == f"{mon.status_name}: tracking"]
+    assert said[0].startswith("steady lines not known yet") or \
+        "steady lines not known yet" in mon.log()
+    log = sim.log()
+    assert "searched in the background (2048 paths" in log
+    assert f"{len(lines)} steady lines found in" in log
+
+
+def test_p10_publishes_at_once(start_simulator, probe, tmp_path):
+    """p = 10: the first state comes with the pending description, before the lines."""
+    path = so6_system_file(tmp_path / "so6_p10.yaml", 10, seed=10)
+    sim = start_simulator(params={"system": "custom", "custom.file": str(path),
+                                  "publish_rate": 200.0})
+    docs = probe.listen(String, sim.topic("eps/description"), LATCHED)
+    states = probe.listen(JointState, sim.topic("eps/state"))
+    probe.spin_until(lambda: len(docs) and not json.loads(docs.last().data)["pending"],
+                     timeout=60, what="the complete description")
+    pending = json.loads(docs.messages()[0].data)
+    complete = json.loads(docs.last().data)
+    assert pending["pending"] == ["steady_motions"] and complete["steady_motions"]
+    # published from sim time 0 on, while the search ran
+    probe.spin_until(lambda: len(states) > 0, timeout=10, what="eps/state")
+    assert complete["sim_time"] > 0.0
+    assert stamp(states.messages()[0]) <= complete["sim_time"] + 1.0
+
+
+def test_switching_systems_during_a_search(start_simulator, probe, tmp_path):
+    """A switch cancels the running search; the new system's description is complete."""
+    path = so6_system_file(tmp_path / "so6_p12.yaml", 12)
+    sim = start_simulator(params={"system": "custom", "custom.file": str(path)})
+    doc = probe.description(sim.namespace)
+    assert doc["pending"] == ["steady_motions"]
+    result = probe.set_one(sim.node, "system", "suslov")
+    assert result.successful, result.reason
+    doc = probe.description(sim.namespace, doc["revision"] + 1)
+    assert doc["system"] == "suslov" and doc["pending"] == [] and len(doc["steady_motions"]) == 1
+    probe.spin(1.0)
+    # the cancelled search never reports into the new system's description
+    later = probe.description(sim.namespace)
+    assert later["system"] == "suslov" and later["revision"] == doc["revision"]
+    assert "steady lines found" not in sim.log()
+    assert probe.call(Trigger, sim.topic("eps/reset")).success
+
+
+def test_sigint_during_the_search_exits_at_once(start_simulator, probe, tmp_path):
+    path = so6_system_file(tmp_path / "so6_p12.yaml", 12)
+    sim = start_simulator(params={"system": "custom", "custom.file": str(path)})
+    doc = probe.description(sim.namespace)
+    assert doc["pending"] == ["steady_motions"]
+    time.sleep(0.5)
+    rc, seconds = sim.stop(signal.SIGINT, timeout=10.0)
+    assert rc == 0 and seconds < 2.0, (rc, seconds, sim.log())
