@@ -40,7 +40,9 @@ fuzz: venv
 	HYPOTHESIS_PROFILE=deep $(PY) -m pytest -q test/test_parameter_policy.py
 
 bench: venv
+	$(PY) -m pip install -q -e '.[bench]'
 	$(PY) bench/run.py
+	$(PY) bench/steady.py
 	$(PY) bench/node.py
 	$(PY) bench/monitor.py
 	$(PY) bench/mirror.py

@@ -28,6 +28,8 @@ setup(
         # a real ROS 2 install already provides these: never install them twice
         "ros": ROS_WHEELS,
         "test": ["pytest", "hypothesis", "ruff", "colcon-core", "colcon-ros", "colcon-python-setup-py"],
+        # the steady-motion search's peer in bench/steady.py
+        "bench": ["bertini"],
     },
     zip_safe=True,
     maintainer="eps_ros maintainers",

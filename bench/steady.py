@@ -10,8 +10,9 @@ Writes bench/results/steady.json and prints the Markdown tables of docs/benchmar
   as the reference tracker; the catalog's systems.
 - peer: Bertini 2 (PyPI ``bertini``, ZeroDim Cauchy double precision, total degree) on
   the same square system (the EPS system's q equations times one real random
-  (q-1) x q matrix, dehomogenised at the last coordinate), p = 4..12: wall time,
-  paths per second, finite end points, real lines after the same polishing.
+  (q-1) x q matrix, dehomogenised at the last coordinate), p = 4..8 (its time grows
+  ~10x per p: p = 8 takes minutes): wall time, paths per second, finite end points,
+  real lines after the same polishing.
 
 Usage: python bench/steady.py [--quick] [--no-bertini] [--no-reference]
 """
@@ -22,6 +23,7 @@ import sys
 import time
 
 import numpy as np
+from scipy.linalg import null_space
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, "..", "test"))
@@ -38,7 +40,7 @@ from eps_ros.dynamics.steady_motions import steady_motions  # noqa: E402
 
 
 def constrained(p, seed):
-    """A random so(k) system with p degrees of freedom: so(5) up to 9, so(6) to 14, so(7)."""
+    """Return a random so(k) system with p degrees of freedom (k = 5 to p = 9, 6 to 14, 7)."""
     rng = np.random.default_rng(seed)
     k = 5 if p <= 9 else 6 if p <= 14 else 7
     algebra = LieAlgebra.so(k)
@@ -104,9 +106,13 @@ def catalog_rows():
         if name == "custom":
             continue
         sysm = catalog.build(catalog.defaults() | {"system": name}).system
-        steady, seconds = timed(steady_motions, sysm)
-        old, old_seconds = timed(reference_homotopy.real_projective_solutions, sysm.Q) \
-            if not np.any(sysm.D) else (None, float("nan"))
+        # best of 3: milliseconds, and the first call of a process pays for imports
+        steady, seconds = min((timed(steady_motions, sysm) for _ in range(3)),
+                              key=lambda r: r[1])
+        W = null_space(sysm.D, rcond=1e-12) if np.any(sysm.D) else np.eye(sysm.p)
+        P = np.einsum("aij,ib,jc->abc", sysm.Q, W, W)      # the problem steady_motions solves
+        old_seconds = min(timed(reference_homotopy.real_projective_solutions, P)[1]
+                          for _ in range(3))
         rows.append({"system": name, "p": sysm.p, "lines": len(steady.lines),
                      "seconds": seconds, "reference_seconds": old_seconds})
         print(rows[-1], flush=True)
@@ -182,8 +188,82 @@ def families():
     return row
 
 
+def node_start(repeats=3):
+    """Wall seconds from starting the simulator to its first eps/state and its lines.
+
+    Baseline in the same run: the Suslov top (one line, searched before it starts).
+    The difference is what a large system adds to the start; the rest is Python,
+    rclpy and DDS discovery.
+    """
+    import json
+    import signal
+    import subprocess
+    import tempfile
+    from pathlib import Path
+
+    import rclpy
+    from large_systems import so6_system_file
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import String
+
+    latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                         reliability=ReliabilityPolicy.RELIABLE)
+    simulator = os.path.join(os.path.dirname(sys.executable), "simulator")
+    folder = Path(tempfile.mkdtemp())
+    cases = {"suslov": [], "custom so(6), p = 10": ["system:=custom", "custom.file:=" + str(
+        so6_system_file(folder / "p10.yaml", 10, seed=10))],
+        "custom so(6), p = 12": ["system:=custom", "custom.file:=" + str(
+            so6_system_file(folder / "p12.yaml", 12))]}
+    rclpy.init()
+    node = rclpy.create_node("bench_steady_start")
+    rows = []
+    for name, params in cases.items():
+        runs = []
+        for k in range(repeats):
+            ns = f"/start{k}"
+            seen = {"state": None, "description": None, "complete": None}
+
+            def on_state(_msg, seen=seen):
+                seen["state"] = seen["state"] or time.monotonic()
+
+            def on_description(msg, seen=seen):
+                now = time.monotonic()
+                seen["description"] = seen["description"] or now
+                if not json.loads(msg.data).get("pending"):
+                    seen["complete"] = seen["complete"] or now
+
+            subs = [node.create_subscription(JointState, f"{ns}/eps/state", on_state, 10),
+                    node.create_subscription(String, f"{ns}/eps/description", on_description,
+                                             latched)]
+            t0 = time.monotonic()
+            proc = subprocess.Popen([simulator, "--ros-args", "-r", f"__ns:={ns}",
+                                     *[a for p in params for a in ("-p", p)]],
+                                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            end = t0 + 120
+            while time.monotonic() < end and not (seen["state"] and seen["complete"]):
+                rclpy.spin_once(node, timeout_sec=0.01)
+            proc.send_signal(signal.SIGINT)
+            proc.wait(10)
+            for sub in subs:
+                node.destroy_subscription(sub)
+            runs.append({key: (value - t0 if value else None) for key, value in seen.items()})
+        med = {key: float(np.median([r[key] for r in runs])) for key in runs[0]}
+        rows.append({"system": name, "first_state_s": med["state"],
+                     "first_description_s": med["description"],
+                     "complete_description_s": med["complete"], "runs": runs})
+        print(rows[-1], flush=True)
+    node.destroy_node()
+    rclpy.try_shutdown()
+    base = rows[0]["first_state_s"]
+    for row in rows:
+        row["first_state_after_baseline_s"] = row["first_state_s"] - base
+    return rows
+
+
 def markdown(doc):
-    out = ["| system | p | paths | wall [s] | paths/s | lines | steps/path | ends: regular / endgame / singular / failed | common-step tracker [s] | speed-up |",
+    out = ["| system | p | paths | wall [s] | paths/s | lines | steps/path | ends: regular / "
+           "endgame / singular / failed | common-step tracker [s] | speed-up |",
            "|---|---|---|---|---|---|---|---|---|---|"]
     for r in doc["targets"]:
         ref = f"{r['reference_seconds']:.1f}" if "reference_seconds" in r else "—"
@@ -193,21 +273,29 @@ def markdown(doc):
                    f"{r['nonsingular']} / {r['endgame']} / {r['singular']} / {r['failed']} | "
                    f"{ref} | {sp} |")
     if doc.get("peer"):
-        out += ["", "| p | paths | eps_ros [s] | Bertini 2 [s] | Bertini / eps_ros | paths/s eps_ros / Bertini | finite ends eps_ros / Bertini | real lines eps_ros / Bertini | same lines |",
-                "|---|---|---|---|---|---|---|---|---|"]
+        out += ["", "| p | paths | eps_ros [s] | Bertini 2 [s] | Bertini / eps_ros | paths/s "
+                "eps_ros / Bertini | finite ends eps_ros / Bertini | real lines eps_ros / "
+                "Bertini | same lines |", "|---|---|---|---|---|---|---|---|---|"]
         for r in doc["peer"]:
             out.append(f"| {r['p']} | {r['paths']} | {r['eps_ros_seconds']:.3f} | "
                        f"{r['bertini_seconds']:.3f} | {r['ratio']:.0f}x | "
-                       f"{r['eps_ros_paths_per_second']:.0f} / {r['bertini_paths_per_second']:.0f} | "
+                       f"{r['eps_ros_paths_per_second']:.0f} / "
+                       f"{r['bertini_paths_per_second']:.1f} | "
                        f"{r['eps_ros_finite']} / {r['bertini_finite']} | "
                        f"{r['eps_ros_lines']} / {r['bertini_lines']} | {r['same_lines']} |")
     if doc.get("agreement"):
-        out += ["", "| p | random systems | same lines as the common-step tracker | lines | eps_ros [s] | common-step [s] | speed-up |",
-                "|---|---|---|---|---|---|---|"]
+        out += ["", "| p | random systems | same lines as the common-step tracker | lines | "
+                "eps_ros [s] | common-step [s] | speed-up |", "|---|---|---|---|---|---|---|"]
         for r in doc["agreement"]:
             out.append(f"| {r['p']} | {r['systems']} | {r['same_lines']} | {r['lines']} | "
                        f"{r['seconds']:.2f} | {r['reference_seconds']:.2f} | "
                        f"{r['speedup']:.1f}x |")
+    out += ["", "| simulator started with | first eps/state [s] | its lines complete [s] | "
+            "first state later than the Suslov top's [s] |", "|---|---|---|---|"]
+    for r in doc["node_start"]:
+        out.append(f"| {r['system']} | {r['first_state_s']:.2f} | "
+                   f"{r['complete_description_s']:.2f} | "
+                   f"{r['first_state_after_baseline_s']:+.2f} |")
     return "\n".join(out)
 
 
@@ -223,7 +311,9 @@ def main():
            "agreement": agreement(5 if args.quick else 50),
            "catalog": catalog_rows(), "families": families()}
     if not args.no_bertini:
-        doc["peer"] = peer(range(4, 9) if args.quick else range(4, 13))
+        # Bertini's time grows ~10x per p here (p = 8: ~5 minutes): p = 9 would take an hour
+        doc["peer"] = peer(range(4, 8) if args.quick else range(4, 9))
+    doc["node_start"] = node_start(1 if args.quick else 3)
     write_results("steady", doc)
     print(markdown(doc))
 

@@ -34,6 +34,7 @@ from .node_parameters import declare_all, read
 from .node_runner import leveled, run_node
 from .parameter_policy import MONITOR_PARAMETERS, ParameterRefused, check
 from .repeated_log import RepeatedLog
+from .stamps import seconds, sim_time
 
 NODE_NAME = "eps_monitor"
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
@@ -55,11 +56,6 @@ GAP_MIN = 1.0
 #: States that do not match the description are normal for a moment (a new simulator's
 #: first states overtake its latched description); only this long a run is a problem [s].
 UNMATCHED_GRACE = 1.0
-
-
-def seconds(header_stamp):
-    """Return a builtin_interfaces/Time as float seconds."""
-    return header_stamp.sec + 1e-9 * header_stamp.nanosec
 
 
 def sentence(event, system):
@@ -259,7 +255,7 @@ class MonitorNode(Node):
                                          f"{lines.name} has n = {lines.n}")
         if not all(map(math.isfinite, omega)):
             return self._ignore("state", "eps/state velocity contains NaN or inf")
-        t = seconds(msg.header.stamp)
+        t = sim_time(msg)
         self._last_state_t = t
         self._publish(self.detector.observe_state(t, omega), msg.header.stamp)
         if self.mirror is not None and self.detector.last is not None:

@@ -24,3 +24,13 @@ def nanoseconds(t):
     """Return sim time ``t`` [s] as integer nanoseconds, equal to its ROS stamp."""
     sec, nanosec = split(t)
     return sec * NANO + nanosec
+
+
+def seconds(stamp):
+    """Return a builtin_interfaces/Time (``sec``, ``nanosec``) as float seconds."""
+    return stamp.sec + 1e-9 * stamp.nanosec
+
+
+def sim_time(msg):
+    """Return the sim time a stamped message carries (its ``header.stamp``) in seconds."""
+    return seconds(msg.header.stamp)

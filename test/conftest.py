@@ -58,7 +58,34 @@ def rng():
 # -- ROS graph fixtures ----------------------------------------------------------------
 # This run's own DDS domain, discovery on localhost only: parallel runs never talk,
 # nothing leaves the machine.
-os.environ["ROS_DOMAIN_ID"] = str(1 + os.getpid() % 100)
+#: ROS domains this suite may claim (on Linux, ids above 101 clash with ephemeral ports).
+DOMAINS = range(1, 102)
+
+
+def claim_domain():
+    """Return a ROS domain id no other run on this machine holds, and its lock file.
+
+    One lock file per id under the temporary directory, held (flock) for as long as
+    this process lives: two runs can never share a domain, and a crashed run frees
+    its id with its process.
+    """
+    import fcntl
+    import tempfile
+    start = os.getpid() % len(DOMAINS)
+    for k in range(len(DOMAINS)):
+        domain = DOMAINS[(start + k) % len(DOMAINS)]
+        lock = open(os.path.join(tempfile.gettempdir(), f"eps_ros_domain_{domain}.lock"), "w")
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            lock.close()
+            continue
+        return domain, lock
+    raise RuntimeError(f"every ROS domain in {DOMAINS} is held by another test run")
+
+
+_DOMAIN, _DOMAIN_LOCK = claim_domain()
+os.environ["ROS_DOMAIN_ID"] = str(_DOMAIN)
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 REPO = Path(__file__).resolve().parents[1]
 

@@ -11,12 +11,10 @@ from nav_msgs.msg import Odometry
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
+from eps_ros.stamps import sim_time
+
 #: eps/events and eps/state as the monitor publishes / reads them: reliable, deep.
 STREAM = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-
-
-def stamp(msg):
-    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
 
 
 @dataclass
@@ -44,7 +42,7 @@ def events_of(inbox, revision=None):
         for s in msg.status:
             values = {kv.key: kv.value for kv in s.values}
             if revision is None or int(values["revision"]) == revision:
-                out.append(Event(stamp(msg), s.name, s.level[0], s.message, s.hardware_id,
+                out.append(Event(sim_time(msg), s.name, s.level[0], s.message, s.hardware_id,
                                  values))
     return out
 
@@ -96,10 +94,10 @@ class Watch:
 
     def state_at(self, t):
         """Return the latest eps/state message stamped t (a restart repeats stamps)."""
-        return next(m for m in reversed(self.state.messages()) if stamp(m) == t)
+        return next(m for m in reversed(self.state.messages()) if sim_time(m) == t)
 
     def odom_at(self, t):
-        return next(m for m in reversed(self.odom.messages()) if stamp(m) == t)
+        return next(m for m in reversed(self.odom.messages()) if sim_time(m) == t)
 
 
 def kinetic_angle(w, d, inertia):

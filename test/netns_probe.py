@@ -18,6 +18,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
+from eps_ros.stamps import sim_time
+
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                      reliability=ReliabilityPolicy.RELIABLE)
 STREAM = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
@@ -25,10 +27,6 @@ STREAM = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 
 def out(**line):
     print(json.dumps({"arrival": time.monotonic(), **line}), flush=True)
-
-
-def stamp(msg):
-    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
 
 
 def statuses(msg):
@@ -42,12 +40,12 @@ def record(namespace):
 
     def on_state(msg):
         states["count"] += 1
-        states["stamp"] = stamp(msg)
+        states["stamp"] = sim_time(msg)
 
     node.create_subscription(String, f"{namespace}/eps/description",
                              lambda m: out(topic="description", doc=json.loads(m.data)), LATCHED)
     node.create_subscription(DiagnosticArray, f"{namespace}/eps/events",
-                             lambda m: out(topic="events", stamp=stamp(m),
+                             lambda m: out(topic="events", stamp=sim_time(m),
                                            statuses=statuses(m)), STREAM)
     node.create_subscription(DiagnosticArray, "/diagnostics",
                              lambda m: out(topic="diagnostics", statuses=statuses(m)), 10)

@@ -19,10 +19,7 @@ from std_srvs.srv import SetBool, Trigger
 
 from eps_ros.dynamics.custom_system import load_custom
 from eps_ros.dynamics.steady_motions import steady_motions
-
-
-def stamp(msg):
-    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+from eps_ros.stamps import sim_time
 
 
 def values(status):
@@ -64,7 +61,7 @@ def test_runs_during_the_search_and_publishes_the_lines_when_found(
         np.testing.assert_allclose(line, want.omega, rtol=1e-9, atol=1e-12)
     assert complete["index_sum"] == expected.index_sum == 0     # Theorem 3, p even
     # integration ran during the search: states stamped before the complete revision
-    assert any(stamp(m) < complete["sim_time"] for m in states.messages())
+    assert any(sim_time(m) < complete["sim_time"] for m in states.messages())
     # the monitor said why it reported nothing, then tracks the complete revision
     probe.spin_until(lambda: any(
         s.name == f"{mon.status_name}: tracking" and s.message == "tracking"
@@ -94,7 +91,7 @@ def test_p10_publishes_at_once(start_simulator, probe, tmp_path):
     # published from sim time 0 on, while the search ran
     probe.spin_until(lambda: len(states) > 0, timeout=10, what="eps/state")
     assert complete["sim_time"] > 0.0
-    assert stamp(states.messages()[0]) <= complete["sim_time"] + 1.0
+    assert sim_time(states.messages()[0]) <= complete["sim_time"] + 1.0
 
 
 def test_switching_systems_during_a_search(start_simulator, probe, tmp_path):

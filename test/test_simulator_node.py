@@ -20,6 +20,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import SetBool, Trigger
 
+from eps_ros.stamps import sim_time
+
 
 @pytest.fixture(scope="module")
 def node(simulator_exe, node_logs, ros_context):
@@ -27,10 +29,6 @@ def node(simulator_exe, node_logs, ros_context):
     yield sim
     rc, _ = sim.stop()
     assert rc == 0, sim.log()
-
-
-def stamp(msg):
-    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
 
 
 def description(probe, node):
@@ -49,9 +47,9 @@ def reset(probe, node):
 def next_state(probe, node, after=None):
     """Return the first eps/state message stamped after ``after`` (default: any)."""
     inbox = probe.listen(JointState, node.topic("eps/state"))
-    probe.spin_until(lambda: any(after is None or stamp(m) > after for m in inbox.messages()),
+    probe.spin_until(lambda: any(after is None or sim_time(m) > after for m in inbox.messages()),
                      what="eps/state")
-    msg = [m for m in inbox.messages() if after is None or stamp(m) > after][0]
+    msg = [m for m in inbox.messages() if after is None or sim_time(m) > after][0]
     inbox.close()
     return msg
 
@@ -97,15 +95,15 @@ def test_odom_frames_unit_quaternion_and_body_twist(probe, node):
     odom = probe.listen(Odometry, node.topic("eps/odom"))
     state = probe.listen(JointState, node.topic("eps/state"))
     probe.spin_until(lambda: len(odom) > 20 and len(state) > 20, what="eps/odom")
-    by_stamp = {stamp(m): m for m in state.messages()}
+    by_stamp = {sim_time(m): m for m in state.messages()}
     matched = 0
     for msg in odom.messages():
         assert msg.header.frame_id == "odom" and msg.child_frame_id == "base_link"
         q = msg.pose.pose.orientation
         assert abs(math.sqrt(q.x**2 + q.y**2 + q.z**2 + q.w**2) - 1.0) < 1e-12
-        if stamp(msg) in by_stamp:
+        if sim_time(msg) in by_stamp:
             w = msg.twist.twist.angular
-            assert [w.x, w.y, w.z] == list(by_stamp[stamp(msg)].velocity)
+            assert [w.x, w.y, w.z] == list(by_stamp[sim_time(msg)].velocity)
             matched += 1
     assert matched > 10
 
@@ -131,7 +129,7 @@ def test_reset_reverse_kick_and_pause(probe, node):
     w0 = np.array(next_state(probe, node).velocity)
     response = probe.call(Trigger, node.topic("eps/reverse"))
     assert response.success and "reversed" in response.message
-    t_rev = stamp(next_state(probe, node))
+    t_rev = sim_time(next_state(probe, node))
     w1 = np.array(next_state(probe, node, after=t_rev).velocity)
     # one tick of the reversed flow away from -w0
     np.testing.assert_allclose(w1, -w0, atol=0.05)
@@ -147,15 +145,15 @@ def test_reset_reverse_kick_and_pause(probe, node):
     response = probe.call(SetBool, node.topic("eps/pause"), SetBool.Request(data=False))
     assert response.success and response.message.startswith("resumed")
     resumed = changed_state(probe, inbox, count)
-    assert 0.0 < stamp(resumed) - stamp(frozen) < 0.1
-    stamps = [stamp(m) for m in inbox.messages()]
+    assert 0.0 < sim_time(resumed) - sim_time(frozen) < 0.1
+    stamps = [sim_time(m) for m in inbox.messages()]
     assert all(b > a for a, b in zip(stamps, stamps[1:]))
 
     # eps/reset restarts the trajectory, not the clock
-    before_reset = stamp(inbox.last())
+    before_reset = sim_time(inbox.last())
     reset(probe, node)
     after = next_state(probe, node, after=before_reset)
-    assert stamp(after) > before_reset
+    assert sim_time(after) > before_reset
     initial = np.array(description(probe, node)["initial_omega"])
     np.testing.assert_allclose(after.velocity, initial, atol=0.05 * np.linalg.norm(initial))
     inbox.close()
@@ -171,7 +169,7 @@ def test_kick_is_reproducible_with_seed_and_has_the_set_magnitude(probe, node):
         assert kick.success
         after = changed_state(probe, inbox, count)
         # published once, at the paused sim time: the kick is a jump at that instant
-        assert stamp(after) == stamp(before)
+        assert sim_time(after) == sim_time(before)
         before = np.array(before.velocity)
         delta = np.array(after.velocity) - before
         inbox.close()
@@ -253,7 +251,7 @@ def test_bad_parameter_is_refused_with_reason_and_state_kept(probe, node, name, 
     assert after["revision"] == before["revision"]
     assert after["parameters"] == before["parameters"]
     # still running the same system, time still advancing
-    later = next_state(probe, node, after=stamp(state))
+    later = next_state(probe, node, after=sim_time(state))
     assert list(later.name) == list(state.name)
 
 
@@ -273,7 +271,7 @@ def test_live_constraint_change_keeps_state_projected(probe, node):
     msg = next_state(probe, node)
     w = np.array(msg.velocity)
     assert abs(np.dot(a_new, w)) < 1e-12
-    assert stamp(msg) > stamp(before_change)              # not restarted
+    assert sim_time(msg) > sim_time(before_change)              # not restarted
     assert "state kept, energy" in node.log()
     np.testing.assert_allclose(w, w_old, atol=0.5)     # projected, not replaced
     assert probe.set_one(node.node, "suslov.constraint", [0.0, 0.0, 1.0]).successful
@@ -301,14 +299,14 @@ def test_sim_time_follows_wall_time_times_real_time_factor(probe, node, factor):
     # machine in either second does not count as sim time running slow
     items = inbox.items
     w_first, w_last = items[0][0] + 1.0, items[-1][0] - 1.0
-    w0, m0 = min((i for i in items if i[0] < w_first), key=lambda i: i[0] - stamp(i[1]) / factor)
-    w1, m1 = min((i for i in items if i[0] > w_last), key=lambda i: i[0] - stamp(i[1]) / factor)
+    w0, m0 = min((i for i in items if i[0] < w_first), key=lambda i: i[0] - sim_time(i[1]) / factor)
+    w1, m1 = min((i for i in items if i[0] > w_last), key=lambda i: i[0] - sim_time(i[1]) / factor)
     # a stall of this machine (50-200 ms happen here) is caught up only 4 ticks' worth, by
     # design: the sim time given up so is on /diagnostics and is added back here
     lost = [float(v["lost_sim_time"]) for t, m in diags.items for s in m.status
             if s.name.startswith(node.status_name) and w0 - 1.0 <= t <= w1 + 1.0
             for v in [{kv.key: kv.value for kv in s.values}]]
-    achieved = (stamp(m1) - stamp(m0) + (lost[-1] - lost[0])) / (w1 - w0)
+    achieved = (sim_time(m1) - sim_time(m0) + (lost[-1] - lost[0])) / (w1 - w0)
     assert abs(achieved / factor - 1.0) < 0.02, (achieved, lost)
     inbox.close()
     diags.close()

@@ -14,12 +14,9 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
 
 from eps_ros.dynamics.catalog import SYSTEMS
+from eps_ros.stamps import sim_time
 
 REPO = Path(__file__).resolve().parents[1]
-
-
-def stamp(msg):
-    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
 
 
 def wait_description(probe, sim, revision=0):
@@ -81,14 +78,14 @@ def test_sleigh_total_turn_seen_on_odom_is_pi_A(probe, start_simulator):
     assert reset.success
     t0 = float(reset.message.rsplit("t = ", 1)[1])     # the trajectory restarts here
     odom.clear()
-    probe.spin_until(lambda: len(odom) > 0 and stamp(odom.last()) > t0 + 120.0, timeout=60,
+    probe.spin_until(lambda: len(odom) > 0 and sim_time(odom.last()) > t0 + 120.0, timeout=60,
                      what="120 s of sim time")
-    msgs = [m for m in odom.messages() if stamp(m) >= t0]
-    start = max(k for k, m in enumerate(msgs) if stamp(m) < t0 + 0.5)
+    msgs = [m for m in odom.messages() if sim_time(m) >= t0]
+    start = max(k for k, m in enumerate(msgs) if sim_time(m) < t0 + 0.5)
     msgs = msgs[start:]
     yaw = np.unwrap([2.0 * math.atan2(m.pose.pose.orientation.z, m.pose.pose.orientation.w)
                      for m in msgs])
-    assert msgs[0].header.frame_id == "odom" and stamp(msgs[0]) < t0 + 1.0
+    assert msgs[0].header.frame_id == "odom" and sim_time(msgs[0]) < t0 + 1.0
     assert msgs[-1].twist.twist.linear.x * xi > 0                 # it turned itself around
     A = math.sqrt(1.0 + J0 / (m * xi**2))
     np.testing.assert_allclose(abs(yaw[-1] - yaw[0]), math.pi * A, rtol=1e-6)
@@ -124,7 +121,7 @@ def test_sim_time_is_one_monotonic_clock_on_every_output(probe, start_simulator)
     state = probe.listen(JointState, sim.topic("eps/state"))
     diags = probe.listen(DiagnosticArray, "/diagnostics")
     probe.spin_until(lambda: len(state) > 100, what="eps/state")
-    scheduled = [stamp(m) for m in state.messages()]
+    scheduled = [sim_time(m) for m in state.messages()]
     assert probe.call(Trigger, sim.topic("eps/reset")).success
     probe.spin(0.3)
     assert all(r.successful for r in probe.set_parameters(sim.node, {"system": "euler_top"}))
@@ -135,7 +132,7 @@ def test_sim_time_is_one_monotonic_clock_on_every_output(probe, start_simulator)
     assert probe.call(SetBool, sim.topic("eps/pause"), SetBool.Request(data=False)).success
     probe.spin_until(lambda: len(our_diagnostics(diags, sim)) >= 2, what="2 diagnostics")
     probe.spin(0.3)
-    stamps = [stamp(m) for m in state.messages()]
+    stamps = [sim_time(m) for m in state.messages()]
     # never back (reset, system switch), never twice (pause)
     assert all(b > a for a, b in zip(stamps, stamps[1:])), np.diff(stamps).min()
     assert doc["sim_time"] > scheduled[-1]
@@ -146,7 +143,7 @@ def test_sim_time_is_one_monotonic_clock_on_every_output(probe, start_simulator)
     assert len(clocks & set(stamps)) > 0.9 * len(stamps)
     for status, _ in our_diagnostics(diags, sim):
         assert not status.name.startswith("/")
-    diag_stamps = [stamp(m) for m in diags.messages()
+    diag_stamps = [sim_time(m) for m in diags.messages()
                    if any(s.name.startswith(sim.status_name) for s in m.status)]
     assert all(stamps[0] - 1.0 <= t <= stamps[-1] + 0.05 for t in diag_stamps), diag_stamps
 
@@ -224,7 +221,7 @@ def test_default_start_reverses_within_a_minute(probe, start_simulator):
     assert cosine(state.messages()[0]) < -0.99             # starts on the unstable half-line
     probe.spin_until(lambda: cosine(state.last()) > 0.9999, timeout=60.0,
                      what="the reversal onto the stable half-line")
-    assert stamp(state.last()) < 60.0
+    assert sim_time(state.last()) < 60.0
 
 
 def test_overrun_is_bounded_counted_and_reported(probe, start_simulator):

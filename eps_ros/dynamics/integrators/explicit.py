@@ -1,7 +1,8 @@
 """Explicit Runge-Kutta methods from their Butcher tableau: RK4 and an eighth-order formula.
 
 Cheap per step but not symplectic: the energy of a conservative system drifts,
-slowly (rk4: ~1e-12 per 10^6 steps of 0.01 here).  ``rk8`` uses the 12-stage,
+slowly (rk4: -6.6e-10 relative over 10^6 steps of 0.01 on the Euler top,
+docs/benchmarks.md).  ``rk8`` uses the 12-stage,
 order-8 formula of Dormand and Prince that scipy's DOP853 is built on, taken
 from scipy itself, at a fixed step: the method of choice for large ensembles.
 """

@@ -2,8 +2,9 @@
 
 An s-stage Gauss method has order 2s and conserves every quadratic first
 integral exactly when its stage equations are solved exactly; here they are
-solved by Newton's method to rounding level, so the energy (1.5) of a
-conservative system is kept to ~1e-15 per step.
+solved to rounding level by fixed-point sweeps (a sweep is a few microseconds on
+one state) with Newton's method as the fallback when the sweeps stall, so the
+energy (1.5) of a conservative system is kept to ~1e-15 per step.
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ def gauss_legendre_tableau(s):
 
 
 class GaussLegendre(FixedStepMethod):
-    """s-stage Gauss-Legendre collocation with Newton iteration on the stage values."""
+    """s-stage Gauss-Legendre collocation: fixed-point sweeps on the stages, Newton as fallback."""
 
     stages = 2
     max_newton = 12
