@@ -7,7 +7,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export ROS_DOMAIN_ID ?= 42
 export PYTHONDONTWRITEBYTECODE = 1
 
-.PHONY: venv tools run test fuzz bench soak screenshots lint clean
+.PHONY: venv tools run test fuzz bench soak screenshots figures lint clean
 
 venv: $(VENV)/.installed
 
@@ -51,6 +51,11 @@ bench: venv
 # 10 minutes of mixed use of a running simulator: bench/results/soak.json
 soak: venv
 	$(PY) bench/soak.py --minutes 10
+
+# docs/figures/*.png and docs/paper.md: the paper's figures and every claim, checked
+figures: venv
+	$(PY) -m pip install -q -e '.[figures]'
+	$(PY) -m eps_ros.paper
 
 # docs/images/*.png: what Rerun shows of three default runs (needs mesa-vulkan-drivers)
 screenshots: venv

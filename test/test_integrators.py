@@ -7,6 +7,7 @@ from scipy.integrate import solve_ivp
 from eps_ros.dynamics import catalog
 from eps_ros.dynamics.group import quat_to_matrix
 from eps_ros.dynamics.integrators import METHODS, make_method
+from eps_ros.dynamics.integrators.compiled import MIN_WORK, ensemble_kernel
 from eps_ros.dynamics.simulation import Simulation
 
 CONSERVATIVE = ["suslov", "chaplygin_sleigh", "euler_top", "suslov_son", "custom"]
@@ -164,3 +165,24 @@ def test_pose_between_steps_follows_the_reference_attitude():
         sim.advance_to(t)
         R = attitude_reference(m.system, w0, t)
         np.testing.assert_allclose(quat_to_matrix(sim.pose.q), R, atol=1e-9)
+
+
+@pytest.mark.parametrize("name", ["rk4", "rk8"])
+@pytest.mark.parametrize("system", ["euler_top", "caratheodory_sleigh", "suslov_son"])
+def test_compiled_ensemble_is_the_numpy_batch_to_rounding(name, system):
+    """The numba loop (integrators/compiled.py) against step_batch, with friction too."""
+    sysm = catalog.build(catalog.defaults() | {"system": system}).system
+    method = make_method(name, sysm)
+    kernel = ensemble_kernel(method)
+    assert kernel is not None                       # numba is in the test extra
+    Z = np.random.default_rng(2).standard_normal((64, sysm.p))
+    expected = Z.copy()
+    for _ in range(50):
+        expected = method.step_batch(expected, 0.02)
+    np.testing.assert_allclose(kernel(Z, 0.02, 50), expected, rtol=1e-12, atol=1e-13)
+    # integrate() takes the compiled loop for large batches: the same numbers again
+    big = np.tile(Z, (700, 1))
+    steps = -(-MIN_WORK // len(big))
+    out = method.integrate(big, 0.001, steps)
+    np.testing.assert_allclose(out[:64], method.integrate(Z, 0.001, steps), rtol=1e-12,
+                               atol=1e-13)

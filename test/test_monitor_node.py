@@ -235,7 +235,7 @@ def test_sleigh_heading_change_is_pi_A_within_the_tolerance_bound(probe, start_p
             reference, w_end = friction_sleigh_heading(m, J0, xi, eta, k, w_d, TOL, inertia,
                                                        stable)
             assert abs(heading - reference) <= w_end * SPACING + 1e-6, (k, heading, reference)
-            # the corrected characteristic polynomial (docs/paper_notes.md, item 2), xi u0 < 0
+            # the corrected polynomial (3.4) (docs/paper.md), xi u0 < 0
             roots = np.roots([J0 / m, k * (J0 + m * xi**2) / m**2, -abs(xi) * u0 * k / m])
             rate = roots.real.max()
         np.testing.assert_allclose(unstable.f("e_folding_time"), 1.0 / rate, rtol=1e-9)

@@ -1,7 +1,7 @@
 """The paper's systems: each printed result checked against the general engine.
 
 Where the printed statement does not hold under the paper's own equations the
-test encodes the derived one (docs/paper_notes.md has the derivations).
+test encodes the derived one (docs/paper.md has the derivations).
 """
 
 import numpy as np
@@ -12,16 +12,8 @@ from eps_ros.dynamics.eps_system import EPSSystem
 from eps_ros.dynamics.lie_algebra import LieAlgebra
 from eps_ros.dynamics.simulation import Simulation
 from eps_ros.dynamics.steady_motions import steady_motions
-
-
-def suslov(inertia, a):
-    return catalog.build({"system": "suslov", "suslov.inertia": list(np.ravel(inertia)),
-                          "suslov.constraint": list(a)})
-
-
-def random_suslov(rng):
-    b = rng.standard_normal((3, 3))
-    return b @ b.T + np.eye(3), rng.standard_normal(3)
+from eps_ros.paper.claims import friction_polynomial, printed_polynomial, random_suslov, suslov
+from eps_ros.paper.claims import sleigh as sleigh_model
 
 
 def test_suslov_steady_set_is_eq_1_8(rng):
@@ -77,13 +69,6 @@ def test_suslov_degenerate_case_all_motions_steady():
     np.testing.assert_allclose(sim.omega, [0.3, -0.7, 0.0], atol=1e-15)
 
 
-def sleigh_model(J0, xi, eta, m=1.0, friction=None):
-    params = {"system": "chaplygin_sleigh" if friction is None else "caratheodory_sleigh",
-              "sleigh.mass": m, "sleigh.inertia": J0, "sleigh.xi": xi, "sleigh.eta": eta}
-    if friction is not None:
-        params["sleigh.friction"] = friction
-    return catalog.build(params)
-
 
 @pytest.mark.parametrize("xi,eta", [(0.4, 0.0), (-0.6, 0.3), (0.5, -0.25)])
 def test_sleigh_stability_sign(xi, eta):
@@ -108,14 +93,6 @@ def test_sleigh_total_turn_is_pi_A(J0, xi, eta):
     np.testing.assert_allclose(abs(sim.pose.yaw), np.pi * A, rtol=1e-7)
 
 
-def friction_polynomial(m, J0, xi, u0, k):
-    """Derived characteristic polynomial of (3.2) at (u0, 0, 0), docs/paper_notes.md."""
-    return np.array([J0 / m, k * (J0 + m * xi**2) / m**2, xi * u0 * k / m, 0.0])
-
-
-def printed_polynomial(m, J0, xi, u0, k):
-    """(3.4) as printed: the linear coefficient lacks the factor k."""
-    return np.array([J0 / m, (J0 + m * xi**2) / m**2, xi * u0 * k / m, 0.0])
 
 
 @pytest.mark.parametrize("eta", [0.0, 0.35])

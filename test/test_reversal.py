@@ -102,7 +102,7 @@ def test_friction_sleigh_e_folding_time_is_the_corrected_polynomial_root():
                      "initial.omega": [-1.0, 0.0, 1e-6]}, 30.0)
     assert kinds(events) == ["unstable_steady", "departure", "reversal"]
     u0 = -math.sqrt(2 * events[0].energy / m)
-    # lambda^2 J0/m + lambda k (J0 + m xi^2)/m^2 + xi u0 k/m (docs/paper_notes.md, item 2)
+    # lambda^2 J0/m + lambda k (J0 + m xi^2)/m^2 + xi u0 k/m (docs/paper.md, its (3.4) correction)
     roots = np.roots([J0 / m, k * (J0 + m * xi**2) / m**2, xi * u0 * k / m])
     np.testing.assert_allclose(events[0].values["e_folding_time"], 1.0 / roots.real.max(),
                                rtol=1e-9)

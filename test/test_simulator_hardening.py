@@ -20,9 +20,10 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
-from test_simulator_systems import our_diagnostics, stamp, wait_description
+from test_simulator_systems import our_diagnostics, wait_description
 
 from eps_ros.dynamics.bounded_yaml import MAX_BYTES
+from eps_ros.stamps import sim_time
 
 
 def running(probe, sim, seconds=0.5, rate=50):
@@ -231,5 +232,5 @@ def test_a_system_switch_never_stops_the_state_stream(probe, start_simulator):
     arrivals = [t for t, _ in state.items]
     # the old system went on while the new one's steady motions were searched
     assert np.diff(arrivals).max() < 0.5, np.diff(arrivals).max()
-    stamps = [stamp(m) for m in state.messages()]
+    stamps = [sim_time(m) for m in state.messages()]
     assert all(b > a for a, b in zip(stamps, stamps[1:]))

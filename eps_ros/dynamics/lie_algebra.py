@@ -1,6 +1,6 @@
 """Finite-dimensional Lie algebras given by basis matrices or structure constants.
 
-Convention (docs/paper_notes.md): ``[E_i, E_j] = sum_k c_ij^k E_k`` with the matrix
+Convention (docs/paper.md): ``[E_i, E_j] = sum_k c_ij^k E_k`` with the matrix
 commutator ``[A, B] = AB - BA``.  With the homogeneous 3x3 matrices of E(2)
 this reproduces the paper's commutation relations (2.1).
 """

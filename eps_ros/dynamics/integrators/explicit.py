@@ -13,6 +13,7 @@ import numpy as np
 
 from ..kernels import explicit_rk_kernel
 from .base import FixedStepMethod
+from .compiled import MIN_WORK, ensemble_kernel
 
 
 class ExplicitRungeKutta(FixedStepMethod):
@@ -28,6 +29,19 @@ class ExplicitRungeKutta(FixedStepMethod):
     def advance(self, z, h):
         """Return the tuple state one step of size h after the tuple z."""
         return self._advance1(z, h, self.field1)
+
+    def integrate(self, z, h, steps):
+        """Return the state after ``steps`` steps; a large batch as one compiled loop.
+
+        A batch of at least MIN_WORK state-steps runs in :mod:`.compiled` when numba
+        is installed (the same method, to rounding); everything else as the base class.
+        """
+        z = np.asarray(z, dtype=float)
+        if z.ndim == 2 and z.shape[0] * int(steps) >= MIN_WORK:
+            kernel = ensemble_kernel(self)
+            if kernel is not None:
+                return kernel(np.ascontiguousarray(z), float(h), int(steps))
+        return super().integrate(z, h, steps)
 
     def step_batch(self, Z, h):
         """Return the batch (B, p) one step of size h after Z."""

@@ -1,0 +1,48 @@
+"""The one plotting layer of the figures: matplotlib, one style, PNGs at README width.
+
+matplotlib (the ``figures`` extra) is imported here only, without a display
+(Agg), so the figures are made the same way on a laptop and in CI.
+"""
+
+from __future__ import annotations
+
+import os
+
+#: Colours of a half-line's stability, as in the Rerun recordings.
+STABILITY_COLORS = {"asymptotically_stable": "#3cc86e", "stable": "#5096ff",
+                    "neutral": "#969696", "unstable": "#eb463c"}
+#: Figure width [in] at DPI: 1000 px, shown at README width (~800 px) without blur.
+WIDTH, DPI = 10.0, 100
+
+
+def pyplot():
+    """Return matplotlib.pyplot set up for files (Agg) in the figures' style."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    plt.rcParams.update({"font.size": 10, "axes.titlesize": 11, "axes.labelsize": 10,
+                         "legend.fontsize": 9, "figure.dpi": DPI, "savefig.dpi": DPI,
+                         "axes.grid": True, "grid.alpha": 0.3})
+    return plt
+
+
+def figure(height, panels=1, three_d=(), widths=None, rows=1):
+    """Return (figure, axes list) of ``panels`` in ``rows`` rows; indices in ``three_d`` are 3D.
+
+    ``widths``: relative panel widths of a row (default equal).
+    """
+    plt = pyplot()
+    fig = plt.figure(figsize=(WIDTH, height), layout="constrained")
+    cols = -(-panels // rows)
+    grid = fig.add_gridspec(rows, cols, width_ratios=widths)
+    axes = [fig.add_subplot(grid[k // cols, k % cols], projection="3d" if k in three_d
+                            else None) for k in range(panels)]
+    return fig, axes
+
+
+def save(fig, path):
+    """Write the figure as PNG and close it; return the path."""
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    fig.savefig(path)
+    pyplot().close(fig)
+    return path

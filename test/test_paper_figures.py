@@ -1,0 +1,69 @@
+"""make figures end to end (small sizes), what each figure claims, and docs/paper.md current."""
+
+import json
+import os
+import re
+import subprocess
+import sys
+
+import pytest
+
+from eps_ros.paper import FIGURES, claims, report
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+def test_figures_and_their_claims(tmp_path):
+    """``python -m eps_ros.paper --small``: every PNG written, every figure's claim holds."""
+    out = subprocess.run([sys.executable, "-m", "eps_ros.paper", "--small", "--out",
+                          str(tmp_path)], cwd=ROOT, capture_output=True, text=True,
+                         check=True, timeout=300)
+    checks = json.loads(out.stdout)
+    for module in FIGURES:
+        png = (tmp_path / f"{module.NAME}.png").read_bytes()
+        assert png.startswith(PNG)
+        width = int.from_bytes(png[16:20], "big")
+        assert width == 1000                       # README width, not blurred
+    energy, plane, pile_up = (c["residual"] for c in checks["fig1_suslov_portrait"])
+    assert energy < 1e-12 and plane < 1e-14        # on the level and the plane (1.5), (1.6)
+    assert pile_up < 1e-4                           # all 60 end at the stable point (1.7)
+    assert max(c["residual"] for c in checks["fig2_sleigh_geometry"]) < 1e-14
+    for c in checks["fig3_sleigh_turns"]:
+        assert c["turned_around"] and c["residual"] < 1e-7      # |turn| = pi A
+    (limit,) = checks["friction_limit"]
+    assert limit["shrinks_with_k"] and limit["residual"] < 1e-8
+    assert checks["euler_top_lines"][0]["residual"] < 1e-12     # indices 2, -2, 2 on the axes
+    assert max(c["residual"] for c in checks["suslov_son_reversal"]) < 1e-10
+
+
+def committed_rows():
+    """Return the rows of docs/paper.md's claims table as lists of cells."""
+    text = open(os.path.join(ROOT, "docs", "paper.md"), encoding="utf-8").read()
+    rows = [line for line in text.splitlines() if re.match(r"^\| \d+ \|", line)]
+    return [[cell.strip() for cell in row.strip("|").split(" | ")] for row in rows]
+
+
+@pytest.fixture(scope="module")
+def fresh():
+    return claims.run()
+
+
+def test_the_paper_report_is_current(fresh):
+    """Every claim of a new run is in docs/paper.md as committed, with a residual that agrees."""
+    rows = committed_rows()
+    assert len(rows) == len(fresh), "docs/paper.md is stale: run make figures"
+    for row, line in zip(rows, report.table(fresh)[2:], strict=True):
+        expected = [cell.strip() for cell in line.strip("|").split(" | ")]
+        assert row[:5] == expected[:5], f"docs/paper.md is stale (run make figures): {row}"
+    for row, (claim, r) in zip(rows, fresh, strict=True):
+        assert report.within(row[5], r), f"{claim.where}: committed {row[5]}, now {r}"
+
+
+def test_every_named_test_exists_and_holding_claims_are_small(fresh):
+    for claim, r in fresh:
+        path, name = claim.test.split("::")
+        source = open(os.path.join(ROOT, "test", path), encoding="utf-8").read()
+        assert f"def {name}(" in source, claim.test
+        if claim.verdict != claims.FAILS and r is not None:
+            assert r < 1e-3, (claim.where, claim.statement, r)
