@@ -8,6 +8,7 @@ import argparse
 import json
 import os
 import platform
+import tempfile
 import time
 
 import numpy as np
@@ -48,12 +49,29 @@ def largest_dt(method, Z0, T, refs, target, start_steps):
         steps = int(steps * 1.1) + 1
 
 
-def ensemble(sysm, count, T, sample, target=1e-9):
-    """Batch integrators vs a solve_ivp loop, each at its cheapest setting reaching ``target``.
+def stacked(sysm, Z0, T, rtol):
+    """Return the end of one solve_ivp call on all trajectories at once, and its nfev.
 
-    The accuracy is the largest final error over ``sample`` trajectories against a
-    DOP853 reference at rtol 1e-13; the loop is timed on the sample and scaled.
+    The stacked system's right-hand side is one numpy field evaluation over the
+    whole batch: what a numpy-fluent user writes instead of a loop.
     """
+    p = sysm.p
+    sol = solve_ivp(lambda t, y: sysm.field(y.reshape(-1, p)).ravel(), (0, T), Z0.ravel(),
+                    method="DOP853", rtol=rtol, atol=rtol * 1e-2)
+    return sol.y[:, -1].reshape(-1, p), int(sol.nfev)
+
+
+def ensemble(sysm, count, T, sample, target=1e-9):
+    """Batch integrators vs solve_ivp, each at its cheapest setting reaching ``target``.
+
+    Peers: one solve_ivp call on the stacked system (the honest one), and a loop of
+    solve_ivp calls (timed on ``sample`` trajectories and scaled).  The accuracy is
+    the largest final error over ``sample`` trajectories against a DOP853 reference
+    at rtol 1e-13.  rk8 runs on numpy and, with numba, as the compiled loop (its
+    compilation timed apart, in a fresh cache).
+    """
+    from eps_ros.dynamics.integrators import compiled
+    from eps_ros.dynamics.integrators.base import FixedStepMethod
     rng = np.random.default_rng(0)
     Z0 = rng.standard_normal((count, sysm.p))
     Z0 /= np.sqrt(sysm.energy(Z0))[:, None]
@@ -68,16 +86,49 @@ def ensemble(sysm, count, T, sample, target=1e-9):
         ivp(sysm, Z0[k], T, rtol)
     loop_s = (time.perf_counter() - t0) * count / sample
     out.update(ivp_rtol=float(rtol), ivp_err=float(ivp_err), ivp_loop_s_extrapolated=loop_s)
+    for srtol in np.logspace(-7, -13, 25):
+        t0 = time.perf_counter()
+        Zs, nfev = stacked(sysm, Z0, T, srtol)
+        stacked_s = time.perf_counter() - t0
+        stacked_err = np.abs(Zs[:sample] - refs).max()
+        if stacked_err <= target:
+            break
+    out["stacked"] = {"rtol": float(srtol), "err": float(stacked_err), "nfev": nfev,
+                      "s": stacked_s}
     for name, start_steps in (("rk8", 200), ("gauss6", 400), ("rk4", 4000)):
         method = make_method(name, sysm)
         dt, _ = largest_dt(method, Z0[:sample], T, refs, target, start_steps)
         steps = round(T / dt)
         t0 = time.perf_counter()
-        Z = method.integrate(Z0, T / steps, steps)
+        Z = FixedStepMethod.integrate(method, Z0, T / steps, steps)     # the numpy batch
         batch_s = time.perf_counter() - t0
         out["batch"][name] = {"dt": T / steps, "batch_s": batch_s,
                               "err": float(np.abs(Z[:sample] - refs).max()),
-                              "speedup": loop_s / batch_s}
+                              "speedup": loop_s / batch_s, "vs_stacked": stacked_s / batch_s}
+        if name == "rk8" and compiled.available():
+            with tempfile.TemporaryDirectory() as cache:
+                os.environ["XDG_CACHE_HOME"] = cache          # a cold compile, not a load
+                t0 = time.perf_counter()
+                kernel = compiled.ensemble_kernel(method)
+                kernel(Z0[:2], T / steps, 1)
+                compile_s = time.perf_counter() - t0
+                del os.environ["XDG_CACHE_HOME"]
+                import numba
+                threads = numba.get_num_threads()
+                for label, use in (("rk8 compiled, 1 thread", 1),
+                                   (f"rk8 compiled, {threads} threads", threads)):
+                    numba.set_num_threads(use)
+                    runs = []
+                    for _ in range(3):
+                        t0 = time.perf_counter()
+                        Zc = kernel(Z0, T / steps, steps)   # the compiled loop
+                        runs.append(time.perf_counter() - t0)
+                    out["batch"][label] = {
+                        "dt": T / steps, "batch_s": min(runs), "runs_s": runs,
+                        "compile_s": compile_s, "err": float(np.abs(Zc[:sample] - refs).max()),
+                        "speedup": loop_s / min(runs), "vs_stacked": stacked_s / min(runs),
+                        "threads": use}
+                numba.set_num_threads(threads)
     return out
 
 
@@ -185,12 +236,15 @@ def main():
     with open(path, "w") as fh:
         json.dump(res, fh, indent=2)
     e = res["ensemble"]
+    st = e["stacked"]
     print("\n| benchmark | ours | solve_ivp (DOP853) | ratio |\n|---|---|---|---|")
     for name, r in e["batch"].items():
-        print(f"| ensemble {e['count']} x {e['T']:g} s to {e['target']:g} | {name} batch "
-              f"dt={r['dt']:.4g}: {r['batch_s']:.1f} s, err {r['err']:.1e} | loop "
-              f"rtol={e['ivp_rtol']:.1e}: {e['ivp_loop_s_extrapolated']:.0f} s (timed on "
-              f"{e['ivp_sample']}), err {e['ivp_err']:.1e} | {r['speedup']:.0f}x faster |")
+        extra = f" (+{r['compile_s']:.1f} s compile, once)" if "compile_s" in r else ""
+        print(f"| ensemble {e['count']} x {e['T']:g} s to {e['target']:g} | {name} "
+              f"dt={r['dt']:.4g}: {r['batch_s']:.2f} s{extra}, err {r['err']:.1e} | stacked "
+              f"rtol={st['rtol']:.1e}: {st['s']:.2f} s, {st['nfev']} evaluations, err "
+              f"{st['err']:.1e} | **{r['vs_stacked']:.2f}x** faster than stacked; "
+              f"{r['speedup']:.0f}x than a loop ({e['ivp_loop_s_extrapolated']:.0f} s) |")
     base = res["single"]["solve_ivp_DOP853"]
     for name, r in res["single"].items():
         if name == "solve_ivp_DOP853":

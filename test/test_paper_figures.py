@@ -6,8 +6,11 @@ import re
 import subprocess
 import sys
 
+import numpy as np
 import pytest
+from recordings import Recording, verify
 
+from eps_ros.dynamics import catalog
 from eps_ros.paper import FIGURES, claims, report
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -15,10 +18,10 @@ PNG = b"\x89PNG\r\n\x1a\n"
 
 
 def test_figures_and_their_claims(tmp_path):
-    """``python -m eps_ros.paper --small``: every PNG written, every figure's claim holds."""
+    """``python -m eps_ros.paper --small --rrd``: every PNG and file, every figure's claim."""
     out = subprocess.run([sys.executable, "-m", "eps_ros.paper", "--small", "--out",
-                          str(tmp_path)], cwd=ROOT, capture_output=True, text=True,
-                         check=True, timeout=300)
+                          str(tmp_path), "--rrd", str(tmp_path / "rrd")], cwd=ROOT,
+                         capture_output=True, text=True, check=True, timeout=300)
     checks = json.loads(out.stdout)
     for module in FIGURES:
         png = (tmp_path / f"{module.NAME}.png").read_bytes()
@@ -35,6 +38,19 @@ def test_figures_and_their_claims(tmp_path):
     assert limit["shrinks_with_k"] and limit["residual"] < 1e-8
     assert checks["euler_top_lines"][0]["residual"] < 1e-12     # indices 2, -2, 2 on the axes
     assert max(c["residual"] for c in checks["suslov_son_reversal"]) < 1e-10
+    # --rrd: the 3D figures as Rerun files; every trajectory point on T = 1
+    rrd = tmp_path / "rrd"
+    assert sorted(p.name for p in rrd.glob("*.rrd")) == ["euler_top_lines.rrd",
+                                                         "fig1_suslov_portrait.rrd"]
+    verify(*rrd.glob("*.rrd"))
+    rec = Recording(rrd / "fig1_suslov_portrait.rrd")
+    assert rec.stores == [("eps_ros_paper", "fig1_suslov_portrait")]
+    strips = rec.static["/omega/trajectories"]["LineStrips3D:strips"]
+    inertia = catalog.build(catalog.defaults() | {"system": "suslov"}).system.inertia
+    assert len(strips) == 60
+    for strip in strips:
+        w = np.array(strip, dtype=float)
+        assert np.abs(0.5 * np.einsum("ki,ij,kj->k", w, inertia, w) - 1.0).max() < 1e-6
 
 
 def committed_rows():
@@ -67,3 +83,4 @@ def test_every_named_test_exists_and_holding_claims_are_small(fresh):
         assert f"def {name}(" in source, claim.test
         if claim.verdict != claims.FAILS and r is not None:
             assert r < 1e-3, (claim.where, claim.statement, r)
+

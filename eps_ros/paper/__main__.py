@@ -1,4 +1,4 @@
-"""``python -m eps_ros.paper [--small] [--out DIR] [--report FILE]``: figures and claims.
+"""Write the figures and docs/paper.md: ``python -m eps_ros.paper [--small] [--rrd DIR]``.
 
 Writes every figure as ``DIR/<name>.png`` (default docs/figures) and, unless
 ``--small``, the claims report (default docs/paper.md); prints the checks as JSON.
@@ -14,8 +14,11 @@ import sys
 from . import FIGURES, claims, report
 
 
-def make(out, small=False):
-    """Compute, check and draw every figure into ``out``; return {name: checks}."""
+def make(out, small=False, rrd=None):
+    """Compute, check and draw every figure into ``out``; return {name: checks}.
+
+    With ``rrd`` (a folder) the figures with 3D content are also written as Rerun files.
+    """
     checks = {}
     for module in FIGURES:
         data = module.compute(small=small)
@@ -23,6 +26,10 @@ def make(out, small=False):
         if not small:
             claims.remember_figure(module.NAME, checks[module.NAME])
         module.draw(data, os.path.join(out, module.NAME + ".png"))
+        if rrd is not None and hasattr(module, "strips"):
+            from ..mirror.figure_recording import save
+            os.makedirs(rrd, exist_ok=True)
+            save(os.path.join(rrd, module.NAME + ".rrd"), module.NAME, module.strips(data))
     return checks
 
 
@@ -31,10 +38,11 @@ def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m eps_ros.paper", description=__doc__)
     ap.add_argument("--out", default=os.path.join("docs", "figures"))
     ap.add_argument("--report", default=os.path.join("docs", "paper.md"))
+    ap.add_argument("--rrd", metavar="DIR", help="also write the 3D figures as Rerun files")
     ap.add_argument("--small", action="store_true",
                     help="fewer trajectories, shorter runs; no report")
     args = ap.parse_args(argv)
-    checks = make(args.out, args.small)
+    checks = make(args.out, args.small, args.rrd)
     if not args.small:
         results = claims.run()
         with open(args.report, "w", encoding="utf-8") as fh:

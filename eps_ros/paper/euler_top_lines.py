@@ -68,3 +68,16 @@ def draw(data, path):
            title=f"Euler top I = diag{MOMENTS}: three lines, index sum "
                  f"{steady.index_sum} = χ(S²) (Theorem 3); polhodes on T = 1")
     return plotting.save(fig, path)
+
+
+def strips(data):
+    """Return the energy ellipsoid, the polhodes and the six half-lines for a Rerun file."""
+    sysm, steady = data["system"], data["steady"]
+    out = {"omega/energy_ellipsoid": (ellipsoid_wireframe(sysm.inertia, 2.0), (200, 200, 200)),
+           "omega/polhodes": (list(data["omega"].transpose(1, 0, 2)), (40, 110, 190))}
+    for k, line in enumerate(steady.lines):
+        for sign, stability in ((1.0, line.stability[0]), (-1.0, line.stability[1])):
+            out[f"omega/line_{k}_{'plus' if sign > 0 else 'minus'}"] = (
+                [np.stack([0.0 * line.omega, 1.3 * sign * line.omega])],
+                plotting.rgb(stability))
+    return out

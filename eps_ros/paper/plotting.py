@@ -11,6 +11,14 @@ import os
 #: Colours of a half-line's stability, as in the Rerun recordings.
 STABILITY_COLORS = {"asymptotically_stable": "#3cc86e", "stable": "#5096ff",
                     "neutral": "#969696", "unstable": "#eb463c"}
+
+
+def rgb(stability):
+    """Return a stability's colour as (r, g, b) in 0..255 (for Rerun files)."""
+    code = STABILITY_COLORS[stability].lstrip("#")
+    return tuple(int(code[k:k + 2], 16) for k in (0, 2, 4))
+
+
 #: Figure width [in] at DPI: 1000 px, shown at README width (~800 px) without blur.
 WIDTH, DPI = 10.0, 100
 

@@ -112,3 +112,17 @@ def draw(data, path):
             title="the flow piles up at the stable end")
     axd.legend()
     return plotting.save(fig, path)
+
+
+def strips(data):
+    """Return Fig. 1's 3D content for a Rerun file: level set, half-lines, trajectories."""
+    sysm, line = data["system"], data["line"]
+    M = sysm.N.T @ sysm.inertia @ sysm.N
+    out = {"omega/energy_ellipsoid": (ellipsoid_wireframe(sysm.inertia, 2.0), (200, 200, 200)),
+           "omega/level_ellipse": ([ellipse(M, 2.0, sysm.N)], (20, 20, 20)),
+           "omega/trajectories": (list(data["omega"].transpose(1, 0, 2)), (40, 110, 190))}
+    for sign, stability in ((1.0, line.stability[0]), (-1.0, line.stability[1])):
+        out[f"omega/half_line_{'plus' if sign > 0 else 'minus'}"] = (
+            [np.stack([0.0 * line.omega, 1.35 * sign * line.omega])],
+            plotting.rgb(stability))
+    return out

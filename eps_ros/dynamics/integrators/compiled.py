@@ -13,10 +13,11 @@ rounding.
 
 from __future__ import annotations
 
+import hashlib
 import importlib.util
-import linecache
-
-import numpy as np
+import os
+import sys
+import tempfile
 
 #: Systems up to this many reduced coordinates get a compiled loop (the code grows as p^3).
 MAX_P = 12
@@ -63,24 +64,44 @@ def ensemble_source(A, b, Q_pairs, pairs, D):
     return "\n".join(lines) + "\n"
 
 
+def cache_dir():
+    """Return the folder of the generated modules (numba keeps its machine code beside them)."""
+    root = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return os.path.join(root, "eps_ros", "ensembles")
+
+
 def ensemble_kernel(method):
     """Return the compiled ``ensemble(Z, h, steps)`` of an explicit method, or None.
 
     None when numba is not installed or the system is too large for straight-line
-    code.  Compiled once per (method, system) in a process (~2 s); a traceback
-    into it shows the generated line (the source is registered with linecache).
+    code.  The generated source is written once to :func:`cache_dir` under its
+    hash and imported from there, so numba caches the machine code on disk: the
+    first use of a system compiles (~2 s here), later processes load it (~0.1 s).
+    A traceback into it shows the generated line.
     """
     system = method.system
     if system.p > MAX_P or not available():
         return None
-    key = (method.name, id(system))
+    source = ("import numba\nimport numpy as np\n\n\n"
+              "@numba.njit(parallel=True, cache=True)\n"
+              + ensemble_source(method.A, method.b, system.Q_pairs, system.pairs, system.D))
+    key = hashlib.sha256(source.encode()).hexdigest()[:20]
     if key not in _kernels:
-        import numba
-        source = ensemble_source(method.A, method.b, system.Q_pairs, system.pairs, system.D)
-        filename = f"<eps_ros ensemble {method.name} p={system.p} #{len(_kernels)}>"
-        linecache.cache[filename] = (len(source), None, source.splitlines(True), filename)
-        namespace = {"np": np, "numba": numba}
-        exec(compile(source, filename, "exec"), namespace)  # noqa: S102
-        # the system is kept alive with its kernel, so its id() is not reused
-        _kernels[key] = (system, numba.njit(parallel=True)(namespace["ensemble"]), source)
-    return _kernels[key][1]
+        folder = cache_dir()
+        try:
+            os.makedirs(folder, exist_ok=True)
+        except OSError:                      # no home to write to: a temporary folder
+            folder = os.path.join(tempfile.gettempdir(), "eps_ros_ensembles")
+            os.makedirs(folder, exist_ok=True)
+        path = os.path.join(folder, f"ensemble_{key}.py")
+        if not os.path.exists(path):
+            tmp = f"{path}.{os.getpid()}.tmp"
+            with open(tmp, "w", encoding="utf-8") as fh:
+                fh.write(source)
+            os.replace(tmp, path)           # atomic: parallel processes never see half a file
+        spec = importlib.util.spec_from_file_location(f"eps_ros_ensemble_{key}", path)
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[spec.name] = module     # numba's cache finds the module by name
+        spec.loader.exec_module(module)
+        _kernels[key] = module.ensemble
+    return _kernels[key]
