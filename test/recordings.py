@@ -25,9 +25,12 @@ def verify(*paths):
 
 
 class Recording:
-    """The rows of one .rrd file: ``rows[entity]`` = [(sim_time ns or None, {component: value})]."""
+    """The rows of one .rrd file: ``rows[entity]`` = [(time ns or None, {component: value})].
 
-    def __init__(self, path):
+    ``timeline``: the one whose times the rows carry (the nodes' ``sim_time``).
+    """
+
+    def __init__(self, path, timeline="sim_time"):
         reader = RrdReader(str(path))
         self.stores = [(s.application_id, s.recording_id) for s in reader.recordings()]
         self.blueprints = len(reader.blueprints())
@@ -43,7 +46,7 @@ class Recording:
                 if pa.types.is_duration(column.type) or pa.types.is_timestamp(column.type):
                     column = column.cast(pa.int64())
                 columns[field.name] = column.to_pylist()
-            times = columns.pop("sim_time", None)
+            times = columns.pop(timeline, None)
             columns.pop("log_time", None)
             columns.pop("log_tick", None)
             for i in range(chunk.num_rows):

@@ -43,13 +43,15 @@ def test_figures_and_their_claims(tmp_path):
     assert sorted(p.name for p in rrd.glob("*.rrd")) == ["euler_top_lines.rrd",
                                                          "fig1_suslov_portrait.rrd"]
     verify(*rrd.glob("*.rrd"))
-    rec = Recording(rrd / "fig1_suslov_portrait.rrd")
+    rec = Recording(rrd / "fig1_suslov_portrait.rrd", timeline="t")
     assert rec.stores == [("eps_ros_paper", "fig1_suslov_portrait")]
     strips = rec.static["/omega/trajectories"]["LineStrips3D:strips"]
     inertia = catalog.build(catalog.defaults() | {"system": "suslov"}).system.inertia
     assert len(strips) == 60
-    for strip in strips:
-        w = np.array(strip, dtype=float)
+    states = [np.array(v["Points3D:positions"], dtype=float)
+              for _, v in rec.rows["/omega/states"]]
+    assert len(states) == 81 and all(len(s) == 60 for s in states)    # every time, every one
+    for w in [np.array(strip, dtype=float) for strip in strips] + states:
         assert np.abs(0.5 * np.einsum("ki,ij,kj->k", w, inertia, w) - 1.0).max() < 1e-6
 
 

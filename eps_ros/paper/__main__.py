@@ -29,7 +29,9 @@ def make(out, small=False, rrd=None):
         if rrd is not None and hasattr(module, "strips"):
             from ..mirror.figure_recording import save
             os.makedirs(rrd, exist_ok=True)
-            save(os.path.join(rrd, module.NAME + ".rrd"), module.NAME, module.strips(data))
+            times, states = module.states(data)
+            save(os.path.join(rrd, module.NAME + ".rrd"), module.NAME, module.strips(data),
+                 times, states)
     return checks
 
 

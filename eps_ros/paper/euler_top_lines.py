@@ -81,3 +81,8 @@ def strips(data):
                 [np.stack([0.0 * line.omega, 1.3 * sign * line.omega])],
                 plotting.rgb(stability))
     return out
+
+
+def states(data):
+    """Return (times, the states of every trajectory at each time) for a Rerun file."""
+    return 0.05 * np.arange(len(data["omega"])), data["omega"]

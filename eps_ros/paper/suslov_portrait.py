@@ -126,3 +126,8 @@ def strips(data):
             [np.stack([0.0 * line.omega, 1.35 * sign * line.omega])],
             plotting.rgb(stability))
     return out
+
+
+def states(data):
+    """Return (times, the states of every trajectory at each time) for a Rerun file."""
+    return data["times"], data["omega"]
