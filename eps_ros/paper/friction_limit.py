@@ -40,7 +40,15 @@ def checks(data):
 
 def draw(data, path):
     """Draw the paths of O for each k beside the Chaplygin sleigh's, and the turn against k."""
-    fig, (ax, axk) = plotting.figure(4.4, panels=2)
+    fig, (axp, ax, axk) = plotting.figure(4.6, panels=3)
+    for r, k in zip(data["runs"] + [data["chaplygin"]], data["ks"] + (None,), strict=True):
+        # the turn itself (1 % to 99 % of it) with a little straight run either side
+        done = np.abs(r["yaw"] - r["yaw"][0]) / abs(r["yaw"][-1] - r["yaw"][0])
+        k0 = max(0, np.searchsorted(done, 1e-2) - 20)
+        k1 = min(len(done), np.searchsorted(done, 1 - 1e-2) + 20)
+        axp.plot(r["x"][k0:k1] - r["x"][k0], r["y"][k0:k1] - r["y"][k0],
+                 "k--" if k is None else "-", lw=1.6 if k is None else 1.0)
+    axp.set(aspect="equal", xlabel="x [m]", ylabel="y [m]", title="the point O through the turn")
     for r, k in zip(data["runs"], data["ks"], strict=True):
         ax.plot(r["t"], np.abs(r["yaw"] - r["yaw"][0]), lw=1.0, label=f"k = {k:g} kg/s")
     c = data["chaplygin"]
@@ -48,11 +56,11 @@ def draw(data, path):
     ax.axhline(math.pi * A, color="0.5", lw=0.8)
     ax.text(0, math.pi * A + 0.1, "πA", color="0.3")
     ax.set(xlabel="t [s]", ylabel="turn |φ(t) − φ(0)| [rad]",
-           title=f"A = {A:g}, from the unstable straight motion")
-    ax.legend(fontsize=8)
+           title=f"the turn against time (A = {A:g})")
+    ax.legend(fontsize=7)
     axk.loglog(data["ks"], data["from_chaplygin"], "o-", label="|Δφ(k) − Δφ(∞)| / Δφ(∞)")
     axk.loglog(data["ks"], data["turn_error"], "s--", label="|Δφ(k) − πA| / πA")
     axk.set(xlabel="friction k [kg/s]", ylabel="relative difference",
-            title="the friction sleigh's total turn → the Chaplygin sleigh's")
-    axk.legend()
+            title="total turn → the Chaplygin sleigh's")
+    axk.legend(fontsize=8)
     return plotting.save(fig, path)
