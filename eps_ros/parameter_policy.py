@@ -287,7 +287,7 @@ class ParameterPolicy:
         check_initial(model, params)
         return Change(params, frozenset(params), model, keep_state=False)
 
-    def change(self, params, changes, running):
+    def change(self, params, changes, running, rebuild=False):
         """Return the Change that ``changes`` make to ``params``, or raise ParameterRefused.
 
         ``running`` is the Model the node integrates; names this policy does not
@@ -314,7 +314,7 @@ class ParameterPolicy:
                 for system in systems_using(name):
                     if system != new["system"] and not (system == "custom" and not new[name]):
                         self.build(new, system)
-            rebuild = "system" in changed or any(
+            rebuild = rebuild or "system" in changed or any(
                 new["system"] in systems_using(name) for name in physics)
             model = self.build(new) if rebuild else running
             if "initial.omega" in changed:

@@ -35,7 +35,7 @@ from .dynamics.steady_motions import SteadySet
 from .dynamics.steady_search import SYNC_PATHS, SteadySearch, find_steady_motions, search_paths
 from .messages import StateMessages, diagnostic_status, diagnostics, stamp
 from .mirror.simulator_mirror import SimulatorMirror
-from .node_parameters import declare_all, read, value_of
+from .node_parameters import declare_all, read, ros_parameter, value_of
 from .node_runner import leveled, run_node
 from .pacing import Pacer, spin_at_rate
 from .parameter_policy import SIMULATOR_PARAMETERS, ParameterPolicy, ParameterRefused, start_omega
@@ -46,6 +46,9 @@ LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                      reliability=ReliabilityPolicy.RELIABLE)
 #: Service requests queue this deep before DDS drops one (rclpy's default is 10).
 SERVICE_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+#: A switch to a system of p <= 8 whose steady motions take longer than this [s] is
+#: swapped in when they are found, so a parameter call is answered at once.
+SYNC_BUILD = 0.1
 #: Share of a tick period the integration may take; the rest publishes and serves.
 WORK_SHARE = 0.5
 #: How long after start-up the graph is searched for a second node of this name [s]
@@ -74,7 +77,7 @@ def new_simulation(model, params, steady):
 
 
 def steady_for(model):
-    """Return (SteadySet, SteadySearch or None) for a model about to run.
+    """Return (SteadySet, SteadySearch or None) for a model about to run at start-up.
 
     Up to SYNC_PATHS homotopy paths (p <= 8) the search is done here; a larger one
     runs in the background and the set is pending meanwhile.  A ModelError says why
@@ -83,6 +86,22 @@ def steady_for(model):
     if search_paths(model.system) <= SYNC_PATHS:
         return find_steady_motions(model.system), None
     return SteadySet(model.system.p, pending=True), SteadySearch(model.system)
+
+
+class Build:
+    """A changed model of p <= 8 waiting for its steady motions, which set its default start.
+
+    The search runs on a worker thread; the running system goes on meanwhile and the
+    new one is swapped in by the tick that finds the search done.
+    """
+
+    def __init__(self, change, restart):
+        self.change, self.restart = change, restart
+        self.search = SteadySearch(change.model.system)
+
+    def done(self, wait=0.0):
+        """Return True once the search has ended."""
+        return self.search.done(wait)
 
 
 class SimulatorNode(Node):
@@ -114,6 +133,7 @@ class SimulatorNode(Node):
         self.recording_id = str(uuid.uuid4())
         self.paused = False
         self.halted = None  # why integration stopped on its own, or None
+        self.building = None    # a Build waiting for its steady motions
         self.published_t = None   # sim time of the last eps/state
         self.state_changed = False  # by a user (service, eps/perturb, parameter) since then
         self.name_taken = False
@@ -163,26 +183,52 @@ class SimulatorNode(Node):
         if self._restoring:
             return SetParametersResult(successful=True)
         try:
-            change = self.policy.change(self.params, changes, self.model)
-            if change.model is not None:
-                steady, search = steady_for(change.model)
-                sim = new_simulation(change.model, change.params, steady)
-        except ModelError as exc:
-            name = exc.name if isinstance(exc, ParameterRefused) else "system"
-            reason = str(exc) if isinstance(exc, ParameterRefused) else \
-                f"{change.model.name} cannot run: {exc}"
-            self.refusals.log(f"parameter {name}", f"parameter change refused: {reason}")
-            self._note(f"parameter change refused: {reason}", "WARN")
-            return SetParametersResult(successful=False, reason=reason)
-        self.params = change.params
-        self.revision += 1
-        if change.model is not None:
-            self._swap(change, sim, search)
-        else:
+            change = self.policy.change(self.params, changes, self.model,
+                                        rebuild=self.building is not None)
+        except ParameterRefused as exc:
+            return self._refuse(exc.name, str(exc))
+        if change.model is None:
+            self.params = change.params
+            self.revision += 1
             self._apply(change)
+        else:
+            restart = not change.keep_state or (self.building is not None and
+                                                self.building.restart)
+            if self.building is not None:
+                self.building.search.cancel()       # superseded by this change
+                self.building = None
+            if search_paths(change.model.system) > SYNC_PATHS:
+                # a large system runs at once; its lines follow in a later revision
+                try:
+                    sim = new_simulation(change.model, change.params,
+                                         SteadySet(change.model.system.p, pending=True))
+                except ModelError as exc:
+                    return self._refuse("system", f"{change.model.name} cannot run: {exc}")
+                self.params, self.model = change.params, change.model
+                self.revision += 1
+                self._swap(change, sim, SteadySearch(change.model.system), restart)
+            else:
+                build = Build(change, restart)
+                if build.done(wait=SYNC_BUILD) and build.search.error is not None:
+                    return self._refuse("system", f"{change.model.name} cannot run: "
+                                                  f"{build.search.error}")
+                self.params, self.model, self.building = change.params, change.model, build
+                self.revision += 1  # one per accepted change; published when carried out
+                if build.done():
+                    self._finish_build()    # the common case: done before the call returns
+                else:
+                    self.get_logger().info(
+                        f"{change.model.name}: searching its steady motions in the "
+                        f"background; {self.sim.model.name} goes on meanwhile")
         self._note("set " + ", ".join(f"{name} = {value!r}" for name, value in changes.items()
                                       if name in change.params))
         return SetParametersResult(successful=True)
+
+    def _refuse(self, name, reason):
+        """Answer a parameter call with a refusal; nothing changes."""
+        self.refusals.log(f"parameter {name}", f"parameter change refused: {reason}")
+        self._note(f"parameter change refused: {reason}", "WARN")
+        return SetParametersResult(successful=False, reason=reason)
 
     def _apply(self, change):
         """Carry out a change that keeps the model."""
@@ -204,24 +250,54 @@ class SimulatorNode(Node):
         self.running_params = params
         self._publish_description()
 
-    def _swap(self, change, sim, search):
+    def _swap(self, change, sim, search, restart):
         """Run the new Simulation of a changed model from now on (its search may go on)."""
         old = self.sim
         if self.search is not None:
             self.search.cancel()        # the old system's: nobody needs its lines now
-        self.search, self.model = search, change.model
-        if change.keep_state:
-            sim.continue_from(old)
-        else:
+        self.search = search
+        if restart:
             sim.reset(t=old.t)
+        else:
+            sim.continue_from(old)
         self.sim, self.halted = sim, None
         self.msgs = StateMessages(sim, change.params["frame_id"], change.params["child_frame_id"])
         self.get_logger().info(
-            f"{sim.model.name}: " + (f"state kept, energy {old.energy:.12g} -> "
-                                     f"{sim.energy:.12g}" if change.keep_state
-                                     else "restarted from its initial condition")
+            f"{sim.model.name}: " + ("restarted from its initial condition" if restart
+                                     else f"state kept, energy {old.energy:.12g} -> "
+                                          f"{sim.energy:.12g}")
             + f"; {self._lines_found()}")
         self._apply(change)
+
+    def _finish_build(self):
+        """Swap in a Build whose search ended, or say why not and keep the running system."""
+        build = self.building
+        if build is None or not build.done():
+            return
+        self.building = None
+        change = build.change
+        try:
+            if build.search.error is not None:
+                raise build.search.error
+            sim = new_simulation(change.model, change.params, build.search.result)
+        except ModelError as exc:
+            # the call was answered long ago: the parameters go back
+            self.get_logger().error(f"{change.model.name} cannot run: {exc}; "
+                                    f"{self.sim.model.name} goes on, parameters restored")
+            return self._restore()
+        self._swap(change, sim, None, build.restart)
+
+    def _restore(self):
+        """Set the parameters back to those of the running Simulation."""
+        self.params, self.model = self.running_params, self.sim.model
+        back = [ros_parameter(spec, self.running_params[spec.name])
+                for spec in SIMULATOR_PARAMETERS
+                if self.running_params[spec.name] != read(self, spec.name)]
+        self._restoring = True
+        try:
+            self.set_parameters(back)
+        finally:
+            self._restoring = False
 
     def _finish_search(self):
         """Put the lines of a finished background search into the description."""
@@ -250,6 +326,7 @@ class SimulatorNode(Node):
 
     def tick(self, wall):
         """Integrate the steps due at monotonic time ``wall`` and publish the state."""
+        self._finish_build()
         self._finish_search()
         if self.halted:
             return
@@ -355,6 +432,7 @@ class SimulatorNode(Node):
             "lost_sim_time": self.pacer.lost_sim_time,
             "paused": self.paused,
             "halted": self.halted is not None,
+            "building": self.building.change.model.name if self.building else "",
             "steady_search": (f"{self.search.fraction:.2f}" if self.search is not None
                               else "done"),
             "method": self.sim.method.name,

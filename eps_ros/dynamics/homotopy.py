@@ -17,13 +17,16 @@ shrink without end) goes to the Cauchy endgame: it is tracked around the
 circle |1 - t| = ENDGAME_RADIUS in the complex t plane until it closes up
 (after c loops, c its winding number), and the end point is the mean of the
 loop's equally spaced samples -- the trapezoid rule for Cauchy's integral,
-exact up to O(ENDGAME_RADIUS^LOOP_SAMPLES).  In homogeneous coordinates no
-path goes to infinity; a path that stalls or never closes is counted as failed
-(:class:`Tracking`), and two nonsingular paths that end at one point (a path
+exact up to O(ENDGAME_RADIUS^LOOP_SAMPLES).  A loop that does not close within
+MAX_LOOPS (typically a path ending on a positive-dimensional set of solutions)
+leaves its point nearest t = 1 to the polishing.  In homogeneous coordinates no
+path goes to infinity; a path that stalls before the endgame is counted as
+failed (:class:`Tracking`), and two regular paths that end at one point (a path
 that jumped) are tracked again with smaller steps.
 
-The tracker used until 2026 (one common t and step for all paths) is kept in
-the test suite as the reference the results are compared with.
+The tracker this one replaced (one common t and step for all paths) is kept in
+the test suite (test/reference_homotopy.py) as the reference the results are
+compared with.
 """
 
 from __future__ import annotations
@@ -49,8 +52,9 @@ ENDGAME_RADIUS = 0.05
 LOOP_SAMPLES = 16
 #: Loops after which the endgame gives up on a path (its winding number would exceed it).
 MAX_LOOPS = 3
-#: Steps a path may take from the endgame circle straight to t = 1 (a regular one needs
-#: a few) and along one arc of the loop, before it counts as singular / unclosed.
+#: Steps a path may take from the endgame circle straight to t = 1 (regular ones took
+#: at most ~80 on the benchmark's systems) and along one arc of the loop, before it
+#: counts as singular / unclosed.
 FINISH_ATTEMPTS = 200
 ARC_ATTEMPTS = 12
 #: An end point is singular when its Jacobian's condition number exceeds this.

@@ -58,10 +58,8 @@ def draw(data, path):
     for k in range(data["omega"].shape[1]):
         ax.plot(*data["omega"][:, k].T, color="tab:blue", lw=0.6, alpha=0.7)
     for line in steady.lines:
-        for sign, stability in ((1.0, line.stability[0]), (-1.0, line.stability[1])):
-            end = sign * 1.3 * line.omega
-            ax.plot([0, end[0]], [0, end[1]], [0, end[2]], lw=2.5,
-                    color=plotting.STABILITY_COLORS[stability])
+        for _, segment, stability in plotting.halves(line, 1.3):
+            ax.plot(*segment.T, lw=2.5, color=plotting.STABILITY_COLORS[stability])
         tip = 1.45 * line.omega
         ax.text(*tip, f"index {line.index}\n({line.stability[0]})", fontsize=8)
     ax.set(xlabel="ω₁ [rad/s]", ylabel="ω₂ [rad/s]", zlabel="ω₃ [rad/s]",
@@ -72,15 +70,8 @@ def draw(data, path):
 
 def strips(data):
     """Return the energy ellipsoid, the polhodes and the six half-lines for a Rerun file."""
-    sysm, steady = data["system"], data["steady"]
-    out = {"omega/energy_ellipsoid": (ellipsoid_wireframe(sysm.inertia, 2.0), (200, 200, 200)),
-           "omega/polhodes": (list(data["omega"].transpose(1, 0, 2)), (40, 110, 190))}
-    for k, line in enumerate(steady.lines):
-        for sign, stability in ((1.0, line.stability[0]), (-1.0, line.stability[1])):
-            out[f"omega/line_{k}_{'plus' if sign > 0 else 'minus'}"] = (
-                [np.stack([0.0 * line.omega, 1.3 * sign * line.omega])],
-                plotting.rgb(stability))
-    return out
+    return plotting.omega_strips(data["system"], data["omega"], "polhodes",
+                                 data["steady"].lines, 1.3)
 
 
 def states(data):

@@ -8,6 +8,10 @@ from __future__ import annotations
 
 import os
 
+import numpy as np
+
+from ..mirror.scene import ellipsoid_wireframe
+
 #: Colours of a half-line's stability, as in the Rerun recordings.
 STABILITY_COLORS = {"asymptotically_stable": "#3cc86e", "stable": "#5096ff",
                     "neutral": "#969696", "unstable": "#eb463c"}
@@ -54,3 +58,20 @@ def save(fig, path):
     fig.savefig(path)
     pyplot().close(fig)
     return path
+
+
+def halves(line, length):
+    """Yield (``plus``/``minus``, segment (2, 3) from 0 to length x +-omega, stability)."""
+    for sign, stability in ((1.0, line.stability[0]), (-1.0, line.stability[1])):
+        yield ("plus" if sign > 0 else "minus",
+               np.stack([np.zeros(3), length * sign * line.omega]), stability)
+
+
+def omega_strips(system, trajectories, name, lines, length):
+    """Return a Rerun file's strips: the T = 1 ellipsoid, trajectories, every half-line."""
+    out = {"omega/energy_ellipsoid": (ellipsoid_wireframe(system.inertia, 2.0), (200, 200, 200)),
+           f"omega/{name}": (list(np.asarray(trajectories).transpose(1, 0, 2)), (40, 110, 190))}
+    for k, line in enumerate(lines):
+        for side, segment, stability in halves(line, length):
+            out[f"omega/line_{k}_{side}"] = ([segment], rgb(stability))
+    return out

@@ -79,11 +79,10 @@ def draw(data, path):
     M = sysm.N.T @ sysm.inertia @ sysm.N
     ring = ellipse(M, 2.0, sysm.N)
     ax3.plot(*ring.T, color="k", lw=1.2, label="T = 1 and (a, ω) = 0")
-    for sign, stability in ((1.0, line.stability[0]), (-1.0, line.stability[1])):
-        end = sign * line.omega * 1.35
-        ax3.plot([0, end[0]], [0, end[1]], [0, end[2]], lw=2.5,
-                 color=plotting.STABILITY_COLORS[stability],
-                 label=f"half-line {'+' if sign > 0 else '−'}: {stability.replace('_', ' ')}")
+    for side, segment, stability in plotting.halves(line, 1.35):
+        ax3.plot(*segment.T, lw=2.5, color=plotting.STABILITY_COLORS[stability],
+                 label=f"half-line {'+' if side == 'plus' else '−'}: "
+                       f"{stability.replace('_', ' ')}")
     omega = data["omega"]
     for k in range(0, omega.shape[1], max(1, omega.shape[1] // 24)):
         ax3.plot(*omega[:: 4, k].T, ".", color="tab:blue", ms=1.5, alpha=0.5)
@@ -118,13 +117,8 @@ def strips(data):
     """Return Fig. 1's 3D content for a Rerun file: level set, half-lines, trajectories."""
     sysm, line = data["system"], data["line"]
     M = sysm.N.T @ sysm.inertia @ sysm.N
-    out = {"omega/energy_ellipsoid": (ellipsoid_wireframe(sysm.inertia, 2.0), (200, 200, 200)),
-           "omega/level_ellipse": ([ellipse(M, 2.0, sysm.N)], (20, 20, 20)),
-           "omega/trajectories": (list(data["omega"].transpose(1, 0, 2)), (40, 110, 190))}
-    for sign, stability in ((1.0, line.stability[0]), (-1.0, line.stability[1])):
-        out[f"omega/half_line_{'plus' if sign > 0 else 'minus'}"] = (
-            [np.stack([0.0 * line.omega, 1.35 * sign * line.omega])],
-            plotting.rgb(stability))
+    out = plotting.omega_strips(sysm, data["omega"], "trajectories", [line], 1.35)
+    out["omega/level_ellipse"] = ([ellipse(M, 2.0, sysm.N)], (20, 20, 20))
     return out
 
 
