@@ -24,7 +24,7 @@ class Parameter:
 
     name: str
     default: object
-    kind: str              # 'string', 'double', 'integer', 'double_array'
+    kind: str              # 'string', 'double', 'integer', 'bool', 'double_array'
     description: str
     minimum: float = None  # inclusive; for doubles and integers
     maximum: float = None
