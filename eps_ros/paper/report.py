@@ -34,7 +34,7 @@ def within(text, r):
     if r is None:
         return False
     if text == "0":
-        return r == 0.0
+        return abs(r) <= 1e-15       # an exact zero here may be rounding elsewhere
     if text == "inf":
         return not math.isfinite(r)
     if text.startswith("≤ "):
