@@ -71,8 +71,8 @@ class Simulation:
         self.system = model.system
         self.t, self.dt = 0.0, float(dt)
         self._magnus = MagnusStep(self.system)
-        self._reaction1 = reaction_kernel(self.system)
-        self._energy1 = energy_kernel(self.system)
+        self._reaction_tuple = reaction_kernel(self.system)
+        self._energy_tuple = energy_kernel(self.system)
         self.method = make_method(method, self.system)
         self.steady = steady if steady is not None else find_steady_motions(self.system)
         self.set_initial(initial_omega)
@@ -139,7 +139,7 @@ class Simulation:
         """Start the step grid at the current time from state z and ``pose``."""
         zt = tuple(np.asarray(z, dtype=float).tolist())
         self._t0, self._k = self.t, 0
-        self._zn, self._fn, self._pose_n = zt, self.method.field1(zt), pose
+        self._zn, self._fn, self._pose_n = zt, self.method.field_tuple(zt), pose
         self._next = None
         self._show(zt, pose)
 
@@ -202,7 +202,7 @@ class Simulation:
 
     def sample(self):
         """Return (omega, reaction) as tuples of floats: the publishers' fast path."""
-        return self._magnus.full(self._zt), self._reaction1(self._zt)
+        return self._magnus.full(self._zt), self._reaction_tuple(self._zt)
 
     @property
     def energy_drift(self):
@@ -219,7 +219,7 @@ class Simulation:
         """Return (z1, f1, Omega) of the step from the current grid point (computed once)."""
         if self._next is None:
             z1 = self.method.advance(self._zn, self.dt)
-            f1 = self.method.field1(z1)
+            f1 = self.method.field_tuple(z1)
             omega_step = (self._magnus(self._zn, z1, self._fn, f1, self.dt)
                           if self._pose_n is not None else None)
             self._next = (z1, f1, omega_step)
@@ -281,7 +281,7 @@ class Simulation:
             z = hermite(self._zn, z1, self._fn, f1, self.dt, theta)
             if self.system.conservative:
                 # back onto the energy level the grid keeps to rounding
-                scale = math.sqrt(self._energy1(self._zn)[0] / self._energy1(z)[0])
+                scale = math.sqrt(self._energy_tuple(self._zn)[0] / self._energy_tuple(z)[0])
                 z = tuple(scale * x for x in z)
         except (ValueError, OverflowError, ZeroDivisionError):
             raise ModelError(f"the state became non-finite near t = {t:.6g} s") from None

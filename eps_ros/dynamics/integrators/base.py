@@ -24,7 +24,7 @@ class FixedStepMethod:
 
     def __init__(self, system):
         self.system = system
-        self.field1 = field_kernel(system)
+        self.field_tuple = field_kernel(system)
 
     def step(self, z, h):
         """Return the state one step of size h after z (one state (p,) or a batch (B, p))."""

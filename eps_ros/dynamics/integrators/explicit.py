@@ -24,11 +24,11 @@ class ExplicitRungeKutta(FixedStepMethod):
 
     def __init__(self, system):
         super().__init__(system)
-        self._advance1 = explicit_rk_kernel(self.A, self.b, system.p)
+        self._advance_tuple = explicit_rk_kernel(self.A, self.b, system.p)
 
     def advance(self, z, h):
         """Return the tuple state one step of size h after the tuple z."""
-        return self._advance1(z, h, self.field1)
+        return self._advance_tuple(z, h, self.field_tuple)
 
     def integrate(self, z, h, steps):
         """Return the state after ``steps`` steps; a large batch as one compiled loop.

@@ -45,11 +45,11 @@ class GaussLegendre(FixedStepMethod):
         super().__init__(system)
         self.A, self.b, self.c = gauss_legendre_tableau(self.stages)
         self.order = 2 * self.stages
-        self._sweep1, self._combine1 = runge_kutta_kernels(self.A, self.b, system.p)
+        self._sweep_tuple, self._combine_tuple = runge_kutta_kernels(self.A, self.b, system.p)
 
     #: Fixed-point sweeps tried before falling back to Newton (batch path, tuple path).
     max_sweeps = 40
-    max_sweeps1 = 40
+    max_sweeps_tuple = 40
 
     def advance(self, z, h):
         """Return the tuple state one step of size h after the tuple z.
@@ -57,15 +57,15 @@ class GaussLegendre(FixedStepMethod):
         Fixed-point iteration on the stage derivatives K_i = f(z + h sum_j a_ij K_j);
         a sweep is a few microseconds, so many cheap sweeps beat one Newton step.
         """
-        f, sweep, ah = self.field1, self._sweep1, abs(h)
+        f, sweep, ah = self.field_tuple, self._sweep_tuple, abs(h)
         K = (f(z),) * self.stages
         tol = 2.0 * _EPS * (1.0 + max(map(abs, z)))
         prev = math.inf
-        for _ in range(self.max_sweeps1):
+        for _ in range(self.max_sweeps_tuple):
             K, diff = sweep(z, K, h, f)
             diff *= ah
             if diff <= tol:
-                return self._combine1(z, K, h)
+                return self._combine_tuple(z, K, h)
             if diff > 0.5 * prev:
                 break
             prev = diff
