@@ -107,12 +107,16 @@ def ensemble(sysm, count, T, sample, target=1e-9):
                               "speedup": loop_s / batch_s, "vs_stacked": stacked_s / batch_s}
         if name == "rk8" and compiled.available():
             with tempfile.TemporaryDirectory() as cache:
+                before = os.environ.get("XDG_CACHE_HOME")
                 os.environ["XDG_CACHE_HOME"] = cache          # a cold compile, not a load
                 t0 = time.perf_counter()
                 kernel = compiled.ensemble_kernel(method)
                 kernel(Z0[:2], T / steps, 1)
                 compile_s = time.perf_counter() - t0
-                del os.environ["XDG_CACHE_HOME"]
+                if before is None:
+                    del os.environ["XDG_CACHE_HOME"]
+                else:
+                    os.environ["XDG_CACHE_HOME"] = before
                 import numba
                 threads = numba.get_num_threads()
                 for label, use in (("rk8 compiled, 1 thread", 1),

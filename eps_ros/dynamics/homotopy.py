@@ -236,6 +236,8 @@ def track(H, y, c, tau, tau_end, curve, step, max_step, stats, switch_charts=Tru
             far = accepted[np.abs(y[accepted]).max(axis=1) > CHART_LIMIT]
             if far.size:
                 c[far], y[far] = H.new_charts(y[far])
+                with np.errstate(all="ignore"):     # the tangent in the new chart
+                    slope[far] = tangent(y[far], tau[far], c[far])
         stalled = running[step[running] < MIN_STEP]
         ok[stalled] = False
         tries += 1

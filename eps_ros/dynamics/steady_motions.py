@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.linalg import null_space
 
-from .homotopy import real_projective_solutions
+from .homotopy import real_lines, real_projective_solutions
 
 #: Eigenvalues with |Re| below this (relative to the spectrum's scale) count as neutral.
 NEUTRAL_TOL = 1e-8
@@ -107,6 +107,16 @@ def _counts(eig, scale):
     return int(np.sum(re > tol)), int(np.sum(re < -tol)), int(np.sum(np.abs(eig) <= tol))
 
 
+def _reduced_problem(system):
+    """Return (W, P): a basis W of ker D and the quadrics P of Q on it, or None if v = 0."""
+    Q, D = system.Q, system.D
+    scale = max(np.abs(Q).max(), np.abs(D).max(), 1e-300)
+    if np.abs(Q).max() <= 1e-12 * max(1.0, scale) and not np.any(D):
+        return None
+    W = np.eye(system.p) if not np.any(D) else null_space(D, rcond=1e-12)
+    return W, np.einsum("aij,ib,jc->abc", Q, W, W)
+
+
 def steady_motions(system, seed=0, progress=None, stats=None) -> SteadySet:
     """Return every real SLSM of ``system`` (an :class:`EPSSystem`), ordered deterministically.
 
@@ -115,17 +125,14 @@ def steady_motions(system, seed=0, progress=None, stats=None) -> SteadySet:
     ``progress`` and ``stats`` go to :func:`homotopy.track_all` (fraction done; a
     :class:`homotopy.Tracking` to fill).
     """
-    p = system.p
-    Q, D = system.Q, system.D
-    scale = max(np.abs(Q).max(), np.abs(D).max(), 1e-300)
-    result = SteadySet(p=p)
-    if np.abs(Q).max() <= 1e-12 * max(1.0, scale) and not np.any(D):
+    result = SteadySet(p=system.p)
+    problem = _reduced_problem(system)
+    if problem is None:
         result.all_steady = True
         return result
-    W = np.eye(p) if not np.any(D) else null_space(D, rcond=1e-12)
+    W, P = problem
     if W.shape[1] == 0:
         return result
-    P = np.einsum("aij,ib,jc->abc", Q, W, W)
     for y in real_projective_solutions(P, seed=seed, progress=progress, stats=stats):
         result.lines.append(_describe(system, W @ y))
     _order(result.lines)
@@ -137,37 +144,22 @@ def _order(lines):
                               tuple(np.round(-s.omega, 9))))
 
 
-def lines_by_newton(system, starts=64, seed=0, iterations=50):
-    """Return some SLSMs of ``system`` quickly: damped Newton from random directions.
+def lines_by_newton(system, starts=64, seed=0):
+    """Return some SLSMs of ``system`` quickly: Gauss-Newton from random directions.
 
     Not complete (that is :func:`steady_motions`' job); used for the default start
-    while the complete search still runs.  Newton on [v(z) = 0, |z|^2 = 1], all
-    starts at once (least squares through the normal equations).
+    while the complete search still runs.  The homotopy's own polishing and
+    filter (:func:`homotopy.real_lines`) started from random unit vectors.
     """
-    rng = np.random.default_rng(seed)
-    p = system.p
-    z = rng.standard_normal((starts, p))
-    z /= np.linalg.norm(z, axis=1, keepdims=True)
-    scale = max(np.abs(system.Q).max(), np.abs(system.D).max(), 1e-300)
+    problem = _reduced_problem(system)
+    if problem is None or problem[0].shape[1] <= 1:
+        return steady_motions(system).lines
+    W, P = problem
+    P = 0.5 * (P + P.transpose(0, 2, 1))
+    z = np.random.default_rng(seed).standard_normal((starts, W.shape[1]))
     with np.errstate(all="ignore"):
-        for _ in range(iterations):
-            res = np.concatenate([system.field(z) / scale,
-                                  (np.einsum("bi,bi->b", z, z) - 1.0)[:, None]], axis=1)
-            J = np.concatenate([system.jacobian(z) / scale, 2.0 * z[:, None, :]], axis=1)
-            Jt = J.transpose(0, 2, 1)
-            try:
-                dz = np.linalg.solve(Jt @ J + 1e-14 * np.eye(p), -(Jt @ res[..., None]))[..., 0]
-            except np.linalg.LinAlgError:
-                break
-            z = z + dz
-        good = np.isfinite(z).all(axis=1)
-        z = z[good] / np.linalg.norm(z[good], axis=1, keepdims=True)
-        steady = np.abs(system.field(z)).max(axis=1) <= 1e-9 * scale if len(z) else []
-    found = []
-    for x in z[steady]:
-        if not any(min(np.linalg.norm(x - f), np.linalg.norm(x + f)) < 1e-6 for f in found):
-            found.append(x)
-    lines = [_describe(system, x) for x in found]
+        found = real_lines(P / max(np.abs(P).max(), 1e-300), z)
+    lines = [_describe(system, W @ y) for y in found]
     _order(lines)
     return lines
 

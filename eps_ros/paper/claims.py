@@ -261,11 +261,11 @@ def _friction_turn_limit():
 @cache
 def _random_sets():
     """Random conservative systems p = 2..8 and their steady sets (shared by Section 4)."""
-    from ..dynamics.lie_algebra import LieAlgebra as G
     rng = _rng(9)
     out = []
     for p in range(2, 9):
-        n, algebra = (3, G.so(3)) if p < 3 else (6, G.so(4)) if p < 6 else (10, G.so(5))
+        n = 3 if p < 3 else 6 if p < 6 else 10
+        algebra = LieAlgebra.so({3: 3, 6: 4, 10: 5}[n])
         for _ in range(4):
             a = rng.standard_normal((n, n))
             sysm = EPSSystem(algebra, a @ a.T + 0.5 * np.eye(n),

@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from . import plotting
-from .sleigh_turns import run
+from .sleigh_turns import run, turn_window
 
 NAME = "friction_limit"
 A = 2.0
@@ -42,11 +42,8 @@ def draw(data, path):
     """Draw the paths of O for each k beside the Chaplygin sleigh's, and the turn against k."""
     fig, (axp, ax, axk) = plotting.figure(4.6, panels=3)
     for r, k in zip(data["runs"] + [data["chaplygin"]], data["ks"] + (None,), strict=True):
-        # the turn itself (1 % to 99 % of it) with a little straight run either side
-        done = np.abs(r["yaw"] - r["yaw"][0]) / abs(r["yaw"][-1] - r["yaw"][0])
-        k0 = max(0, np.searchsorted(done, 1e-2) - 20)
-        k1 = min(len(done), np.searchsorted(done, 1 - 1e-2) + 20)
-        axp.plot(r["x"][k0:k1] - r["x"][k0], r["y"][k0:k1] - r["y"][k0],
+        window = turn_window(r["yaw"])
+        axp.plot(r["x"][window] - r["x"][window][0], r["y"][window] - r["y"][window][0],
                  "k--" if k is None else "-", lw=1.6 if k is None else 1.0)
     axp.set(aspect="equal", xlabel="x [m]", ylabel="y [m]", title="the point O through the turn")
     for r, k in zip(data["runs"], data["ks"], strict=True):

@@ -15,6 +15,7 @@ import numpy as np
 from ..dynamics import catalog
 from ..dynamics.simulation import Simulation
 from . import plotting
+from .claims import sleigh
 
 NAME = "fig3_sleigh_turns"
 AS = (1.5, 2.0, 3.0, 5.0)
@@ -26,12 +27,7 @@ def run(A, xi=None, eta=0.0, m=1.0, friction=None):
     """Return times, O1's path and the yaw of a sleigh with A (J0 = m xi^2 (A^2 - 1))."""
     xi = catalog.defaults()["sleigh.xi"] if xi is None else xi
     J0 = m * xi * xi * (A * A - 1.0)
-    params = catalog.defaults() | {
-        "system": "chaplygin_sleigh" if friction is None else "caratheodory_sleigh",
-        "sleigh.mass": m, "sleigh.inertia": J0, "sleigh.xi": xi, "sleigh.eta": eta}
-    if friction is not None:
-        params["sleigh.friction"] = friction
-    sim = Simulation(catalog.build(params), dt=0.01,
+    sim = Simulation(sleigh(J0, xi, eta, m, friction), dt=0.01,
                      initial_omega=[-math.copysign(1.0, xi), 0.0, START_RATE])
     # e-folding time of the turning rate on the unstable line: (J0 + m xi^2) / (m |xi u|)
     tau = (J0 + m * xi * xi) / (m * abs(xi))
@@ -45,6 +41,13 @@ def run(A, xi=None, eta=0.0, m=1.0, friction=None):
         sim.step(chunk)
     t, x, y, yaw, u = np.array(rows).T
     return {"A": A, "t": t, "x": x, "y": y, "yaw": yaw, "u": u, "xi": xi}
+
+
+def turn_window(yaw, margin=20):
+    """Return the slice of samples from 1 % to 99 % of the turn, with a margin either side."""
+    done = np.abs(yaw - yaw[0]) / abs(yaw[-1] - yaw[0])
+    return slice(max(0, np.searchsorted(done, 1e-2) - margin),
+                 min(len(yaw), np.searchsorted(done, 1 - 1e-2) + margin))
 
 
 def compute(small=False):
@@ -70,11 +73,8 @@ def draw(data, path):
     for ax, r, check in zip(axes, runs, checks(data), strict=True):
         yaw = r["yaw"]
         turn = abs(yaw[-1] - yaw[0])
-        # the turn itself: from 1 % of it to 99 %, with a margin of straight run
-        done = np.abs(yaw - yaw[0]) / turn
-        k0 = max(0, np.searchsorted(done, 1e-2) - 20)
-        k1 = min(len(yaw), np.searchsorted(done, 1 - 1e-2) + 20)
-        x, y = r["x"][k0:k1] - r["x"][k0], r["y"][k0:k1] - r["y"][k0]
+        window = turn_window(yaw)
+        x, y = r["x"][window] - r["x"][window][0], r["y"][window] - r["y"][window][0]
         ax.plot(x, y, lw=1.6)
         ax.plot(x[0], y[0], "o", color=plotting.STABILITY_COLORS["unstable"], ms=5,
                 label="unstable straight run")

@@ -25,6 +25,7 @@ class ExplicitRungeKutta(FixedStepMethod):
     def __init__(self, system):
         super().__init__(system)
         self._advance_tuple = explicit_rk_kernel(self.A, self.b, system.p)
+        self._ensemble = None       # the compiled batch loop, made on first large use
 
     def advance(self, z, h):
         """Return the tuple state one step of size h after the tuple z."""
@@ -38,9 +39,10 @@ class ExplicitRungeKutta(FixedStepMethod):
         """
         z = np.asarray(z, dtype=float)
         if z.ndim == 2 and z.shape[0] * int(steps) >= MIN_WORK:
-            kernel = ensemble_kernel(self)
-            if kernel is not None:
-                return kernel(np.ascontiguousarray(z), float(h), int(steps))
+            if self._ensemble is None:
+                self._ensemble = ensemble_kernel(self) or False     # False: no numba
+            if self._ensemble:
+                return self._ensemble(np.ascontiguousarray(z), float(h), int(steps))
         return super().integrate(z, h, steps)
 
     def step_batch(self, Z, h):
