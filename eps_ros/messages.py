@@ -16,6 +16,7 @@ from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
+from .dynamics.group import Attitude, PlanarPose
 from .stamps import split
 
 
@@ -31,8 +32,9 @@ class StateMessages:
     def __init__(self, simulation, frame_id, child_frame_id):
         self.state = JointState()
         self.state.name = list(simulation.system.labels)
-        self.group = simulation.model.group if simulation.pose is not None else "none"
-        self.odom = Odometry() if self.group in ("so3", "se2") else None
+        pose = simulation.pose
+        self.odom = Odometry() if isinstance(pose, (Attitude, PlanarPose)) else None
+        self._attitude = isinstance(pose, Attitude)
         self.set_frames(frame_id, child_frame_id)
         self.clock = Clock()
 
@@ -56,7 +58,7 @@ class StateMessages:
             return
         odom.header.stamp = t
         pose, twist = odom.pose.pose, odom.twist.twist
-        if self.group == "so3":
+        if self._attitude:
             q = pose.orientation
             q.x, q.y, q.z, q.w = sim.pose.q
             twist.angular.x, twist.angular.y, twist.angular.z = omega

@@ -18,8 +18,8 @@ from dataclasses import dataclass
 from .dynamics import catalog
 from .dynamics.catalog import Parameter, build, check_scalar, systems_using
 from .dynamics.errors import ModelError
-from .dynamics.integrators import METHODS, make_method
-from .dynamics.simulation import MAX_OMEGA
+from .dynamics.integrators import METHODS
+from .dynamics.simulation import Simulation
 from .mirror.settings import DEFAULT_URL, MODES, viewer_address
 
 #: More integration steps than this per wall second can never run in real time here:
@@ -205,28 +205,17 @@ def start_omega(model, params):
 def check_initial(model, params, omega=None):
     """Raise ParameterRefused unless initial.omega is empty or a state that can be integrated.
 
-    Beyond length and finiteness: every component is at most MAX_OMEGA and one
+    Beyond length and finiteness: every component is at most simulation.MAX_OMEGA and one
     step of the chosen method from it stays finite, so eps/reset never restarts
     into a halt.
     """
     omega = params["initial.omega"] if omega is None else omega
     if len(omega) == 0:
         return
-    sysm = model.system
     try:
-        if len(omega) != sysm.n:
-            raise ModelError(f"initial.omega must have n = {sysm.n} values "
-                             f"({', '.join(sysm.labels)}); got {len(omega)}")
-        if max(map(abs, omega)) > MAX_OMEGA:
-            raise ModelError(f"initial.omega must have every |value| <= {MAX_OMEGA:g} rad/s")
-        z = sysm.reduce_omega(omega)
-        z1 = make_method(params["integration.method"], sysm).advance(
-            tuple(z.tolist()), params["integration.dt"])
-        if not all(map(math.isfinite, z1)):
-            raise ModelError("initial.omega cannot be integrated: one step of "
-                             f"{params['integration.method']} with dt = "
-                             f"{params['integration.dt']!r} s from it is not finite")
-    except (ValueError, OverflowError, ZeroDivisionError) as exc:
+        Simulation(model, params["integration.method"], params["integration.dt"],
+                   initial_omega=omega).check_step()
+    except ModelError as exc:
         raise ParameterRefused("initial.omega", str(exc)) from None
 
 

@@ -1,13 +1,15 @@
 """The generated pure-Python kernels agree with the numpy implementation to rounding."""
 
+import linecache
+import traceback
+
 import numpy as np
 import pytest
 from conftest import random_system
 
 from eps_ros.dynamics.catalog import build
-from eps_ros.dynamics.group import MagnusStep
+from eps_ros.dynamics.group import GAUSS_NODES, MagnusStep
 from eps_ros.dynamics.integrators import METHODS
-from eps_ros.dynamics.kernels import GAUSS_NODES, field_kernel, reaction_kernel
 
 
 def systems(rng):
@@ -20,7 +22,7 @@ def systems(rng):
 
 def test_field_kernel_equals_numpy_field(rng):
     for sysm in systems(rng):
-        f = field_kernel(sysm)
+        f = sysm.field_tuple
         for z in rng.standard_normal((20, sysm.p)):
             np.testing.assert_allclose(f(tuple(z)), sysm.field(z), rtol=1e-13, atol=1e-14)
 
@@ -33,7 +35,7 @@ def test_tuple_step_equals_batch_step(rng, method, h):
         Z = rng.standard_normal((5, sysm.p))
         batch = m.step_batch(Z, h)
         for z, z1 in zip(Z, batch):
-            np.testing.assert_allclose(m.advance(tuple(z), h), z1, rtol=1e-13, atol=1e-14)
+            np.testing.assert_allclose(m.step_tuple(tuple(z), h), z1, rtol=1e-13, atol=1e-14)
 
 
 def test_magnus_step_from_an_independent_hermite_interpolant(rng):
@@ -54,10 +56,30 @@ def test_magnus_step_from_an_independent_hermite_interpolant(rng):
 
 def test_reaction_kernel_equals_numpy_reaction(rng):
     for sysm in systems(rng) + [build({"system": "euler_top"}).system]:
-        r = reaction_kernel(sysm)
+        r = sysm.reaction_tuple
         for z in rng.standard_normal((10, sysm.p)):
             scale = np.abs(sysm.inertia).max() * np.abs(z).max() ** 2
             np.testing.assert_allclose(r(tuple(z)), sysm.reaction(z), rtol=1e-12,
                                        atol=1e-13 * scale)
-        if sysm.m == 0:
+        if sysm.n_constraints == 0:
             assert r(tuple(z)) == (0.0,) * sysm.n      # no constraint, no reaction
+
+
+def test_energy_kernel_equals_numpy_energy(rng):
+    for sysm in systems(rng):
+        for z in rng.standard_normal((10, sysm.p)):
+            np.testing.assert_allclose(sysm.energy_tuple(tuple(z)), [sysm.energy(z)], rtol=1e-13)
+
+
+def test_a_traceback_through_generated_code_shows_the_generated_line(rng):
+    sysm = random_system(rng, 3)
+    field = sysm.field_tuple
+    with pytest.raises(IndexError) as info:
+        field((1.0, 2.0))                       # one component short
+    frame = info.traceback[-1]
+    assert frame.path == field.__code__.co_filename
+    # the line the traceback shows is the generated return statement, from linecache
+    shown = linecache.getline(field.__code__.co_filename, frame.lineno + 1)
+    assert shown.strip().startswith("return (") and "z[2]" in shown
+    assert shown == field.source.splitlines(True)[frame.lineno]
+    assert "z[2]" in "".join(traceback.format_exception(info.value))

@@ -216,7 +216,7 @@ def test_transition_to_another_line_matches_an_independent_integration():
     from eps_ros.dynamics.steady_motions import steady_motions
 
     system = random_system(np.random.default_rng(30), 3)
-    sim = Simulation(Model("custom", system, "none"), dt=0.01)
+    sim = Simulation(Model("custom", system, None), dt=0.01)
     lines = SteadyLines.from_description(json.loads(json.dumps(describe(sim))))
     detector = ReversalDetector(lines, TOL)
     events, states = [], {}

@@ -15,6 +15,7 @@ import numpy as np
 from .custom_system import load_custom
 from .eps_system import EPSSystem, check_spd
 from .errors import ModelError
+from .group import Attitude, MatrixPose, PlanarPose, Pose
 from .lie_algebra import LieAlgebra
 
 
@@ -84,7 +85,16 @@ class Model:
 
     name: str
     system: EPSSystem
-    group: str          # 'so3', 'se2', 'matrix' or 'none': how the pose is reconstructed
+    pose: type[Pose] | None     # how the pose is reconstructed (None: no group to move on)
+
+    @property
+    def group(self) -> str:
+        """The group's name in the description: 'so3', 'se2', 'matrix' or 'none'."""
+        return self.pose.group if self.pose is not None else "none"
+
+    def initial_pose(self) -> Pose | None:
+        """Return the identity pose (None if the model has no pose)."""
+        return self.pose.identity(self.system.algebra) if self.pose is not None else None
 
 
 def _vector(params, name, length):
@@ -206,10 +216,10 @@ def _build(params) -> Model:
         a = _vector(full, "suslov.constraint", 3)
         if np.linalg.norm(a) == 0.0:
             raise ModelError("suslov.constraint must be a nonzero vector a")
-        return Model(name, EPSSystem(LieAlgebra.so(3), inertia, [a], name=name), "so3")
+        return Model(name, EPSSystem(LieAlgebra.so(3), inertia, [a], name=name), Attitude)
     if name == "euler_top":
         inertia = _vector(full, "euler_top.inertia", 9).reshape(3, 3)
-        return Model(name, EPSSystem(LieAlgebra.so(3), inertia, None, name=name), "so3")
+        return Model(name, EPSSystem(LieAlgebra.so(3), inertia, None, name=name), Attitude)
     if name in ("chaplygin_sleigh", "caratheodory_sleigh"):
         m = _scalar(full, "sleigh.mass")
         J0 = _scalar(full, "sleigh.inertia")
@@ -221,7 +231,7 @@ def _build(params) -> Model:
         else:
             k = _scalar(full, "sleigh.friction")
             sysm = EPSSystem(LieAlgebra.se2(), inertia, None, np.diag([0.0, k, 0.0]), name=name)
-        return Model(name, sysm, "se2")
+        return Model(name, sysm, PlanarPose)
     if name == "suslov_son":
         n = full["suslov_son.n"]
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 3 <= n <= 8:
@@ -231,11 +241,11 @@ def _build(params) -> Model:
         else:
             J = _vector(full, "suslov_son.mass_tensor", n * n).reshape(n, n)
             J = check_spd(J, "suslov_son.mass_tensor")
-        return Model(name, suslov_son_system(n, J), "matrix")
+        return Model(name, suslov_son_system(n, J), MatrixPose)
     if name == "custom":
         path = full["custom.file"]
         if not path:
             raise ModelError("system 'custom' needs custom.file: the path of a system YAML")
         sysm = load_custom(path)
-        return Model(name, sysm, "matrix" if sysm.algebra.basis is not None else "none")
+        return Model(name, sysm, MatrixPose if sysm.algebra.basis is not None else None)
     raise ModelError(f"unknown system {name!r}; allowed: {', '.join(SYSTEMS)}")

@@ -17,10 +17,13 @@ matrix D are computed once here.
 
 from __future__ import annotations
 
+from functools import cached_property
+
 import numpy as np
 from scipy.linalg import null_space
 
 from .errors import ModelError
+from .kernels import quadratic_form
 from .lie_algebra import LieAlgebra
 
 #: Relative tolerance for symmetry, definiteness and rank checks.
@@ -113,21 +116,21 @@ class EPSSystem:
                 raise ModelError(
                     f"dissipation must be positive semidefinite; smallest eigenvalue {lo:.6g}")
         self.dissipation = K
-        self.m = A.shape[0]
-        self.p = n - self.m
+        self.n_constraints = A.shape[0]
+        self.p = n - self.n_constraints
         self._reduce()
 
     # -- precomputation -------------------------------------------------------
     def _reduce(self):
         n, c, inertia = self.n, self.algebra.c, self.inertia
-        # F_i(omega) = sum_jl B[i, j, l] omega_j omega_l  with  B_ijl = sum_k c_ji^k I_kl
-        B = np.einsum("jik,kl->ijl", c, inertia)
-        self.B = 0.5 * (B + B.transpose(0, 2, 1))
-        self.N = np.eye(n) if self.m == 0 else null_space(self.constraints)
+        # (ad*_omega I omega)_i = sum_jl C[i, j, l] omega_j omega_l,  C_ijl = sum_k c_ji^k I_kl
+        C = np.einsum("jik,kl->ijl", c, inertia)
+        self.coadjoint = 0.5 * (C + C.transpose(0, 2, 1))
+        self.N = np.eye(n) if self.n_constraints == 0 else null_space(self.constraints)
         N = self.N
         self.M = N.T @ inertia @ N
         Minv_Nt = np.linalg.solve(self.M, N.T)
-        self.Q = np.einsum("ai,ijl,jb,lc->abc", Minv_Nt, self.B, N, N)
+        self.Q = np.einsum("ai,ijl,jb,lc->abc", Minv_Nt, self.coadjoint, N, N)
         self.D = Minv_Nt @ self.dissipation @ N
         p = self.p
         # Q(z, z) = sum over pairs i <= j of Q_pairs[:, k] z_i z_j (both orders summed)
@@ -182,23 +185,55 @@ class EPSSystem:
         w = self.full_omega(z)
         return -np.einsum("...a,ab,...b->...", w, self.dissipation, w)
 
-    def full_rhs(self, omega) -> np.ndarray:
-        """Return the unconstrained force F(omega) = sum c_ji^k m_k omega_j - K omega."""
+    def unconstrained_force(self, omega) -> np.ndarray:
+        """Return F(omega) = sum c_ji^k m_k omega_j - K omega: dm/dt without the reaction, (1.4)."""
         omega = np.asarray(omega, dtype=float)
-        return np.einsum("...j,ijl,...l->...i", omega, self.B, omega) - omega @ self.dissipation.T
+        return (np.einsum("...j,ijl,...l->...i", omega, self.coadjoint, omega)
+                - omega @ self.dissipation.T)
 
     def reaction(self, z) -> np.ndarray:
         """Return the constraint reaction A^T lambda = I domega/dt - F(omega), eq. (1.4)."""
         omega = self.full_omega(z)
-        return self.full_omega(self.field(z)) @ self.inertia.T - self.full_rhs(omega)
+        return self.full_omega(self.field(z)) @ self.inertia.T - self.unconstrained_force(omega)
 
     def multipliers(self, z) -> np.ndarray:
-        """Return lambda (m values) with A^T lambda = reaction(z)."""
-        if self.m == 0:
+        """Return lambda (one per constraint) with A^T lambda = reaction(z)."""
+        if self.n_constraints == 0:
             return np.zeros(np.shape(z)[:-1] + (0,))
         r = self.reaction(z)
         return np.linalg.lstsq(self.constraints.T, np.atleast_2d(r).T, rcond=None)[0].T.reshape(
-            np.shape(z)[:-1] + (self.m,))
+            np.shape(z)[:-1] + (self.n_constraints,))
+
+    # -- the same for one state as a tuple (generated code, see kernels.py) ----
+    @cached_property
+    def field_tuple(self):
+        """The function z -> tuple: :meth:`field` for one state held as a tuple of floats."""
+        Q = np.zeros_like(self.Q)       # the pair tensor: Q[a,b,c] z_b z_c over b <= c only
+        Q[:, self.pairs[0], self.pairs[1]] = self.Q_pairs
+        return quadratic_form("field", Q, self.D, numpy_above=None)
+
+    @cached_property
+    def energy_tuple(self):
+        """The function z -> (T,): :meth:`energy` for one state."""
+        return quadratic_form("energy", 0.5 * self.M[None, :, :], numpy_above=None)
+
+    @cached_property
+    def reaction_tuple(self):
+        """The function z -> tuple: :meth:`reaction` for one state.
+
+        Both terms of A^T lambda = I N v(z) - F(N z) are quadratic in z (plus the
+        linear friction), so the reaction is one more quadratic form; entries that
+        are rounding residue of exact cancellations (an unconstrained system has no
+        reaction) are set to zero.
+        """
+        N, IN = self.N, self.inertia @ self.N
+        inertial = np.einsum("ia,abc->ibc", IN, self.Q)
+        R2 = inertial - np.einsum("ijl,jb,lc->ibc", self.coadjoint, N, N)
+        R1 = IN @ self.D - self.dissipation @ N       # enters with a minus sign
+        scale = max(np.abs(inertial).max(), np.abs(R1).max(), 1.0)
+        R2[np.abs(R2) < 1e-13 * scale] = 0.0
+        R1[np.abs(R1) < 1e-13 * scale] = 0.0
+        return quadratic_form("reaction", R2, R1)
 
     @property
     def labels(self):

@@ -13,7 +13,10 @@ import math
 import numpy as np
 from scipy.linalg import expm
 
-from .kernels import linear_kernel, magnus_kernel
+from .kernels import compile_kernel, linear_map, terms
+
+#: The two Gauss nodes on [0, 1], where the Magnus step samples omega.
+GAUSS_NODES = (0.5 - math.sqrt(3.0) / 6.0, 0.5 + math.sqrt(3.0) / 6.0)
 
 
 def hermite_weights(s):
@@ -40,12 +43,43 @@ class MagnusStep:
     """
 
     def __init__(self, system):
-        self.full = linear_kernel(system.N, "full_omega")
-        self._magnus = magnus_kernel(system.N, system.algebra)
+        self.full = linear_map(system.N, "full_omega")
+        self._magnus = compile_kernel(magnus_source(system.N, system.algebra), "magnus")
 
     def __call__(self, z0, z1, f0, f1, h, theta=1.0):
         """Return Omega (a tuple of n floats) for the part theta of the step z0 -> z1."""
         return self._magnus(z0, z1, f0, f1, h, theta)
+
+
+def magnus_source(N, algebra):
+    """Return the source of magnus(z0, z1, f0, f1, h, theta) -> tuple, the step of MagnusStep.
+
+    With a, b the cubic Hermite values of the step (z0, f0) -> (z1, f1) of length h
+    at the Gauss nodes theta c1, theta c2, and A = N a, B = N b, the result is
+    k/2 (A + B) + sqrt(3)/12 k^2 [A, B], k = theta h.
+    """
+    n, p = N.shape
+    lines = ["def magnus(z0, z1, f0, f1, h, theta):", "    k = theta * h"]
+    for w, c in zip("pr", GAUSS_NODES):
+        # cubic Hermite weights at s = theta c (see hermite_weights)
+        lines += [f"    s = theta * {c!r}", "    s2 = s * s", "    s3 = s2 * s",
+                  f"    {w}0 = 2.0 * s3 - 3.0 * s2 + 1.0", f"    {w}1 = (s3 - 2.0 * s2 + s) * h",
+                  f"    {w}2 = 3.0 * s2 - 2.0 * s3", f"    {w}3 = (s3 - s2) * h"]
+    lines += ["    half = 0.5 * k", f"    q = {math.sqrt(3.0) / 12.0!r} * k * k"]
+    for j in range(p):
+        lines.append(f"    a{j} = p0 * z0[{j}] + p1 * f0[{j}] + p2 * z1[{j}] + p3 * f1[{j}]")
+        lines.append(f"    b{j} = r0 * z0[{j}] + r1 * f0[{j}] + r2 * z1[{j}] + r3 * f1[{j}]")
+    for name, src in (("A", "a"), ("B", "b")):
+        for i in range(n):
+            lines.append(f"    {name}{i} = {terms(N[i], [f'{src}{j}' for j in range(p)])}")
+    products = [f"A{i} * B{j}" for i in range(n) for j in range(n)]
+    rows = []
+    for k in range(n):
+        bracket = algebra.c[:, :, k].ravel()
+        rows.append(f"half * (A{k} + B{k})"
+                    + (f" + q * ({terms(bracket, products)})" if np.any(bracket) else ""))
+    lines.append(f"    return ({', '.join(rows)},)")
+    return "\n".join(lines) + "\n"
 
 
 def quat_multiply(q, r):
@@ -95,13 +129,20 @@ def quat_to_matrix(q):
 
 
 class Pose:
-    """A group element advanced by right multiplication; subclasses fix the representation."""
+    """A group element moved by right multiplication; subclasses fix the representation."""
 
+    #: The group's name in the description ('so3', 'se2', 'matrix').
+    group = ""
     #: Names of the pose columns written by ``eps-ros simulate``.
     columns: tuple = ()
 
-    def advance(self, omega_step):
-        """Right-multiply by exp(sum_i omega_step_i E_i)."""
+    @classmethod
+    def identity(cls, algebra):
+        """Return the identity of the group whose Lie algebra is ``algebra``."""
+        return cls()
+
+    def right_multiply_exp(self, omega_step):
+        """Move to g exp(sum_i omega_step_i E_i) (right multiplication)."""
         raise NotImplementedError
 
     def values(self):
@@ -120,13 +161,14 @@ class Pose:
 class Attitude(Pose):
     """SO(3) attitude as a unit quaternion (x, y, z, w), body to world."""
 
+    group = "so3"
     columns = ("qx", "qy", "qz", "qw")
 
     def __init__(self, q=(0.0, 0.0, 0.0, 1.0)):
         self.q = tuple(float(c) for c in q)
 
-    def advance(self, omega_step):
-        """Right-multiply by exp of the body rotation vector omega_step."""
+    def right_multiply_exp(self, omega_step):
+        """Move to g exp(omega_step); omega_step is a body rotation vector."""
         x, y, z, w = quat_multiply(self.q, quat_exp(omega_step))
         # renormalising removes only rounding: both factors are unit quaternions
         k = 1.0 / math.sqrt(x * x + y * y + z * z + w * w)
@@ -152,13 +194,14 @@ class Attitude(Pose):
 class PlanarPose(Pose):
     """E(2) pose (x, y, yaw) of the moving frame's origin O, eqs. (2.5_12)."""
 
+    group = "se2"
     columns = ("x", "y", "yaw")
 
     def __init__(self, x=0.0, y=0.0, yaw=0.0):
         self.x, self.y, self.yaw = float(x), float(y), float(yaw)
 
-    def advance(self, omega_step):
-        """Right-multiply by exp of the body twist (a, b, theta) of se(2)."""
+    def right_multiply_exp(self, omega_step):
+        """Move to g exp(omega_step); omega_step is a body twist (a, b, theta) of se(2)."""
         a, b, th = (float(c) for c in omega_step)
         # exp of the twist: translation V(theta) (a, b) in the body frame
         if abs(th) < 1e-4:
@@ -187,6 +230,13 @@ class PlanarPose(Pose):
 class MatrixPose(Pose):
     """A general matrix group element g (d x d), e.g. SO(n) or a custom matrix group."""
 
+    group = "matrix"
+
+    @classmethod
+    def identity(cls, algebra):
+        """Return the identity matrix of the group of ``algebra`` (given by its basis)."""
+        return cls(algebra)
+
     def __init__(self, algebra, g=None):
         self.algebra = algebra
         d = algebra.basis.shape[1]
@@ -194,8 +244,8 @@ class MatrixPose(Pose):
         self.columns = tuple(f"g{i + 1}{j + 1}" for i in range(d) for j in range(d))
         self.orthogonal = bool(np.allclose(algebra.basis + algebra.basis.transpose(0, 2, 1), 0))
 
-    def advance(self, omega_step):
-        """Right-multiply by expm(sum_i omega_step_i E_i)."""
+    def right_multiply_exp(self, omega_step):
+        """Move to g expm(sum_i omega_step_i E_i)."""
         g = self.g @ expm(self.algebra.matrix(omega_step))
         if self.orthogonal:
             # one Newton step of the polar decomposition removes the rounding drift
@@ -215,14 +265,3 @@ class MatrixPose(Pose):
         if not self.orthogonal:
             return 0.0
         return float(np.abs(self.g.T @ self.g - np.eye(self.g.shape[0])).max())
-
-
-def make_pose(kind, algebra):
-    """Return the initial pose for a group kind ('so3', 'se2', 'matrix') or None."""
-    if kind == "so3":
-        return Attitude()
-    if kind == "se2":
-        return PlanarPose()
-    if kind == "matrix" and algebra.basis is not None:
-        return MatrixPose(algebra)
-    return None

@@ -12,9 +12,8 @@ import time
 import numpy as np
 
 from .errors import ModelError
-from .group import MagnusStep, MatrixPose, hermite, make_pose
+from .group import MagnusStep, MatrixPose, hermite
 from .integrators import make_method
-from .kernels import energy_kernel, reaction_kernel
 from .steady_motions import SteadySet, lines_by_newton
 from .steady_search import find_steady_motions
 
@@ -65,16 +64,14 @@ class Simulation:
         ``steady``: the model's SteadySet if the caller has it, ``SteadySet(p,
         pending=True)`` while a :class:`steady_search.SteadySearch` still runs (the
         default start then comes from :func:`steady_motions.lines_by_newton`), or
-        None: search now.
+        None: searched for when first needed (the default start, :attr:`steady`).
         """
         self.model = model
         self.system = model.system
         self.t, self.dt = 0.0, float(dt)
         self._magnus = MagnusStep(self.system)
-        self._reaction_tuple = reaction_kernel(self.system)
-        self._energy_tuple = energy_kernel(self.system)
         self.method = make_method(method, self.system)
-        self.steady = steady if steady is not None else find_steady_motions(self.system)
+        self._steady = steady
         self.set_initial(initial_omega)
         self.reset()
 
@@ -89,9 +86,16 @@ class Simulation:
             w0 = self.check_omega(initial_omega, "initial.omega")
             self.z_initial = self.system.reduce_omega(w0)
 
+    @property
+    def steady(self):
+        """The model's SteadySet (pending while a background search runs)."""
+        if self._steady is None:
+            self._steady = find_steady_motions(self.system)
+        return self._steady
+
     def set_steady(self, steady):
         """Take the SteadySet a background search found; the initial condition stays."""
-        self.steady = steady
+        self._steady = steady
 
     # -- state ----------------------------------------------------------------
     def reset(self, t=None):
@@ -104,7 +108,7 @@ class Simulation:
         if t is not None:
             self.t = float(t)
         self.trajectory_start = self.t
-        self._restart(self.z_initial, make_pose(self.model.group, self.system.algebra))
+        self._restart(self.z_initial, self.model.initial_pose())
         self.energy_reference = self.energy
 
     def continue_from(self, other):
@@ -118,8 +122,8 @@ class Simulation:
                              f"in a system of dimension {self.system.n}")
         self.steps, self.t = other.steps, other.t
         self.trajectory_start = other.trajectory_start
-        pose = make_pose(self.model.group, self.system.algebra)
-        if other.model.group == self.model.group and pose is not None:
+        pose = self.model.initial_pose()
+        if other.model.pose is self.model.pose and pose is not None:
             if not isinstance(pose, MatrixPose) or other.pose.g.shape == pose.g.shape:
                 pose = other.pose.copy()
         self._restart(self.system.reduce_omega(other.omega), pose)
@@ -157,7 +161,7 @@ class Simulation:
             z0, z1, f0, f1, theta = self._partial
             pose = self._pose.copy()
             try:
-                pose.advance(self._magnus(z0, z1, f0, f1, self.dt, theta))
+                pose.right_multiply_exp(self._magnus(z0, z1, f0, f1, self.dt, theta))
             except (ValueError, OverflowError, ZeroDivisionError):
                 raise ModelError(f"the pose became non-finite near t = {self.t:.6g} s") from None
             self._pose, self._partial = pose, None
@@ -202,7 +206,7 @@ class Simulation:
 
     def sample(self):
         """Return (omega, reaction) as tuples of floats: the publishers' fast path."""
-        return self._magnus.full(self._zt), self._reaction_tuple(self._zt)
+        return self._magnus.full(self._zt), self.system.reaction_tuple(self._zt)
 
     @property
     def energy_drift(self):
@@ -218,7 +222,7 @@ class Simulation:
     def _lookahead(self):
         """Return (z1, f1, Omega) of the step from the current grid point (computed once)."""
         if self._next is None:
-            z1 = self.method.advance(self._zn, self.dt)
+            z1 = self.method.step_tuple(self._zn, self.dt)
             f1 = self.method.field_tuple(z1)
             omega_step = (self._magnus(self._zn, z1, self._fn, f1, self.dt)
                           if self._pose_n is not None else None)
@@ -235,7 +239,7 @@ class Simulation:
             while done < steps:
                 z1, f1, omega_step = self._lookahead()
                 if omega_step is not None:
-                    self._pose_n.advance(omega_step)
+                    self._pose_n.right_multiply_exp(omega_step)
                 self._zn, self._fn, self._next = z1, f1, None
                 self._k += 1
                 done += 1
@@ -281,7 +285,8 @@ class Simulation:
             z = hermite(self._zn, z1, self._fn, f1, self.dt, theta)
             if self.system.conservative:
                 # back onto the energy level the grid keeps to rounding
-                scale = math.sqrt(self._energy_tuple(self._zn)[0] / self._energy_tuple(z)[0])
+                energy = self.system.energy_tuple
+                scale = math.sqrt(energy(self._zn)[0] / energy(z)[0])
                 z = tuple(scale * x for x in z)
         except (ValueError, OverflowError, ZeroDivisionError):
             raise ModelError(f"the state became non-finite near t = {t:.6g} s") from None

@@ -4,17 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..kernels import field_kernel
-
 
 class FixedStepMethod:
     """A one-step method for dz/dt = v(z) on the reduced space (eq. 4.1).
 
     Subclasses set ``name`` (the ``integration.method`` value), ``order`` and
-    implement :meth:`step`, which accepts one state (p,) or a batch (B, p) of
-    numpy arrays, and :meth:`advance`, the same step for one state held as a
-    tuple of floats on the generated kernels of :mod:`..kernels` (the node's and
-    the single trajectory's path: no numpy call per step).
+    implement :meth:`step_batch`, one step of a batch (B, p) of numpy states, and
+    :meth:`step_tuple`, the same step for one state held as a tuple of floats on
+    code generated beside it (the node's and the single trajectory's path: no
+    numpy call per step).  :meth:`step` takes either.
     """
 
     name = ""
@@ -24,20 +22,20 @@ class FixedStepMethod:
 
     def __init__(self, system):
         self.system = system
-        self.field_tuple = field_kernel(system)
+        self.field_tuple = system.field_tuple
 
     def step(self, z, h):
         """Return the state one step of size h after z (one state (p,) or a batch (B, p))."""
         z = np.asarray(z, dtype=float)
         if z.ndim == 1:
-            return np.array(self.advance(tuple(z.tolist()), h))
+            return np.array(self.step_tuple(tuple(z.tolist()), h))
         return self.step_batch(z, h)
 
     def step_batch(self, Z, h):
         """Return the batch (B, p) one step of size h after Z (numpy)."""
         raise NotImplementedError
 
-    def advance(self, z, h):
+    def step_tuple(self, z, h):
         """Return the state (a tuple) one step of size h after the tuple z."""
         raise NotImplementedError
 
@@ -45,9 +43,9 @@ class FixedStepMethod:
         """Return the state after ``steps`` steps (no intermediate output)."""
         z = np.asarray(z, dtype=float)
         if z.ndim == 1:
-            zt, advance = tuple(z.tolist()), self.advance
+            zt, step = tuple(z.tolist()), self.step_tuple
             for _ in range(int(steps)):
-                zt = advance(zt, h)
+                zt = step(zt, h)
             return np.array(zt)
         # a cache-sized chunk at a time: arrays of ~10^4 states cost more in fresh
         # memory than in arithmetic

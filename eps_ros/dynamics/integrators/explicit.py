@@ -11,9 +11,19 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..kernels import explicit_rk_kernel
+from ..kernels import compile_kernel, step_combination
 from .base import FixedStepMethod
 from .compiled import MIN_WORK, ensemble_kernel
+
+
+def explicit_step_source(A, b, p):
+    """Return the source of step(z, h, f) -> tuple: one step of the tableau (A, b), unrolled."""
+    s, combo = len(b), step_combination
+    lines = ["def step(z, h, f):", "    k0 = f(z)"]
+    for i in range(1, s):
+        lines.append(f"    k{i} = f(({', '.join(combo(q, A[i, :i]) for q in range(p))},))")
+    lines.append(f"    return ({', '.join(combo(q, b) for q in range(p))},)")
+    return "\n".join(lines) + "\n"
 
 
 class ExplicitRungeKutta(FixedStepMethod):
@@ -24,12 +34,12 @@ class ExplicitRungeKutta(FixedStepMethod):
 
     def __init__(self, system):
         super().__init__(system)
-        self._advance_tuple = explicit_rk_kernel(self.A, self.b, system.p)
+        self._step = compile_kernel(explicit_step_source(self.A, self.b, system.p), "step")
         self._ensemble = None       # the compiled batch loop, made on first large use
 
-    def advance(self, z, h):
+    def step_tuple(self, z, h):
         """Return the tuple state one step of size h after the tuple z."""
-        return self._advance_tuple(z, h, self.field_tuple)
+        return self._step(z, h, self.field_tuple)
 
     def integrate(self, z, h, steps):
         """Return the state after ``steps`` steps; a large batch as one compiled loop.

@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from ..errors import ModelError
-from ..kernels import runge_kutta_kernels
+from ..kernels import compile_kernels, step_combination
 from .base import FixedStepMethod
 
 _EPS = np.finfo(float).eps
@@ -35,6 +35,26 @@ def gauss_legendre_tableau(s):
     return A, b, c
 
 
+def stage_sweep_source(A, b, p):
+    """Return the source of ``sweep`` and ``combine`` for an s-stage tableau on p components.
+
+    ``sweep(z, K, h, f)`` is one fixed-point sweep on the stage equations: it
+    returns the new stage derivatives f(z + h sum_j A_ij K_j) and the largest
+    change max |K_new - K|; ``combine(z, K, h)`` is the new state
+    z + h sum_j b_j K_j.  K holds the s stage derivatives (tuples of p floats).
+    """
+    s, row = len(b), step_combination
+    ks = ", ".join(f"k{j}" for j in range(s))
+    news = ", ".join(f"n{i}" for i in range(s))
+    body = "".join(f"    n{i} = f(({', '.join(row(q, A[i]) for q in range(p))},))\n"
+                   for i in range(s))
+    diffs = ", ".join(f"abs(n{i}[{q}] - k{i}[{q}])" for i in range(s) for q in range(p))
+    return (f"def sweep(z, K, h, f):\n    {ks}, = K\n{body}"
+            f"    return ({news},), max({diffs}, 0.0)\n\n"
+            f"def combine(z, K, h):\n    {ks}, = K\n"
+            f"    return ({', '.join(row(q, b) for q in range(p))},)\n")
+
+
 class GaussLegendre(FixedStepMethod):
     """s-stage Gauss-Legendre collocation: fixed-point sweeps on the stages, Newton as fallback."""
 
@@ -45,13 +65,14 @@ class GaussLegendre(FixedStepMethod):
         super().__init__(system)
         self.A, self.b, self.c = gauss_legendre_tableau(self.stages)
         self.order = 2 * self.stages
-        self._sweep_tuple, self._combine_tuple = runge_kutta_kernels(self.A, self.b, system.p)
+        self._sweep_tuple, self._combine_tuple = compile_kernels(
+            stage_sweep_source(self.A, self.b, system.p), "sweep", "combine")
 
     #: Fixed-point sweeps tried before falling back to Newton (batch path, tuple path).
     max_sweeps = 40
     max_sweeps_tuple = 40
 
-    def advance(self, z, h):
+    def step_tuple(self, z, h):
         """Return the tuple state one step of size h after the tuple z.
 
         Fixed-point iteration on the stage derivatives K_i = f(z + h sum_j a_ij K_j);
