@@ -30,7 +30,7 @@ from std_msgs.msg import String
 from .dynamics.reversal import POSE_GROUPS, DescriptionError, ReversalDetector, SteadyLines
 from .messages import diagnostic_status, diagnostics, serialized_stamp, stamp
 from .mirror.monitor_mirror import MonitorMirror
-from .node_parameters import declare_all, read
+from .node_parameters import declare_all, parameter_value
 from .node_runner import leveled, run_node
 from .parameter_policy import MONITOR_PARAMETERS, ParameterRefused, check
 from .repeated_log import RepeatedLog
@@ -110,7 +110,7 @@ class MonitorNode(Node):
         self.mirror = None
         super().__init__(NODE_NAME)
         declare_all(self, MONITOR_PARAMETERS)
-        self.params = {spec.name: read(self, spec.name) for spec in MONITOR_PARAMETERS}
+        self.params = {spec.name: parameter_value(self, spec.name) for spec in MONITOR_PARAMETERS}
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.detector = None        # made with the first usable description
         self.simulator_paused = False

@@ -79,7 +79,7 @@ def ros_parameter(spec, value):
     return RosParameter(spec.name, _TYPES[spec.kind], value)
 
 
-def read(node, name):
+def parameter_value(node, name):
     """Return the value of a declared parameter in the policy's form (arrays as lists)."""
     return value_of(node.get_parameter(name))
 

@@ -35,7 +35,7 @@ from .dynamics.steady_motions import SteadySet
 from .dynamics.steady_search import SYNC_PATHS, SteadySearch, find_steady_motions, search_paths
 from .messages import StateMessages, diagnostic_status, diagnostics, stamp
 from .mirror.simulator_mirror import SimulatorMirror
-from .node_parameters import declare_all, read, ros_parameter, value_of
+from .node_parameters import declare_all, parameter_value, ros_parameter, value_of
 from .node_runner import leveled, run_node
 from .pacing import Pacer, spin_at_rate
 from .parameter_policy import SIMULATOR_PARAMETERS, ParameterPolicy, ParameterRefused, start_omega
@@ -119,7 +119,7 @@ class SimulatorNode(Node):
         super().__init__(NODE_NAME)
         declare_all(self, SIMULATOR_PARAMETERS)
         self.policy = ParameterPolicy(resolve_custom_file)
-        start = self.policy.start({spec.name: read(self, spec.name)
+        start = self.policy.start({spec.name: parameter_value(self, spec.name)
                                    for spec in SIMULATOR_PARAMETERS})
         self.params = start.params          # what the parameters say
         self.running_params = start.params  # what the running Simulation was built from
@@ -292,7 +292,7 @@ class SimulatorNode(Node):
         self.params, self.model = self.running_params, self.sim.model
         back = [ros_parameter(spec, self.running_params[spec.name])
                 for spec in SIMULATOR_PARAMETERS
-                if self.running_params[spec.name] != read(self, spec.name)]
+                if self.running_params[spec.name] != parameter_value(self, spec.name)]
         self._restoring = True
         try:
             self.set_parameters(back)

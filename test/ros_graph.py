@@ -59,6 +59,12 @@ class NodeProcess:
         """Return the node's name in /diagnostics statuses (no leading '/')."""
         return self.node.lstrip("/")
 
+    def statuses(self, inbox):
+        """Return (status, {key: value}) of each of its statuses in a /diagnostics inbox."""
+        return [(status, {kv.key: kv.value for kv in status.values})
+                for msg in inbox.messages() for status in msg.status
+                if status.name.startswith(self.status_name + ":")]
+
     def log(self):
         """Return what the node printed so far."""
         if not self._log.closed:
@@ -85,6 +91,10 @@ class SimulatorProcess(NodeProcess):
     """The ``eps_simulator`` node."""
 
     node_name = "eps_simulator"
+
+    def description(self, probe, revision=0):
+        """Return its latched eps/description once the revision is >= ``revision``."""
+        return probe.description(self.namespace, revision, why=f"({self.log()})")
 
 
 class MonitorProcess(NodeProcess):

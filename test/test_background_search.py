@@ -22,10 +22,6 @@ from eps_ros.dynamics.steady_motions import steady_motions
 from eps_ros.stamps import sim_time
 
 
-def values(status):
-    return {kv.key: kv.value for kv in status.values}
-
-
 def test_runs_during_the_search_and_publishes_the_lines_when_found(
         start_simulator, start_monitor, probe, tmp_path):
     path = so6_system_file(tmp_path / "so6_p12.yaml", 12)
@@ -63,12 +59,12 @@ def test_runs_during_the_search_and_publishes_the_lines_when_found(
     # integration ran during the search: states stamped before the complete revision
     assert any(sim_time(m) < complete["sim_time"] for m in states.messages())
     # the monitor said why it reported nothing, then tracks the complete revision
-    probe.spin_until(lambda: any(
-        s.name == f"{mon.status_name}: tracking" and s.message == "tracking"
-        for m in diagnostics.messages() for s in m.status), timeout=15,
-        what="the monitor tracking the complete description")
-    said = [s.message for m in diagnostics.messages() for s in m.status
-            if s.name == f"{mon.status_name}: tracking"]
+    def tracking_said():
+        return [s.message for s, _ in mon.statuses(diagnostics) if s.name.endswith(": tracking")]
+
+    probe.spin_until(lambda: "tracking" in tracking_said(), timeout=15,
+                     what="the monitor tracking the complete description")
+    said = tracking_said()
     assert said[0].startswith("steady lines not known yet") or \
         "steady lines not known yet" in mon.log()
     log = sim.log()

@@ -69,7 +69,7 @@ def test_friction_sleigh_is_eq_3_2(rng, eta):
 
 
 def test_reaction_is_normal_to_constraints_and_batch_matches_single(rng):
-    from conftest import random_system
+    from random_systems import random_system
     sysm = random_system(rng, 3)
     Z = rng.standard_normal((20, sysm.p))
     R = sysm.reaction(Z)
@@ -84,7 +84,7 @@ def test_reaction_is_normal_to_constraints_and_batch_matches_single(rng):
 
 
 def test_jacobian_is_the_derivative(rng):
-    from conftest import random_system
+    from random_systems import random_system
     sysm = random_system(rng, 4)
     z = rng.standard_normal(sysm.p)
     h = 1e-6

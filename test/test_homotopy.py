@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 import reference_homotopy
-from conftest import random_spd, random_system
+from random_systems import random_spd, random_system
 
 from eps_ros.dynamics import catalog, homotopy
 from eps_ros.dynamics.eps_system import EPSSystem

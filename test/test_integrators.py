@@ -1,15 +1,20 @@
 """Energy conservation, convergence order and group drift of the integrators."""
 
+import re
+from pathlib import Path
+
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
 from eps_ros.dynamics import catalog
+from eps_ros.dynamics.errors import ModelError
 from eps_ros.dynamics.group import quat_to_matrix
 from eps_ros.dynamics.integrators import METHODS, make_method
 from eps_ros.dynamics.integrators.compiled import MIN_WORK, ensemble_kernel
 from eps_ros.dynamics.simulation import Simulation
 
+REPO = Path(__file__).resolve().parents[1]
 CONSERVATIVE = ["suslov", "chaplygin_sleigh", "euler_top", "suslov_son", "custom"]
 
 
@@ -54,8 +59,16 @@ def test_convergence_order(method, order):
     assert np.all(np.abs(rates - order) < 0.35), (errs, rates)
 
 
-def test_method_names():
-    assert set(METHODS) == {"gauss4", "gauss6", "rk4", "rk8"}
+def test_every_method_is_documented_and_an_unknown_one_is_refused_with_the_list():
+    # the parameter's description and the README's table name exactly the methods there are
+    described = catalog.PARAMETER_BY_NAME["integration.method"].description
+    readme = next(line for line in (REPO / "README.md").read_text().splitlines()
+                  if line.startswith("| `integration.method`"))
+    for text in (described, readme):
+        assert set(re.findall(r"\b(?:gauss|rk)\d\b", text)) == set(METHODS), text
+    with pytest.raises(ModelError) as info:
+        make_method("rk45", model("suslov").system)
+    assert all(name in str(info.value) for name in METHODS)
 
 
 def test_batch_equals_single():

@@ -5,7 +5,7 @@ import traceback
 
 import numpy as np
 import pytest
-from conftest import random_system
+from random_systems import random_system
 
 from eps_ros.dynamics.catalog import build
 from eps_ros.dynamics.group import GAUSS_NODES, MagnusStep

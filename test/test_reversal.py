@@ -209,7 +209,7 @@ def test_lazy_poses_are_decoded_only_when_needed_and_give_the_same_numbers(syste
 def test_transition_to_another_line_matches_an_independent_integration():
     """A random p = 3 system (so(4) or e(3) with three constraints) whose unstable half
     flows to a different line (seed found by a search over random systems)."""
-    from conftest import random_system
+    from random_systems import random_system
     from scipy.integrate import solve_ivp
 
     from eps_ros.dynamics.catalog import Model

@@ -20,7 +20,6 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
-from test_simulator_systems import our_diagnostics, wait_description
 
 from eps_ros.dynamics.bounded_yaml import MAX_BYTES
 from eps_ros.stamps import sim_time
@@ -39,7 +38,7 @@ def running(probe, sim, seconds=0.5, rate=50):
 
 def test_refused_files_and_values_leave_the_node_running(probe, start_simulator, tmp_path):
     sim = start_simulator()
-    wait_description(probe, sim)
+    sim.description(probe)
     files = {
         "not_utf8.yaml": b"name: \xff\xfe\n",
         "deep.yaml": b"[" * 20000 + b"]" * 20000,
@@ -62,7 +61,7 @@ def test_refused_files_and_values_leave_the_node_running(probe, start_simulator,
                         ("euler_top.inertia", [1e308] * 9)):
         assert not probe.set_one(sim.node, name, value).successful
     assert probe.set_one(sim.node, "system", "chaplygin_sleigh").successful
-    assert wait_description(probe, sim, revision=1)["system"] == "chaplygin_sleigh"
+    assert sim.description(probe, revision=1)["system"] == "chaplygin_sleigh"
     # rclpy's own parameter: accepted, and the node goes on
     assert probe.set_one(sim.node, "use_sim_time", True).successful
     running(probe, sim)
@@ -95,7 +94,7 @@ def test_a_bad_params_file_is_one_line_and_exit_1(start_simulator, tmp_path):
 
 def test_an_integer_where_a_double_is_declared_is_taken(probe, start_simulator):
     sim = start_simulator(params={"publish_rate": 100, "real_time_factor": 2})
-    wait_description(probe, sim)
+    sim.description(probe)
     assert probe.get(sim.node, "publish_rate", "real_time_factor") == [100.0, 2.0]
     result = probe.set_one(sim.node, "publish_rate", 200)      # ros2 param set ... 200
     assert result.successful, result.reason
@@ -105,7 +104,7 @@ def test_an_integer_where_a_double_is_declared_is_taken(probe, start_simulator):
 
 def test_a_rate_change_takes_effect_at_once(probe, start_simulator):
     sim = start_simulator()
-    wait_description(probe, sim)
+    sim.description(probe)
     assert not probe.set_one(sim.node, "publish_rate", 1e-9).successful
     assert probe.set_one(sim.node, "publish_rate", 0.1).successful
     probe.spin(1.0)
@@ -119,7 +118,7 @@ def test_a_rate_change_takes_effect_at_once(probe, start_simulator):
 def test_work_that_cannot_run_in_real_time_is_refused_or_degrades_visibly(probe,
                                                                           start_simulator):
     sim = start_simulator(params={"system": "suslov_son", "suslov_son.n": 6})
-    wait_description(probe, sim)
+    sim.description(probe)
     result = probe.set_parameters(sim.node, {"integration.dt": 1e-4, "real_time_factor": 100.0})
     assert result[0].successful and not result[1].successful
     assert "steps per wall second" in result[1].reason
@@ -128,9 +127,9 @@ def test_work_that_cannot_run_in_real_time_is_refused_or_degrades_visibly(probe,
     # here): ~12 core-seconds per second, more than any laptop has by far
     diags = probe.listen(DiagnosticArray, "/diagnostics")
     assert probe.set_one(sim.node, "real_time_factor", 20.0).successful
-    probe.spin_until(lambda: any(s.level == b"\x01" for s, _ in our_diagnostics(diags, sim)),
+    probe.spin_until(lambda: any(s.level == b"\x01" for s, _ in sim.statuses(diags)),
                      timeout=20, what="WARN with the achieved factor")
-    status, values = [(s, v) for s, v in our_diagnostics(diags, sim) if s.level == b"\x01"][-1]
+    status, values = [(s, v) for s, v in sim.statuses(diags) if s.level == b"\x01"][-1]
     assert "x real time instead of 20" in status.message
     assert float(values["real_time_factor"]) < 0.95 * 20.0
     running(probe, sim, seconds=1.0, rate=50)      # the state still comes at its rate
@@ -139,7 +138,7 @@ def test_work_that_cannot_run_in_real_time_is_refused_or_degrades_visibly(probe,
 def test_every_service_request_is_answered_under_a_hammer(probe, start_simulator):
     """5 clients, 6 bursts of 100 concurrent requests each: 3000 requests, 3000 answers."""
     sim = start_simulator()
-    wait_description(probe, sim)
+    sim.description(probe)
     node = rclpy.create_node(f"hammer_{time.monotonic_ns()}")
     executor = SingleThreadedExecutor()
     executor.add_node(node)
@@ -171,14 +170,14 @@ def test_every_service_request_is_answered_under_a_hammer(probe, start_simulator
     assert probe.call(SetBool, sim.topic("eps/pause"), SetBool.Request(data=False)).success
     probe.spin(1.5)
     # health messages kept coming while the requests were served
-    ours = our_diagnostics(diags, sim)
+    ours = sim.statuses(diags)
     assert len(ours) >= elapsed * 0.5, (len(ours), elapsed)
     running(probe, sim)
 
 
 def test_a_flood_of_bad_perturbations_is_logged_once_per_interval(probe, start_simulator):
     sim = start_simulator()
-    wait_description(probe, sim)
+    sim.description(probe)
     pub = probe.node.create_publisher(Float64MultiArray, sim.topic("eps/perturb"), 1000)
     probe.spin_until(lambda: pub.get_subscription_count() > 0, what="eps/perturb subscriber")
     bad = Float64MultiArray(data=[1.0, 2.0])
@@ -199,14 +198,14 @@ def test_a_flood_of_bad_perturbations_is_logged_once_per_interval(probe, start_s
 def test_two_nodes_of_one_name_are_warned_about(probe, start_simulator):
     first = start_simulator()
     second = start_simulator(namespace=first.namespace)
-    wait_description(probe, first)
+    first.description(probe)
     probe.spin_until(lambda: "another node named" in first.log() + second.log(), timeout=15,
                      what="the warning about the name")
 
 
 def test_sighup_ends_the_node_cleanly(probe, start_simulator):
     sim = start_simulator()
-    wait_description(probe, sim)
+    sim.description(probe)
     rc, seconds = sim.stop(signal.SIGHUP)
     assert rc == 0 and seconds < 2.0 and "Traceback" not in sim.log()
 
@@ -222,12 +221,12 @@ def test_a_signal_during_a_long_build_ends_it(start_simulator):
 
 def test_a_system_switch_never_stops_the_state_stream(probe, start_simulator):
     sim = start_simulator()
-    wait_description(probe, sim)
+    sim.description(probe)
     state = probe.listen(JointState, sim.topic("eps/state"))
     probe.spin_until(lambda: len(state) > 0, what="eps/state")
     result = probe.set_parameters(sim.node, {"suslov_son.n": 8, "system": "suslov_son"})
     assert all(r.successful for r in result)
-    doc = wait_description(probe, sim, revision=2)
+    doc = sim.description(probe, revision=2)
     assert doc["n"] == 28
     arrivals = [t for t, _ in state.items]
     # the old system went on while the new one's steady motions were searched

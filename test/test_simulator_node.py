@@ -255,25 +255,34 @@ def test_bad_parameter_is_refused_with_reason_and_state_kept(probe, node, name, 
     assert list(later.name) == list(state.name)
 
 
-def test_live_constraint_change_keeps_state_projected(probe, node):
+def test_live_constraint_change_projects_the_state_in_the_kinetic_metric(probe, node):
     before = description(probe, node)
     reset(probe, node)
     probe.spin(0.6)
-    before_change = next_state(probe, node)
-    w_old = np.array(before_change.velocity)
-    a_new = [0.0, 0.6, 0.8]
-    result = probe.set_one(node.node, "suslov.constraint", a_new)
+    # paused, the state the change starts from is the one last published
+    inbox = paused(probe, node)
+    count, frozen = len(inbox), inbox.last()
+    w_old = np.array(frozen.velocity)
+    a_new = np.array([0.0, 0.6, 0.8])
+    result = probe.set_one(node.node, "suslov.constraint", a_new.tolist())
     assert result.successful, result.reason
     probe.spin_until(lambda: description(probe, node)["revision"] > before["revision"],
                      what="new revision")
     doc = description(probe, node)
     np.testing.assert_allclose(doc["constraints"][0], a_new)
-    msg = next_state(probe, node)
-    w = np.array(msg.velocity)
-    assert abs(np.dot(a_new, w)) < 1e-12
-    assert sim_time(msg) > sim_time(before_change)              # not restarted
+    changed = changed_state(probe, inbox, count)
+    assert sim_time(changed) == sim_time(frozen)                # not restarted
+    # the impulse an ideal constraint exerts: the I-orthogonal projection onto a.w = 0
+    Iinv_a = np.linalg.solve(np.array(doc["inertia"]), a_new)
+    expected = w_old - Iinv_a * (a_new @ w_old) / (a_new @ Iinv_a)
+    w = np.array(changed.velocity)
+    np.testing.assert_allclose(w, expected, rtol=1e-12, atol=1e-12)
+    assert abs(a_new @ w) < 1e-12
     assert "state kept, energy" in node.log()
-    np.testing.assert_allclose(w, w_old, atol=0.5)     # projected, not replaced
+    response = probe.call(SetBool, node.topic("eps/pause"), SetBool.Request(data=False))
+    assert response.success
+    assert sim_time(changed_state(probe, inbox, count + 1)) > sim_time(frozen)
+    inbox.close()
     assert probe.set_one(node.node, "suslov.constraint", [0.0, 0.0, 1.0]).successful
 
 

@@ -19,24 +19,11 @@ from eps_ros.stamps import sim_time
 REPO = Path(__file__).resolve().parents[1]
 
 
-def wait_description(probe, sim, revision=0):
-    return probe.description(sim.namespace, revision, why=f"({sim.log()})")
-
-
-def our_diagnostics(inbox, sim):
-    out = []
-    for msg in inbox.messages():
-        for status in msg.status:
-            if status.name.startswith(sim.status_name + ":"):
-                out.append((status, {kv.key: kv.value for kv in status.values}))
-    return out
-
-
 @pytest.mark.parametrize("system", SYSTEMS)
 def test_every_config_loads_with_params_file(probe, start_simulator, system, tmp_path):
     # run elsewhere than the repository: custom.file resolves under share/eps_ros
     sim = start_simulator(params_file=REPO / "config" / f"{system}.yaml", cwd=tmp_path)
-    doc = wait_description(probe, sim)
+    doc = sim.description(probe)
     assert doc["system"] == system
     state = probe.listen(JointState, sim.topic("eps/state"))
     probe.spin_until(lambda: len(state) > 3, what="eps/state")
@@ -46,10 +33,10 @@ def test_every_config_loads_with_params_file(probe, start_simulator, system, tmp
 
 def test_live_system_switch_restarts_from_that_systems_start(probe, start_simulator):
     sim = start_simulator()
-    wait_description(probe, sim)
+    sim.description(probe)
     result = probe.set_one(sim.node, "system", "chaplygin_sleigh")
     assert result.successful, result.reason
-    doc = wait_description(probe, sim, revision=1)
+    doc = sim.description(probe, revision=1)
     assert doc["system"] == "chaplygin_sleigh" and doc["labels"] == ["u", "v", "omega"]
     state = probe.listen(JointState, sim.topic("eps/state"))
     probe.spin_until(lambda: len(state) > 0 and list(state.last().name) == doc["labels"],
@@ -60,7 +47,7 @@ def test_live_system_switch_restarts_from_that_systems_start(probe, start_simula
     # a system with another dimension
     result = probe.set_parameters(sim.node, {"system": "suslov_son", "suslov_son.n": 5})
     assert all(r.successful for r in result), [r.reason for r in result]
-    doc = wait_description(probe, sim, revision=3)
+    doc = sim.description(probe, revision=3)
     assert doc["n"] == 10 and doc["p"] == 4
 
 
@@ -96,9 +83,9 @@ def test_energy_on_diagnostics_is_constant_for_conservative_systems(probe, start
                                                                    system):
     sim = start_simulator(params={"system": system, "real_time_factor": 5.0})
     diags = probe.listen(DiagnosticArray, "/diagnostics")
-    probe.spin_until(lambda: len(our_diagnostics(diags, sim)) >= 4, timeout=30,
+    probe.spin_until(lambda: len(sim.statuses(diags)) >= 4, timeout=30,
                      what="4 diagnostics")
-    seen = our_diagnostics(diags, sim)
+    seen = sim.statuses(diags)
     energies = [float(v["energy"]) for _, v in seen]
     assert float(seen[-1][1]["sim_time"]) > 10.0
     np.testing.assert_allclose(energies, 1.0, rtol=1e-12)
@@ -108,9 +95,9 @@ def test_energy_on_diagnostics_is_constant_for_conservative_systems(probe, start
 def test_friction_dissipates_energy(probe, start_simulator):
     sim = start_simulator(params={"system": "caratheodory_sleigh", "real_time_factor": 5.0})
     diags = probe.listen(DiagnosticArray, "/diagnostics")
-    probe.spin_until(lambda: len(our_diagnostics(diags, sim)) >= 3, timeout=30,
+    probe.spin_until(lambda: len(sim.statuses(diags)) >= 3, timeout=30,
                      what="3 diagnostics")
-    energies = [float(v["energy"]) for _, v in our_diagnostics(diags, sim)]
+    energies = [float(v["energy"]) for _, v in sim.statuses(diags)]
     assert all(b <= a for a, b in zip(energies, energies[1:], strict=False))
     assert energies[-1] < energies[0]
 
@@ -125,12 +112,12 @@ def test_sim_time_is_one_monotonic_clock_on_every_output(probe, start_simulator)
     assert probe.call(Trigger, sim.topic("eps/reset")).success
     probe.spin(0.3)
     assert all(r.successful for r in probe.set_parameters(sim.node, {"system": "euler_top"}))
-    doc = wait_description(probe, sim, revision=1)
+    doc = sim.description(probe, revision=1)
     probe.spin(0.3)
     assert probe.call(SetBool, sim.topic("eps/pause"), SetBool.Request(data=True)).success
     probe.spin(0.3)
     assert probe.call(SetBool, sim.topic("eps/pause"), SetBool.Request(data=False)).success
-    probe.spin_until(lambda: len(our_diagnostics(diags, sim)) >= 2, what="2 diagnostics")
+    probe.spin_until(lambda: len(sim.statuses(diags)) >= 2, what="2 diagnostics")
     probe.spin(0.3)
     stamps = [sim_time(m) for m in state.messages()]
     # never back (reset, system switch), never twice (pause)
@@ -141,7 +128,7 @@ def test_sim_time_is_one_monotonic_clock_on_every_output(probe, start_simulator)
     # /clock carries the same instants; /diagnostics is stamped with sim time too
     clocks = {c.clock.sec + 1e-9 * c.clock.nanosec for c in clock.messages()}
     assert len(clocks & set(stamps)) > 0.9 * len(stamps)
-    for status, _ in our_diagnostics(diags, sim):
+    for status, _ in sim.statuses(diags):
         assert not status.name.startswith("/")
     diag_stamps = [sim_time(m) for m in diags.messages()
                    if any(s.name.startswith(sim.status_name) for s in m.status)]
@@ -151,7 +138,7 @@ def test_sim_time_is_one_monotonic_clock_on_every_output(probe, start_simulator)
 def test_no_clock_when_disabled(probe, start_simulator):
     sim = start_simulator(params={"publish_clock": False})
     clock = probe.listen(Clock, "/clock")
-    wait_description(probe, sim)
+    sim.description(probe)
     probe.spin(1.0)
     assert len(clock) == 0
 
@@ -159,7 +146,7 @@ def test_no_clock_when_disabled(probe, start_simulator):
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_clean_exit_on_signal(probe, start_simulator, sig):
     sim = start_simulator(params={"publish_rate": 1000.0})
-    wait_description(probe, sim)
+    sim.description(probe)
     probe.spin(1.0)
     rc, seconds = sim.stop(sig)
     assert rc == 0 and seconds < 2.0, sim.log()
@@ -179,14 +166,14 @@ def test_non_finite_state_halts_with_error_diagnostic_until_reset(probe, start_s
     # rk4 at dt = 0.1 from |omega| ~ 2e3: the first step is finite (so the perturbation is
     # taken), the next few grow by squares until the floats overflow
     sim = start_simulator(params={"integration.method": "rk4", "integration.dt": 0.1})
-    wait_description(probe, sim)
+    sim.description(probe)
     diags = probe.listen(DiagnosticArray, "/diagnostics")
     pub = probe.node.create_publisher(Float64MultiArray, sim.topic("eps/perturb"), 10)
     probe.spin_until(lambda: pub.get_subscription_count() > 0, what="subscriber")
     pub.publish(Float64MultiArray(data=[1e3, 2e3, 0.0]))
-    probe.spin_until(lambda: any(s.level == b"\x02" for s, _ in our_diagnostics(diags, sim)),
+    probe.spin_until(lambda: any(s.level == b"\x02" for s, _ in sim.statuses(diags)),
                      what="ERROR diagnostic")
-    status, values = [(s, v) for s, v in our_diagnostics(diags, sim) if s.level == b"\x02"][0]
+    status, values = [(s, v) for s, v in sim.statuses(diags) if s.level == b"\x02"][0]
     assert "eps/reset" in status.message and values["halted"] == "true"
     state = probe.listen(JointState, sim.topic("eps/state"))
     probe.spin(0.5)
@@ -198,7 +185,7 @@ def test_non_finite_state_halts_with_error_diagnostic_until_reset(probe, start_s
 
     # halted again; a good initial.omega restarts it as eps/reset would
     pub.publish(Float64MultiArray(data=[1e3, 2e3, 0.0]))
-    probe.spin_until(lambda: sum(s.level == b"\x02" for s, _ in our_diagnostics(diags, sim)) > 1,
+    probe.spin_until(lambda: sum(s.level == b"\x02" for s, _ in sim.statuses(diags)) > 1,
                      what="the second ERROR diagnostic")
     assert probe.set_one(sim.node, "initial.omega", [0.0, 1.0, 0.0]).successful
     count = len(state)
@@ -208,7 +195,7 @@ def test_non_finite_state_halts_with_error_diagnostic_until_reset(probe, start_s
 
 def test_default_start_reverses_within_a_minute(probe, start_simulator):
     sim = start_simulator()                                  # no arguments at all
-    doc = wait_description(probe, sim)
+    doc = sim.description(probe)
     stable = np.array(doc["steady_motions"][0]["direction"])  # the asymptotically stable half-line
     assert doc["steady_motions"][0]["asymptotically_stable"]
     state = probe.listen(JointState, sim.topic("eps/state"))
@@ -229,9 +216,9 @@ def test_overrun_is_bounded_counted_and_reported(probe, start_simulator):
     sim = start_simulator(params={"real_time_factor": 20.0, "integration.dt": 0.0001,
                                   "integration.method": "gauss6"})
     diags = probe.listen(DiagnosticArray, "/diagnostics")
-    probe.spin_until(lambda: any(s.level == b"\x01" for s, _ in our_diagnostics(diags, sim)),
+    probe.spin_until(lambda: any(s.level == b"\x01" for s, _ in sim.statuses(diags)),
                      timeout=30, what="WARN diagnostic")
-    status, values = [(s, v) for s, v in our_diagnostics(diags, sim) if s.level == b"\x01"][-1]
+    status, values = [(s, v) for s, v in sim.statuses(diags) if s.level == b"\x01"][-1]
     assert "x real time instead of 20" in status.message and int(values["overruns"]) > 0
     assert float(values["lost_sim_time"]) > 0.0
     assert 0.0 < float(values["real_time_factor"]) < 20.0

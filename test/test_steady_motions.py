@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from conftest import random_system
+from random_systems import random_system
 
 from eps_ros.dynamics.steady_motions import steady_motions
 

@@ -140,32 +140,37 @@ class Simulation:
         self._restart(z, self.pose)
 
     def _restart(self, z, pose):
-        """Start the step grid at the current time from state z and ``pose``."""
+        """Start the step grid at the current time from state z and ``pose``.
+
+        The grid point t_k holds ``_z_grid``, ``_f_grid`` (the field there) and
+        ``_pose_grid``; what is shown at ``self.t`` (between t_k and t_k+1) is
+        ``_z_now`` and ``_pose_now``.
+        """
         zt = tuple(np.asarray(z, dtype=float).tolist())
         self._t0, self._k = self.t, 0
-        self._zn, self._fn, self._pose_n = zt, self.method.field_tuple(zt), pose
+        self._z_grid, self._f_grid, self._pose_grid = zt, self.method.field_tuple(zt), pose
         self._next = None
-        self._show(zt, pose)
+        self._set_current(zt, pose)
 
-    def _show(self, zt, pose, partial=None):
+    def _set_current(self, zt, pose, partial=None):
         # the stepping runs on tuples (generated kernels), the rest on numpy; ``partial``
         # (z0, z1, f0, f1, theta): the pose is that part of the step past ``pose``, made
         # only when asked for (an SO(n) step is a matrix exponential, and no topic
         # carries that pose)
-        self._zt, self._pose, self._partial = zt, pose, partial
+        self._z_now, self._pose_now, self._partial = zt, pose, partial
 
     @property
     def pose(self):
         """The pose on the group at the current time (None where there is none)."""
         if self._partial is not None:
             z0, z1, f0, f1, theta = self._partial
-            pose = self._pose.copy()
+            pose = self._pose_now.copy()
             try:
                 pose.right_multiply_exp(self._magnus(z0, z1, f0, f1, self.dt, theta))
             except (ValueError, OverflowError, ZeroDivisionError):
                 raise ModelError(f"the pose became non-finite near t = {self.t:.6g} s") from None
-            self._pose, self._partial = pose, None
-        return self._pose
+            self._pose_now, self._partial = pose, None
+        return self._pose_now
 
     def check_omega(self, omega, what):
         """Return omega as an array of length n, or raise ModelError saying what is wrong."""
@@ -187,7 +192,7 @@ class Simulation:
     @property
     def z(self):
         """Reduced state (p values) at the current time."""
-        return np.array(self._zt)
+        return np.array(self._z_now)
 
     @property
     def omega(self):
@@ -206,7 +211,7 @@ class Simulation:
 
     def sample(self):
         """Return (omega, reaction) as tuples of floats: the publishers' fast path."""
-        return self._magnus.full(self._zt), self.system.reaction_tuple(self._zt)
+        return self._magnus.full(self._z_now), self.system.reaction_tuple(self._z_now)
 
     @property
     def energy_drift(self):
@@ -222,10 +227,10 @@ class Simulation:
     def _lookahead(self):
         """Return (z1, f1, Omega) of the step from the current grid point (computed once)."""
         if self._next is None:
-            z1 = self.method.step_tuple(self._zn, self.dt)
+            z1 = self.method.step_tuple(self._z_grid, self.dt)
             f1 = self.method.field_tuple(z1)
-            omega_step = (self._magnus(self._zn, z1, self._fn, f1, self.dt)
-                          if self._pose_n is not None else None)
+            omega_step = (self._magnus(self._z_grid, z1, self._f_grid, f1, self.dt)
+                          if self._pose_grid is not None else None)
             self._next = (z1, f1, omega_step)
         return self._next
 
@@ -239,8 +244,8 @@ class Simulation:
             while done < steps:
                 z1, f1, omega_step = self._lookahead()
                 if omega_step is not None:
-                    self._pose_n.right_multiply_exp(omega_step)
-                self._zn, self._fn, self._next = z1, f1, None
+                    self._pose_grid.right_multiply_exp(omega_step)
+                self._z_grid, self._f_grid, self._next = z1, f1, None
                 self._k += 1
                 done += 1
                 if deadline is not None and time.monotonic() >= deadline:
@@ -256,7 +261,7 @@ class Simulation:
         """Advance by ``steps`` whole steps of dt (on the grid); return z."""
         self._commit(steps)
         self.t = self._grid_time(self._k)
-        self._show(self._zn, self._pose_n)
+        self._set_current(self._z_grid, self._pose_grid)
         return self.z
 
     def advance_to(self, t, latest_step=False, deadline=None):
@@ -277,21 +282,22 @@ class Simulation:
         theta = (t - t_n) / self.dt
         if not reached or theta <= GRID_SNAP or (latest_step and stepped):
             self.t = t_n
-            self._show(self._zn, self._pose_n)
+            self._set_current(self._z_grid, self._pose_grid)
             return reached
         self.t = float(t)
         try:
             z1, f1, _ = self._lookahead()
-            z = hermite(self._zn, z1, self._fn, f1, self.dt, theta)
+            z = hermite(self._z_grid, z1, self._f_grid, f1, self.dt, theta)
             if self.system.conservative:
                 # back onto the energy level the grid keeps to rounding
                 energy = self.system.energy_tuple
-                scale = math.sqrt(energy(self._zn)[0] / energy(z)[0])
+                scale = math.sqrt(energy(self._z_grid)[0] / energy(z)[0])
                 z = tuple(scale * x for x in z)
         except (ValueError, OverflowError, ZeroDivisionError):
             raise ModelError(f"the state became non-finite near t = {t:.6g} s") from None
-        partial = (self._zn, z1, self._fn, f1, theta) if self._pose_n is not None else None
-        self._show(z, self._pose_n, partial)
+        partial = None if self._pose_grid is None else (
+            self._z_grid, z1, self._f_grid, f1, theta)
+        self._set_current(z, self._pose_grid, partial)
         return True
 
     def reverse(self):
@@ -307,7 +313,7 @@ class Simulation:
         d = self.check_omega(delta_omega, "perturbation")
         z = self.z + self.system.reduce_omega(d)
         self.check_omega(self.system.full_omega(z), "the perturbed omega")
-        before, pose, reference = self._zt, self.pose, self.energy_reference
+        before, pose, reference = self._z_now, self.pose, self.energy_reference
         self.set_z(z)
         try:
             self.check_step()
@@ -339,4 +345,4 @@ class Simulation:
 
     def is_finite(self):
         """Return False once the state has overflowed."""
-        return all(map(math.isfinite, self._zt))
+        return all(map(math.isfinite, self._z_now))

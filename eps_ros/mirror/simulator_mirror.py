@@ -62,8 +62,8 @@ class SimulatorMirror:
         self.flush(force=True)
         lines = SteadyLines.from_description(doc)
         space = scene.phase_space(lines)
-        views = Views(str(doc.get("group", "none")), space is not None, lines.system.n_constraints > 0,
-                      float(doc["energy"]))
+        views = Views(str(doc.get("group", "none")), space is not None,
+                      lines.system.n_constraints > 0, float(doc["energy"]))
         self.doc, self.lines, self.space = doc, lines, space
         if views != self.views:
             self.views = views
