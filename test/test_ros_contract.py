@@ -6,8 +6,10 @@ its parameter files must exist for every system and hold only declared names, an
 the command it describes must start a node with those parameter values.
 """
 
+import ast
 import json
 import re
+import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -20,6 +22,7 @@ from eps_ros.dynamics.catalog import SYSTEMS
 from eps_ros.parameter_policy import BY_NAME, MONITOR_PARAMETERS, SIMULATOR_PARAMETERS, check
 from eps_ros.params_file import load_params_file
 
+REPO = Path(__file__).resolve().parents[1]
 DECLARED = {"simulator": {p.name for p in SIMULATOR_PARAMETERS},
             "monitor": {p.name for p in MONITOR_PARAMETERS}}
 
@@ -105,3 +108,27 @@ def test_launch_file_command_starts_the_nodes_with_their_parameters(
     assert probe.get(sim.node, "publish_rate", "real_time_factor", "system") == \
         [250.0, 1.0, "euler_top"]
     assert probe.get(mon.node, "angle_tolerance", "dwell_time") == [0.08, 0.0]
+
+
+#: rosdep keys of the Python packages eps_ros imports (module name -> key)
+PYTHON_KEYS = {"numpy": "python3-numpy", "scipy": "python3-scipy", "yaml": "python3-yaml",
+               "threadpoolctl": "python3-threadpoolctl", "tqdm": "python3-tqdm",
+               "rerun": "python3-rerun-sdk-pip"}
+#: imported only by the extras 'figures' (make figures) and 'fast' (compiled ensembles)
+OPTIONAL = {"matplotlib", "numba"}
+
+
+def test_package_xml_names_every_package_the_code_imports():
+    package = ET.parse(REPO / "package.xml").getroot()
+    depends = {e.text for e in package.iter("exec_depend")}
+    imported = set()
+    for path in (REPO / "eps_ros").rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                imported |= {alias.name.split(".")[0] for alias in node.names}
+            elif isinstance(node, ast.ImportFrom) and node.level == 0:
+                imported.add(node.module.split(".")[0])
+    third_party = imported - set(sys.stdlib_module_names) - {"eps_ros"} - OPTIONAL
+    missing = [name for name in sorted(third_party)
+               if PYTHON_KEYS.get(name, name) not in depends]
+    assert not missing, f"imported but not an exec_depend of package.xml: {missing}"
