@@ -31,9 +31,12 @@ tools:
 	@command -v tc >/dev/null && command -v ip >/dev/null || [ "$$(id -u)" != 0 ] || \
 		(apt-get update -q && apt-get install -y -q iproute2)
 
+# The suite waits on DDS more than it computes: three workers on two cores (pytest-xdist;
+# each worker claims its own ROS domain). TEST_WORKERS=0 runs it in one process.
+TEST_WORKERS ?= 3
 test: venv tools
 	$(PY) -m ruff check eps_ros test bench examples docs
-	$(PY) -m pytest -q test
+	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist worksteal test
 
 # the property-based tests with 20x the examples of make test
 fuzz: venv

@@ -27,7 +27,7 @@ setup(
     extras_require={
         # a real ROS 2 install already provides these: never install them twice
         "ros": ROS_WHEELS,
-        "test": ["pytest", "hypothesis", "ruff", "colcon-core", "colcon-ros",
+        "test": ["pytest", "pytest-xdist", "hypothesis", "ruff", "colcon-core", "colcon-ros",
                  "colcon-python-setup-py", "matplotlib", "numba"],
         # ensembles of the explicit methods as one compiled loop (integrators/compiled.py)
         "fast": ["numba"],

@@ -29,7 +29,6 @@ from std_msgs.msg import String
 
 from .dynamics.reversal import POSE_GROUPS, DescriptionError, ReversalDetector, SteadyLines
 from .messages import diagnostic_status, diagnostics, serialized_stamp, stamp
-from .mirror.monitor_mirror import MonitorMirror
 from .node_parameters import declare_all, parameter_value
 from .node_runner import leveled, run_node
 from .parameter_policy import MONITOR_PARAMETERS, ParameterRefused, check
@@ -124,9 +123,12 @@ class MonitorNode(Node):
         self._period = None         # wall seconds between states, smoothed
         self._silence_reported = False
         self._started = time.monotonic()
-        self.mirror = None if self.params["rerun.mode"] == "off" else MonitorMirror(
-            self.params["rerun.mode"], self.params["rerun.path"], self.params["rerun.url"],
-            NODE_NAME, leveled(self.get_logger()))
+        if self.params["rerun.mode"] != "off":
+            # rerun takes ~0.4 s to import: only a monitor that mirrors pays for it
+            from .mirror.monitor_mirror import MonitorMirror
+            self.mirror = MonitorMirror(self.params["rerun.mode"], self.params["rerun.path"],
+                                        self.params["rerun.url"], NODE_NAME,
+                                        leveled(self.get_logger()))
 
         self.pub_events = self.create_publisher(DiagnosticArray, "eps/events", STREAM)
         self.pub_diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)

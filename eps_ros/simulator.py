@@ -34,7 +34,6 @@ from .dynamics.simulation import Simulation
 from .dynamics.steady_motions import SteadySet
 from .dynamics.steady_search import SYNC_PATHS, SteadySearch, find_steady_motions, search_paths
 from .messages import StateMessages, diagnostic_status, diagnostics, stamp
-from .mirror.simulator_mirror import SimulatorMirror
 from .node_parameters import declare_all, parameter_value, ros_parameter, value_of
 from .node_runner import leveled, run_node
 from .pacing import Pacer, spin_at_rate
@@ -140,8 +139,12 @@ class SimulatorNode(Node):
         self._restoring = False
         self.refusals = RepeatedLog(self.get_logger().error, LOG_INTERVAL)
         try:
-            self.mirror = SimulatorMirror.open(self.params, self.recording_id, start.model.name,
-                                               NODE_NAME, leveled(self.get_logger()))
+            if self.params["rerun.mode"] != "off":
+                # rerun takes ~0.4 s to import: only a node that mirrors pays for it
+                from .mirror.simulator_mirror import SimulatorMirror
+                self.mirror = SimulatorMirror.open(self.params, self.recording_id,
+                                                   start.model.name, NODE_NAME,
+                                                   leveled(self.get_logger()))
         except (OSError, RuntimeError) as exc:
             raise ParameterRefused("rerun.path", f"cannot mirror into Rerun: {exc}") from None
         wall = Clock(clock_type=ClockType.STEADY_TIME)
@@ -520,7 +523,7 @@ class SimulatorNode(Node):
             self.state_changed = True
             self._note(f"eps/perturb: delta omega = {_fmt(msg.data)}")
         except ModelError as exc:
-            self.refusals.log("eps/perturb", f"eps/perturb refused: {exc}")
+            self.refusals.log(f"eps/perturb: {exc}", f"eps/perturb refused: {exc}")
             self._note(f"eps/perturb refused: {exc}", "WARN")
 
 

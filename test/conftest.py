@@ -51,13 +51,25 @@ REPO = Path(__file__).resolve().parents[1]
 
 @pytest.fixture(scope="session")
 def ros_install(tmp_path_factory):
-    """colcon-build the package into a fresh install space; return its package prefix."""
-    base = tmp_path_factory.mktemp("colcon")
-    colcon = Path(sys.executable).with_name("colcon")
-    subprocess.run([str(colcon), "--log-base", str(base / "log"), "build",
-                    "--paths", str(REPO), "--build-base", str(base / "build"),
-                    "--install-base", str(base / "install")],
-                   cwd=base, check=True, capture_output=True, timeout=300)
+    """colcon-build the package into a fresh install space; return its package prefix.
+
+    One build per run: under pytest-xdist the first worker builds (under a lock, in the
+    run's shared temporary directory) and the others use its install space.
+    """
+    import fcntl
+    root = tmp_path_factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        root = root.parent
+    base = root / "colcon"
+    with open(root / "colcon.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not (base / "built").exists():
+            colcon = Path(sys.executable).with_name("colcon")
+            subprocess.run([str(colcon), "--log-base", str(base / "log"), "build",
+                            "--paths", str(REPO), "--build-base", str(base / "build"),
+                            "--install-base", str(base / "install")],
+                           cwd=root, check=True, capture_output=True, timeout=300)
+            (base / "built").touch()
     prefix = base / "install" / "eps_ros"
     # the venv's ROS packages stay visible beside the new install space
     os.environ["AMENT_PREFIX_PATH"] = os.pathsep.join(

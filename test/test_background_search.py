@@ -10,6 +10,7 @@ import signal
 import time
 
 import numpy as np
+import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from large_systems import so6_system_file
 from ros_graph import LATCHED
@@ -108,11 +109,13 @@ def test_switching_systems_during_a_search(start_simulator, probe, tmp_path):
     assert probe.call(Trigger, sim.topic("eps/reset")).success
 
 
-def test_sigint_during_the_search_exits_at_once(start_simulator, probe, tmp_path):
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_during_the_search_exits_at_once(start_simulator, probe, tmp_path, sig):
+    # the longest thing a node does after it starts (a start-up build is < 0.5 s now)
     path = so6_system_file(tmp_path / "so6_p12.yaml", 12)
     sim = start_simulator(params={"system": "custom", "custom.file": str(path)})
     doc = probe.description(sim.namespace)
     assert doc["pending"] == ["steady_motions"]
     time.sleep(0.5)
-    rc, seconds = sim.stop(signal.SIGINT, timeout=10.0)
-    assert rc == 0 and seconds < 2.0, (rc, seconds, sim.log())
+    rc, seconds = sim.stop(sig, timeout=10.0)
+    assert rc == 0 and seconds < 2.0 and "Traceback" not in sim.log(), (rc, seconds, sim.log())

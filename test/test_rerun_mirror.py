@@ -13,9 +13,10 @@ import subprocess
 import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
-from monitor_graph import STREAM, events_of, kinds
+from monitor_graph import STREAM, Watch, events_of, kinds
 from recordings import RERUN, Recording, rerun_cli, verify
 from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
 
 from eps_ros.stamps import nanoseconds
 
@@ -203,10 +204,14 @@ def test_the_rerun_settings_are_read_only_and_a_monitor_that_cannot_save_goes_on
     sim = start_simulator(params={"real_time_factor": 4.0})
     mon = start_monitor(namespace=sim.namespace,
                         params={"rerun.mode": "save", "rerun.path": "/proc/eps_ros/mon.rrd"})
-    events = probe.listen(DiagnosticArray, sim.topic("eps/events"), STREAM)
+    watch = Watch(probe, sim.namespace, state=False)
     probe.description(sim.namespace)
     result = probe.set_one(sim.node, "rerun.mode", "save")
     assert not result.successful and "read-only" in result.reason
-    probe.spin_until(lambda: "reversal" in kinds(events_of(events)), timeout=60,
+    # on a loaded machine the monitor may join after the start has left the unstable half:
+    # once it tracks, the run starts again under its eyes
+    watch.wait_tracking(mon)
+    assert probe.call(Trigger, sim.topic("eps/reset")).success
+    probe.spin_until(lambda: "reversal" in kinds(events_of(watch.events)), timeout=60,
                      what="events from a monitor without its file")
     assert mon.log().count("cannot mirror into Rerun") == 1

@@ -210,15 +210,6 @@ def test_sighup_ends_the_node_cleanly(probe, start_simulator):
     assert rc == 0 and seconds < 2.0 and "Traceback" not in sim.log()
 
 
-def test_a_signal_during_a_long_build_ends_it(start_simulator):
-    sim = start_simulator(params={"system": "suslov_son", "suslov_son.n": 8})
-    end = time.monotonic() + 30         # its steady-motion search takes seconds
-    while "finding its steady motions" not in sim.log() and time.monotonic() < end:
-        time.sleep(0.05)
-    rc, seconds = sim.stop(signal.SIGTERM)
-    assert rc == 0 and seconds < 2.0 and "Traceback" not in sim.log(), sim.log()
-
-
 def test_a_system_switch_never_stops_the_state_stream(probe, start_simulator):
     sim = start_simulator()
     sim.description(probe)

@@ -5,6 +5,7 @@ partition is `ip link set down` and a slow link is a token bucket (tc tbf).
 Every test ends with no namespace and no process of its own left.
 """
 
+import os
 import subprocess
 import sys
 import time
@@ -19,7 +20,7 @@ from eps_ros.monitor import GAP_MIN
 
 WHY = unavailable()
 pytestmark = pytest.mark.skipif(WHY is not None, reason=WHY or "")
-NS = "/far"
+NS = f"/far{os.getpid()}"      # its own: another run may be on this machine
 
 
 @pytest.fixture

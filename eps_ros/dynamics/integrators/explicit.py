@@ -87,4 +87,9 @@ class RK8(ExplicitRungeKutta):
 
     name = "rk8"
     order = 8
-    A, b = _dop853_tableau()
+
+    def __init__(self, system):
+        # read from scipy when first used: importing scipy.integrate costs a node ~0.2 s
+        if not RK8.b.size:
+            RK8.A, RK8.b = _dop853_tableau()
+        super().__init__(system)
