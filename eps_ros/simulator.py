@@ -55,6 +55,9 @@ WORK_SHARE = 0.5
 NAME_CHECK_SECONDS = 30.0
 #: A repeated refusal (eps/perturb, parameters) is logged once per this many seconds.
 LOG_INTERVAL = 10.0
+#: History of eps/state and eps/odom: a reliable subscriber that stalls for up to 0.1 s at
+#: 1 kHz gets every message (with 10, a 10 ms stall of the reader loses some).
+STATE_DEPTH = 100
 
 
 def resolve_custom_file(path):
@@ -149,8 +152,8 @@ class SimulatorNode(Node):
             raise ParameterRefused("rerun.path", f"cannot mirror into Rerun: {exc}") from None
         wall = Clock(clock_type=ClockType.STEADY_TIME)
 
-        self.pub_state = self.create_publisher(JointState, "eps/state", 10)
-        self.pub_odom = self.create_publisher(Odometry, "eps/odom", 10)
+        self.pub_state = self.create_publisher(JointState, "eps/state", STATE_DEPTH)
+        self.pub_odom = self.create_publisher(Odometry, "eps/odom", STATE_DEPTH)
         self.pub_description = self.create_publisher(String, "eps/description", LATCHED)
         self.pub_diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.pub_clock = (self.create_publisher(ClockMsg, "/clock", 10)

@@ -94,10 +94,17 @@ class Watch:
 
     def state_at(self, t):
         """Return the latest eps/state message stamped t (a restart repeats stamps)."""
-        return next(m for m in reversed(self.state.messages()) if sim_time(m) == t)
+        return _stamped(self.state, t, "eps/state")
 
     def odom_at(self, t):
-        return next(m for m in reversed(self.odom.messages()) if sim_time(m) == t)
+        """Return the latest eps/odom message stamped t."""
+        return _stamped(self.odom, t, "eps/odom")
+
+
+def _stamped(inbox, t, topic):
+    found = next((m for m in reversed(inbox.messages()) if sim_time(m) == t), None)
+    assert found is not None, f"the probe has no {topic} message stamped {t!r} (lost?)"
+    return found
 
 
 def kinetic_angle(w, d, inertia):

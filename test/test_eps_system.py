@@ -6,6 +6,7 @@ import pytest
 from eps_ros.dynamics import catalog
 from eps_ros.dynamics.eps_system import EPSSystem
 from eps_ros.dynamics.lie_algebra import LieAlgebra
+from eps_ros.paper.claims import sleigh
 
 
 def test_euler_equations_from_1_3(rng):
@@ -20,19 +21,10 @@ def test_euler_equations_from_1_3(rng):
                                    rtol=1e-12, atol=1e-13)
 
 
-def sleigh(m, J0, xi, eta, friction=None):
-    name = "chaplygin_sleigh" if friction is None else "caratheodory_sleigh"
-    params = {"system": name, "sleigh.mass": m, "sleigh.inertia": J0, "sleigh.xi": xi,
-              "sleigh.eta": eta}
-    if friction is not None:
-        params["sleigh.friction"] = friction
-    return catalog.build(params).system
-
-
 @pytest.mark.parametrize("eta", [0.0, 0.23, -0.4])
 def test_chaplygin_sleigh_is_eq_2_5(rng, eta):
     m, J0, xi = 1.7, 0.35, 0.6
-    sysm = sleigh(m, J0, xi, eta)
+    sysm = sleigh(J0, xi, eta, m).system
     J = J0 + m * (xi**2 + eta**2)
     for _ in range(10):
         u, w = rng.standard_normal(2)
@@ -53,7 +45,7 @@ def test_chaplygin_sleigh_is_eq_2_5(rng, eta):
 @pytest.mark.parametrize("eta", [0.0, 0.3])
 def test_friction_sleigh_is_eq_3_2(rng, eta):
     m, J0, xi, k = 1.3, 0.4, -0.5, 2.5
-    sysm = sleigh(m, J0, xi, eta, friction=k)
+    sysm = sleigh(J0, xi, eta, m, friction=k).system
     J = J0 + m * (xi**2 + eta**2)
     for _ in range(10):
         u, v, w = rng.standard_normal(3)

@@ -202,11 +202,16 @@ def test_perturb_adds_projected_delta_and_refuses_bad_input(probe, node):
     direction = np.linalg.solve(inertia, a)
     np.testing.assert_allclose(np.cross(residual, direction), 0.0, atol=1e-12)
 
+    # a reason is logged once per interval: inf repeats the NaN one and is only counted,
+    # the next one's line shows it was handled (one subscription takes them in order)
     for bad, reason in (([1.0, 2.0], "must have n = 3 values"),
                         ([float("nan"), 0.0, 0.0], "NaN or inf"),
-                        ([float("inf"), 0.0, 0.0], "NaN or inf")):
-        seen = node.log().count(reason)
+                        ([float("inf"), 0.0, 0.0], None),
+                        ([2e6, 0.0, 0.0], "<= 1e+06 rad/s")):
+        seen = node.log().count(reason) if reason else 0
         pub.publish(Float64MultiArray(data=bad))
+        if reason is None:
+            continue
         probe.spin_until(lambda r=reason, k=seen: node.log().count(r) > k,
                          what=f"refusal '{reason}'")
         probe.spin(0.2)
