@@ -32,11 +32,13 @@ tools:
 		(apt-get update -q && apt-get install -y -q iproute2)
 
 # The suite waits on DDS more than it computes: three workers on two cores (pytest-xdist;
-# each worker claims its own ROS domain). TEST_WORKERS=0 runs it in one process.
+# each worker claims its own ROS domain), then the tests of wall-clock rates alone.
+# TEST_WORKERS=0 runs the first part in one process too.
 TEST_WORKERS ?= 3
 test: venv tools
 	$(PY) -m ruff check eps_ros test bench examples docs
-	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist worksteal test
+	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist worksteal -m "not realtime" test
+	$(PY) -m pytest -q -m realtime test
 
 # the property-based tests with 20x the examples of make test
 fuzz: venv

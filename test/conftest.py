@@ -9,6 +9,12 @@ import numpy as np
 import pytest
 
 
+def pytest_configure(config):
+    config.addinivalue_line(
+        "markers", "realtime: asserts a node's wall-clock rates or gaps; `make test` runs "
+        "these alone, after the parallel part, so that other tests' load cannot fail them")
+
+
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)

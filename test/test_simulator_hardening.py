@@ -102,6 +102,7 @@ def test_an_integer_where_a_double_is_declared_is_taken(probe, start_simulator):
     running(probe, sim, rate=150)
 
 
+@pytest.mark.realtime
 def test_a_rate_change_takes_effect_at_once(probe, start_simulator):
     sim = start_simulator()
     sim.description(probe)
@@ -135,6 +136,7 @@ def test_work_that_cannot_run_in_real_time_is_refused_or_degrades_visibly(probe,
     running(probe, sim, seconds=1.0, rate=50)      # the state still comes at its rate
 
 
+@pytest.mark.realtime
 def test_every_service_request_is_answered_under_a_hammer(probe, start_simulator):
     """5 clients, 6 bursts of 100 concurrent requests each: 3000 requests, 3000 answers."""
     sim = start_simulator()
@@ -210,6 +212,7 @@ def test_sighup_ends_the_node_cleanly(probe, start_simulator):
     assert rc == 0 and seconds < 2.0 and "Traceback" not in sim.log()
 
 
+@pytest.mark.realtime
 def test_a_system_switch_never_stops_the_state_stream(probe, start_simulator):
     sim = start_simulator()
     sim.description(probe)

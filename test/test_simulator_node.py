@@ -300,6 +300,7 @@ def test_method_and_dt_change_live(probe, node):
         assert (doc["method"], doc["dt"]) == (method, dt)
 
 
+@pytest.mark.realtime
 @pytest.mark.parametrize("factor", [1.0, 3.0])
 def test_sim_time_follows_wall_time_times_real_time_factor(probe, node, factor):
     assert probe.set_one(node.node, "real_time_factor", factor).successful
@@ -327,6 +328,7 @@ def test_sim_time_follows_wall_time_times_real_time_factor(probe, node, factor):
     assert probe.set_one(node.node, "real_time_factor", 1.0).successful
 
 
+@pytest.mark.realtime
 def test_diagnostics_report_health_about_once_a_second(probe, node):
     inbox = probe.listen(DiagnosticArray, "/diagnostics")
     t0 = time.monotonic()
@@ -352,6 +354,7 @@ def test_diagnostics_report_health_about_once_a_second(probe, node):
         assert 0.2 < float(v1["window"]) < 5.0
 
 
+@pytest.mark.realtime
 def test_publish_rate_changes_live(probe, node):
     inbox = probe.listen(JointState, node.topic("eps/state"))
     for rate in (250.0, 100.0):
