@@ -82,13 +82,16 @@ def test_p10_publishes_at_once(start_simulator, probe, tmp_path):
     states = probe.listen(JointState, sim.topic("eps/state"))
     probe.spin_until(lambda: len(docs) and not json.loads(docs.last().data)["pending"],
                      timeout=60, what="the complete description")
-    pending = json.loads(docs.messages()[0].data)
-    complete = json.loads(docs.last().data)
-    assert pending["pending"] == ["steady_motions"] and complete["steady_motions"]
-    # published from sim time 0 on, while the search ran
+    seen = [json.loads(m.data) for m in docs.messages()]
+    complete = seen[-1]
+    assert complete["steady_motions"]
+    # the description is latched with depth 1: a probe that matches after the search (a
+    # loaded machine) sees only the complete one, so the log says what the node did first
+    assert all(doc["pending"] == ["steady_motions"] for doc in seen[:-1])
+    assert "searched in the background" in sim.log()
+    # it ran from sim time 0 on while the search went on: the lines came at a later time
+    assert complete["sim_time"] > 0.0 and complete["trajectory_start"] == 0.0
     probe.spin_until(lambda: len(states) > 0, timeout=10, what="eps/state")
-    assert complete["sim_time"] > 0.0
-    assert sim_time(states.messages()[0]) <= complete["sim_time"] + 1.0
 
 
 def test_switching_systems_during_a_search(start_simulator, probe, tmp_path):
