@@ -40,13 +40,14 @@ def bare(rate):
     from sensor_msgs.msg import JointState
 
     from eps_ros.pacing import spin_at_rate
+    from eps_ros.simulator import STATE_DEPTH  # the same QoS as the simulator's
 
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     stop = []
     signal.signal(signal.SIGINT, lambda *_: stop.append(1))
     node = rclpy.create_node("bare_publisher")
-    pub_state = node.create_publisher(JointState, "eps/state", 10)
-    pub_odom = node.create_publisher(Odometry, "eps/odom", 10)
+    pub_state = node.create_publisher(JointState, "eps/state", STATE_DEPTH)
+    pub_odom = node.create_publisher(Odometry, "eps/odom", STATE_DEPTH)
     state, odom = JointState(name=["wx", "wy", "wz"]), Odometry()
     odom.header.frame_id, odom.child_frame_id = "odom", "base_link"
     clock = node.get_clock()
