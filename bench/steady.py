@@ -6,7 +6,7 @@ Writes bench/results/steady.json and prints the Markdown tables of docs/benchmar
   time of ``steady_motions`` (the complete search: paths, polishing, linearisation);
   the common-step tracker it replaced (kept as test/reference_homotopy.py) where it
   finishes in minutes, for the ratio.
-- agreement: 50 random systems per p = 3..8 (test/conftest.random_system), same lines
+- agreement: 50 random systems per p = 3..8 (test/random_systems.random_system), same lines
   as the reference tracker; the catalog's systems.
 - peer: Bertini 2 (PyPI ``bertini``, ZeroDim Cauchy double precision, total degree) on
   the same square system (the EPS system's q equations times one real random
@@ -30,8 +30,9 @@ sys.path.insert(0, os.path.join(HERE, "..", "test"))
 sys.path.insert(0, HERE)
 
 import reference_homotopy  # noqa: E402
-from conftest import random_spd, random_system  # noqa: E402
 from node import write_results  # noqa: E402
+from random_systems import random_spd, random_system  # noqa: E402
+from reference_homotopy import same_lines  # noqa: E402
 
 from eps_ros.dynamics import catalog, homotopy  # noqa: E402
 from eps_ros.dynamics.eps_system import EPSSystem  # noqa: E402
@@ -47,12 +48,6 @@ def constrained(p, seed):
     n = algebra.n
     return EPSSystem(algebra, random_spd(rng, n), rng.standard_normal((n - p, n)),
                      name=f"so({k}), p = {p}")
-
-
-def same_lines(a, b, tol=1e-8):
-    def has(lines, x):
-        return any(min(np.linalg.norm(x - y), np.linalg.norm(x + y)) < tol for y in lines)
-    return len(a) == len(b) and all(has(b, x) for x in a)
 
 
 def timed(f, *args, **kwargs):

@@ -15,6 +15,8 @@ import itertools
 
 import numpy as np
 
+from eps_ros.dynamics.homotopy import real_lines
+
 
 def _solve(J, b):
     """Batched J x = b; a path whose matrix is singular gets a least-squares step."""
@@ -119,38 +121,22 @@ def track_all(P, seed=0, max_step=0.02):
 
 
 def real_projective_solutions(P, seed=0, tol=1e-9):
-    """Return the real solutions of P(y, y) = 0 as unit vectors, one per line (sign fixed)."""
+    """Return the real solutions of P(y, y) = 0 as unit vectors, one per line (sign fixed).
+
+    The end points go through the same real-line filter as the new tracker's
+    (:func:`eps_ros.dynamics.homotopy.real_lines`), so a comparison sees the trackers only.
+    """
     P = np.asarray(P, dtype=float)
     P = 0.5 * (P + P.transpose(0, 2, 1))
     r, q, _ = P.shape
     scale = max(np.abs(P).max(), 1e-300)
     if q == 1:
         return [np.ones(1)] if np.abs(P).max() <= tol * scale else []
-    ends = track_all(P / scale, seed=seed)
-    found = []
-    for y in ends:
-        if not np.all(np.isfinite(y)):
-            continue
-        k = np.argmax(np.abs(y))
-        y = y / y[k]
-        if np.linalg.norm(y.imag) > 1e-5 * np.linalg.norm(y):
-            continue
-        x = _polish(P / scale, y.real / np.linalg.norm(y.real))
-        if x is None or np.abs(_quad(P / scale, x[None])[0]).max() > tol:
-            continue
-        x = x * np.sign(x[np.argmax(np.abs(x))])
-        if not any(min(np.linalg.norm(x - f), np.linalg.norm(x + f)) < 1e-6 for f in found):
-            found.append(x)
-    return found
+    return real_lines(P / scale, track_all(P / scale, seed=seed), tol)
 
 
-def _polish(P, x, iters=30):
-    """Gauss-Newton on [P(x, x) = 0, |x|^2 = 1] to rounding level; None if it fails."""
-    for _ in range(iters):
-        res = np.concatenate([_quad(P, x[None])[0], [x @ x - 1.0]])
-        J = np.vstack([_quad_jac(P, x[None])[0], 2.0 * x[None, :]])
-        dx = np.linalg.lstsq(J, -res, rcond=None)[0]
-        x = x + dx
-        if np.abs(dx).max() < 1e-15:
-            break
-    return x / np.linalg.norm(x) if np.all(np.isfinite(x)) else None
+def same_lines(a, b, tol=1e-8):
+    """Return whether two lists of unit vectors are the same lines (up to sign and order)."""
+    def has(lines, x):
+        return any(min(np.linalg.norm(x - y), np.linalg.norm(x + y)) < tol for y in lines)
+    return len(a) == len(b) and all(has(b, x) for x in a) and all(has(a, y) for y in b)

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 import reference_homotopy
 from random_systems import random_spd, random_system
+from reference_homotopy import same_lines
 
 from eps_ros.dynamics import catalog, homotopy
 from eps_ros.dynamics.eps_system import EPSSystem
@@ -12,13 +13,6 @@ from eps_ros.dynamics.steady_motions import steady_motions
 
 #: Random systems per p compared with the reference in the suite (bench/steady.py: 50 each).
 SAMPLES = {3: 50, 4: 50, 5: 50, 6: 50, 7: 10, 8: 4}
-
-
-def same_lines(a, b, tol=1e-8):
-    """Return whether two lists of unit vectors are the same lines (up to sign and order)."""
-    def has(lines, x):
-        return any(min(np.linalg.norm(x - y), np.linalg.norm(x + y)) < tol for y in lines)
-    return len(a) == len(b) and all(has(b, x) for x in a) and all(has(a, y) for y in b)
 
 
 @pytest.mark.parametrize("p", sorted(SAMPLES))
