@@ -15,7 +15,7 @@ import itertools
 
 import numpy as np
 
-from eps_ros.dynamics.homotopy import real_lines
+from eps_ros.dynamics.homotopy import _quad, _quad_jac, real_lines
 
 
 def _solve(J, b):
@@ -24,16 +24,6 @@ def _solve(J, b):
         return np.linalg.solve(J, b[..., None])[..., 0]
     except np.linalg.LinAlgError:
         return np.array([np.linalg.lstsq(j, v, rcond=None)[0] for j, v in zip(J, b, strict=True)])
-
-
-def _quad(P, y):
-    """Return P_k(y, y) for a batch y (B, q) -> (B, r)."""
-    return np.einsum("kij,bi,bj->bk", P, y, y)
-
-
-def _quad_jac(P, y):
-    """Return d P_k(y, y) / dy for a batch -> (B, r, q); P symmetric in (i, j)."""
-    return 2.0 * np.einsum("kij,bj->bki", P, y)
 
 
 class _Homotopy:
