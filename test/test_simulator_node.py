@@ -9,7 +9,6 @@ import json
 import math
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -331,12 +330,14 @@ def test_sim_time_follows_wall_time_times_real_time_factor(probe, node, factor):
 @pytest.mark.realtime
 def test_diagnostics_report_health_about_once_a_second(probe, node):
     inbox = probe.listen(DiagnosticArray, "/diagnostics")
-    t0 = time.monotonic()
     probe.spin_until(lambda: len([m for m in inbox.messages()
                                   if m.status[0].name.startswith(node.status_name)]) >= 3,
                      what="3 diagnostics")
-    ours = [m.status[0] for m in inbox.messages() if m.status[0].name.startswith(node.status_name)]
-    assert 1.5 < time.monotonic() - t0 < 5.0
+    mine = [(t, m.status[0]) for t, m in inbox.items
+            if m.status[0].name.startswith(node.status_name)]
+    ours = [status for _, status in mine]
+    # two intervals between arrivals (the subscription's discovery is not part of them)
+    assert 1.5 < mine[2][0] - mine[0][0] < 5.0
     values = {kv.key: kv.value for kv in ours[-1].values}
     for key in ("energy", "energy_drift", "sim_time", "real_time_factor", "overruns",
                 "method", "dt"):
