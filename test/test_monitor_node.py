@@ -393,9 +393,10 @@ def test_bad_states_and_descriptions_are_counted_logged_once_and_survived(probe,
         state([float("nan"), 0.0, 0.0])
         state([float("inf"), 0.0, 0.0])
         probe.spin(0.0)
-    end = time.monotonic() + 1.5
-    while time.monotonic() < end:        # a sender with other labels, for long
+    end, sent = time.monotonic() + 1.5, 0
+    while time.monotonic() < end or sent < 60:      # a sender with other labels, for long
         state([1.0, 0.0, 0.0], names=("a", "b", "c"))
+        sent += 1
         probe.spin(0.01)
     # still tracking the good description: the unstable half is reported.  The good
     # states stopped for seconds meanwhile: if the first ones were tracked (they may

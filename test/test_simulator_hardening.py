@@ -107,12 +107,14 @@ def test_a_rate_change_takes_effect_at_once(probe, start_simulator):
     sim = start_simulator()
     sim.description(probe)
     assert not probe.set_one(sim.node, "publish_rate", 1e-9).successful
+    state = probe.listen(JointState, sim.topic("eps/state"))    # matched before the clock runs
     assert probe.set_one(sim.node, "publish_rate", 0.1).successful
     probe.spin(1.0)
+    before = len(state)
     t0 = time.monotonic()
     assert probe.set_one(sim.node, "publish_rate", 100.0).successful
-    state = probe.listen(JointState, sim.topic("eps/state"))
-    probe.spin_until(lambda: len(state) > 10, timeout=5, what="eps/state at 100 Hz again")
+    probe.spin_until(lambda: len(state) > before + 10, timeout=5,
+                     what="eps/state at 100 Hz again")
     assert time.monotonic() - t0 < 3.0
 
 
