@@ -188,7 +188,7 @@ def test_a_flood_of_bad_perturbations_is_logged_once_per_interval(probe, start_s
     good = Float64MultiArray(data=[0.0, 1e-4, 0.0])
     end = time.monotonic() + 3.0
     sent = 0
-    while time.monotonic() < end:
+    while time.monotonic() < end or sent <= 3000:       # 3 s, and 3000 however slow
         for k in range(20):
             pub.publish(bad if k % 3 == 0 else good)
             sent += 1
