@@ -32,7 +32,8 @@ tools:
 		(apt-get update -q && apt-get install -y -q iproute2)
 
 # The suite waits on DDS more than it computes: three workers on two cores (pytest-xdist;
-# each worker claims its own ROS domain), then the tests of wall-clock rates alone.
+# each worker claims its own ROS domain), then the tests of wall-clock rates (and the one
+# whose probe must keep up with 1 kHz) alone.
 # TEST_WORKERS=0 runs the first part in one process too.
 TEST_WORKERS ?= 3
 test: venv tools

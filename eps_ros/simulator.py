@@ -55,10 +55,10 @@ WORK_SHARE = 0.5
 NAME_CHECK_SECONDS = 30.0
 #: A repeated refusal (eps/perturb, parameters) is logged once per this many seconds.
 LOG_INTERVAL = 10.0
-#: History of eps/state and eps/odom, as deep as the monitor's subscription: a reliable
-#: subscriber that stalls for up to 1 s at 1 kHz gets every message (with 10, a 10 ms
-#: stall of the reader lost some; with 100, a loaded test machine still did).
-STATE_DEPTH = 1000
+#: History of eps/state and eps/odom: a reliable subscriber that stalls for up to 0.1 s at
+#: 1 kHz gets every message (with 10, a 10 ms stall of the reader lost some).  Not deeper:
+#: at 1000, rmw_fastrtps failed a publish to a reader behind a slow link (RCLError).
+STATE_DEPTH = 100
 
 
 def resolve_custom_file(path):

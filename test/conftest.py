@@ -11,8 +11,9 @@ import pytest
 
 def pytest_configure(config):
     config.addinivalue_line(
-        "markers", "realtime: asserts a node's wall-clock rates or gaps; `make test` runs "
-        "these alone, after the parallel part, so that other tests' load cannot fail them")
+        "markers", "realtime: asserts a node's wall-clock rates or gaps, or needs its probe "
+        "to keep up with 1 kHz; `make test` runs these alone, after the parallel part, so "
+        "that other tests' load cannot fail them")
 
 
 @pytest.fixture

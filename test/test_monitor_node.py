@@ -132,6 +132,7 @@ def suslov_axis_reference(inertia, a, omega, rotation, tol, stable, until_angle)
     return sol.y_events[0][0][3:].reshape(3, 3), sol.t_events[0][0]
 
 
+@pytest.mark.realtime      # its probe must keep up with 1 kHz to see the departure state
 def test_suslov_quiet_on_the_stable_half_then_reverse_swings_the_axis(probe, start_pair):
     A, B, C, b = 1.0, 2.0, 3.0, 0.8
     inertia = np.array([[A, 0, 0], [0, B, b], [0, b, C]])
