@@ -20,6 +20,9 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
+
+# rclpy raises this for a failed rcl call; it is not re-exported elsewhere
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -55,10 +58,10 @@ WORK_SHARE = 0.5
 NAME_CHECK_SECONDS = 30.0
 #: A repeated refusal (eps/perturb, parameters) is logged once per this many seconds.
 LOG_INTERVAL = 10.0
-#: History of eps/state and eps/odom: a reliable subscriber that stalls for up to 0.1 s at
-#: 1 kHz gets every message (with 10, a 10 ms stall of the reader lost some).  Not deeper:
-#: at 1000, rmw_fastrtps failed a publish to a reader behind a slow link (RCLError).
-STATE_DEPTH = 100
+#: History of eps/state and eps/odom (keep-last, reliable).  Deeper histories (100, 1000)
+#: were tried: rmw_fastrtps then refused publishes to a reader behind a slow link more
+#: often, blocking the tick for its max_blocking_time each time.
+STATE_DEPTH = 10
 
 
 def resolve_custom_file(path):
@@ -142,6 +145,7 @@ class SimulatorNode(Node):
         self.name_taken = False
         self._restoring = False
         self.refusals = RepeatedLog(self.get_logger().error, LOG_INTERVAL)
+        self.drops = RepeatedLog(self.get_logger().warning, LOG_INTERVAL)   # see _send
         try:
             if self.params["rerun.mode"] != "off":
                 # rerun takes ~0.4 s to import: only a node that mirrors pays for it
@@ -357,14 +361,27 @@ class SimulatorNode(Node):
         self.published_t, self.state_changed = self.sim.t, False
         msgs = self.msgs
         msgs.fill(self.sim)
-        self.pub_state.publish(msgs.state)
+        self._send(self.pub_state, msgs.state)
         if msgs.odom is not None:
-            self.pub_odom.publish(msgs.odom)
+            self._send(self.pub_odom, msgs.odom)
         if self.pub_clock is not None:
-            self.pub_clock.publish(msgs.clock)
+            self._send(self.pub_clock, msgs.clock)
         if self.mirror is not None:
             self.mirror.state(self.sim.t, msgs.state.velocity, msgs.state.effort,
                               self.sim.pose.values() if msgs.odom is not None else None)
+
+    def _send(self, publisher, msg):
+        """Publish ``msg``; one that DDS refuses is dropped, counted and logged, never fatal.
+
+        rmw_fastrtps raises when a reliable writer's history is full of samples a reader
+        behind a slow link has not acknowledged: that reader misses the message, the rest
+        of the graph must not lose the simulator.
+        """
+        try:
+            publisher.publish(msg)
+        except RCLError as exc:
+            self.drops.log(publisher.topic_name,
+                           f"{publisher.topic_name}: a message was dropped ({exc})")
 
     def _noted(self, name, callback):
         """Return a service callback that also puts its answer into the recording."""
@@ -407,6 +424,7 @@ class SimulatorNode(Node):
 
     def _publish_diagnostics(self):
         self.refusals.flush()
+        self.drops.flush()
         if self.mirror is not None:
             self.mirror.flush(force=True)   # paused or slow: rows wait at most a second
         wall, t, overruns = time.monotonic(), self.sim.t, self.pacer.overruns
@@ -446,8 +464,9 @@ class SimulatorNode(Node):
             "dt": self.sim.dt,
             "steps": self.sim.steps,
             "refused_inputs": self.refusals.total,
+            "dropped_messages": self.drops.total,
         }
-        self.pub_diagnostics.publish(diagnostics(
+        self._send(self.pub_diagnostics, diagnostics(
             stamp(t), diagnostic_status(f"{self.status_name}: simulation", level, message,
                                         self.sim.model.name, values)))
 
