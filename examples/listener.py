@@ -9,12 +9,13 @@ eq. 1.5 of Kozlov's paper): for a system without friction it stays constant.
 """
 
 import json
+import signal
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
@@ -65,13 +66,17 @@ class Listener(Node):
 
 
 def main():
-    """Spin until Ctrl-C."""
-    rclpy.init()
+    """Spin until Ctrl-C (SIGINT) or SIGTERM."""
+    # a flag, not rclpy's KeyboardInterrupt: raised inside rclpy's C++ code (taking a
+    # message) it turns into a RuntimeError and a traceback instead of a clean exit
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    stop = []
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda number, _frame: stop.append(number))
     node = Listener()
     try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        while not stop:
+            rclpy.spin_once(node, timeout_sec=0.1)
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
