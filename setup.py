@@ -44,8 +44,8 @@ setup(
     entry_points={
         "console_scripts": [
             "eps-ros = eps_ros.cli:main",
-            "simulator = eps_ros.simulator:main",
-            "monitor = eps_ros.monitor:main",
+            "simulator = eps_ros.nodes.simulator:main",
+            "monitor = eps_ros.nodes.monitor:main",
         ],
     },
 )

@@ -120,7 +120,7 @@ def relay(rate):
     executor = EventsExecutor()
     executor.add_node(node)
     import gc
-    gc.freeze()                     # as the nodes do (eps_ros.node_runner)
+    gc.freeze()                     # as the nodes do (eps_ros.nodes.runner)
     while not stop:
         executor.spin_once(timeout_sec=0.1)
     node.destroy_node()

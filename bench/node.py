@@ -39,8 +39,8 @@ def bare(rate):
     from rclpy.signals import SignalHandlerOptions
     from sensor_msgs.msg import JointState
 
-    from eps_ros.pacing import spin_at_rate
-    from eps_ros.simulator import STATE_DEPTH  # the same QoS as the simulator's
+    from eps_ros.host.pacing import spin_at_rate
+    from eps_ros.nodes.simulator import STATE_DEPTH  # the same QoS as the simulator's
 
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     stop = []

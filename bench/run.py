@@ -178,7 +178,7 @@ def drift(sysm, steps, dt=0.01):
 def pools(sysm, count, T, dt=0.3):
     """Time the rk8 batch of ``count`` states with BLAS at its default pool, then one thread.
 
-    The nodes limit the pools to one thread (eps_ros.thread_pools); the batch paths do
+    The nodes limit the pools to one thread (eps_ros.host.thread_pools); the batch paths do
     not: this measures what that leaves on the table for a batch, if anything.
     """
     from threadpoolctl import threadpool_info, threadpool_limits

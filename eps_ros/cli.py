@@ -11,8 +11,8 @@ import time
 from .dynamics import catalog
 from .dynamics.errors import ModelError
 from .dynamics.simulation import Simulation
-from .dynamics.steady_search import SYNC_PATHS, find_steady_motions, search_paths
-from .parameter_policy import check
+from .dynamics.steady_search import find_steady_motions, runs_in_background, search_paths
+from .host.parameter_policy import check
 from .params_file import load_params_file, parse_assignment
 
 
@@ -40,9 +40,9 @@ def simulation_from_args(args):
 
 def _search(system):
     """Return the system's SteadySet; a long search reports its progress on stderr."""
-    paths = search_paths(system)
-    if paths <= SYNC_PATHS:
+    if not runs_in_background(system):
         return find_steady_motions(system)
+    paths = search_paths(system)
     from tqdm import tqdm
     started = time.monotonic()
     terminal = sys.stderr.isatty()
@@ -84,7 +84,7 @@ def _analyze(args):
 
 
 def _simulate(args):
-    from .thread_pools import limit_thread_pools
+    from .host.thread_pools import limit_thread_pools
     pools = limit_thread_pools()  # noqa: F841 (one trajectory: small matrices, one thread)
     sim, _ = simulation_from_args(args)
     steps = int(round(args.duration / sim.dt))

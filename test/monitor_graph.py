@@ -11,7 +11,7 @@ from nav_msgs.msg import Odometry
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
-from eps_ros.stamps import sim_time
+from eps_ros.host.stamps import sim_time
 
 #: eps/events and eps/state as the monitor publishes / reads them: reliable, deep.
 STREAM = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)

@@ -170,6 +170,33 @@ class Probe:
         inbox.close()
         return doc
 
+    def description_after(self, namespace, before, values, why=""):
+        """Return the first eps/description after revision ``before`` that carries ``values``.
+
+        A change is described when it takes effect (a switch may wait for its
+        steady motions): the document wanted is the first newer revision whose
+        parameters include every value set and whose running system is the one
+        they name.
+        """
+        inbox = self.listen(String, f"{namespace}/eps/description", LATCHED)
+        found = []
+
+        def carried(doc):
+            params = doc.get("parameters", {})
+            return doc["revision"] > before and doc["system"] == params.get("system") and \
+                all(params.get(k) == v for k, v in values.items())
+
+        def arrived():
+            found.extend(d for d in (json.loads(m.data) for m in inbox.messages())
+                         if carried(d))
+            inbox.clear()
+            return bool(found)
+
+        self.spin_until(arrived, timeout=30,
+                        what=f"eps/description after revision {before} with {values} {why}")
+        inbox.close()
+        return found[0]
+
     def set_parameters(self, node, values):
         """Set parameters (a dict) one by one through ``node``/set_parameters; return results."""
         request = SetParameters.Request()

@@ -20,7 +20,7 @@ from std_srvs.srv import SetBool, Trigger
 
 from eps_ros.dynamics.custom_system import load_custom
 from eps_ros.dynamics.steady_motions import steady_motions
-from eps_ros.stamps import sim_time
+from eps_ros.host.stamps import sim_time
 
 
 def test_runs_during_the_search_and_publishes_the_lines_when_found(

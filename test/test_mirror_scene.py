@@ -8,20 +8,19 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from eps_ros.dynamics import catalog
-from eps_ros.dynamics.description import describe
-from eps_ros.dynamics.reversal import SteadyLines
+from eps_ros.dynamics.description import describe, read_description
 from eps_ros.dynamics.simulation import Simulation
-from eps_ros.messages import stamp
+from eps_ros.host.stamps import nanoseconds
 from eps_ros.mirror import scene
 from eps_ros.mirror.document import markdown
 from eps_ros.mirror.settings import viewer_address
-from eps_ros.stamps import nanoseconds
+from eps_ros.nodes.messages import stamp
 
 
 def described(system, **params):
     sim = Simulation(catalog.build({**catalog.defaults(), "system": system, **params}))
     doc = describe(sim)
-    return doc, SteadyLines.from_description(doc)
+    return doc, read_description(doc)
 
 
 @given(st.floats(min_value=0.0, max_value=1e7, allow_nan=False))

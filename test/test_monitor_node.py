@@ -31,8 +31,8 @@ from eps_ros.dynamics import catalog
 from eps_ros.dynamics.description import describe
 from eps_ros.dynamics.group import quat_to_matrix
 from eps_ros.dynamics.simulation import Simulation
-from eps_ros.messages import serialized_stamp
-from eps_ros.messages import stamp as ros_stamp
+from eps_ros.nodes.messages import serialized_stamp
+from eps_ros.nodes.messages import stamp as ros_stamp
 
 TOL = 0.05            # the monitor's default angle_tolerance
 RATE, RTF = 500.0, 10.0
@@ -53,9 +53,11 @@ def start_pair(probe, start_simulator, start_monitor):
 def restart_at(probe, sim, watch, monitor, omega, **params):
     """Set ``params`` then ``initial.omega`` (a restart); return the description revision."""
     watch.wait_tracking(monitor)
-    results = probe.set_parameters(sim.node, {**params, "initial.omega": list(omega)})
+    before = watch.description()["revision"]
+    values = {**params, "initial.omega": [float(x) for x in omega]}
+    results = probe.set_parameters(sim.node, values)
     assert all(r.successful for r in results), [r.reason for r in results]
-    doc = watch.description()
+    doc = probe.description_after(sim.namespace, before, values, why=f"({sim.log()})")
     return doc["revision"], doc
 
 

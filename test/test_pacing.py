@@ -2,7 +2,7 @@
 
 import pytest
 
-from eps_ros.pacing import CATCH_UP_TICKS, Pacer
+from eps_ros.host.pacing import CATCH_UP_TICKS, Pacer
 
 
 @pytest.mark.parametrize("factor", [0.5, 1.0, 7.0])

@@ -23,7 +23,7 @@ from eps_ros.dynamics import catalog
 from eps_ros.dynamics.bounded_yaml import MAX_BYTES, load_yaml
 from eps_ros.dynamics.errors import ModelError
 from eps_ros.dynamics.simulation import Simulation
-from eps_ros.parameter_policy import (
+from eps_ros.host.parameter_policy import (
     BY_NAME,
     CHOICES,
     MAX_STEPS_PER_SECOND,

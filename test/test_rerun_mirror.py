@@ -18,7 +18,7 @@ from recordings import RERUN, Recording, rerun_cli, verify
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
-from eps_ros.stamps import nanoseconds
+from eps_ros.host.stamps import nanoseconds
 
 
 def ns(header_stamp):

@@ -13,8 +13,8 @@ import pytest
 from closed_forms import euler_half_period, suslov_rate, suslov_transit
 
 from eps_ros.dynamics import catalog
-from eps_ros.dynamics.description import SCHEMA, describe
-from eps_ros.dynamics.reversal import DescriptionError, ReversalDetector, SteadyLines
+from eps_ros.dynamics.description import SCHEMA, DescriptionError, describe, read_description
+from eps_ros.dynamics.reversal import ReversalDetector
 from eps_ros.dynamics.simulation import Simulation
 
 TOL = 0.05
@@ -23,7 +23,7 @@ TOL = 0.05
 def run(params, seconds, tolerance=TOL, dt=0.01):
     """Simulate ``seconds`` and return (events, SteadyLines) as the monitor would see them."""
     sim = Simulation(catalog.build(params), dt=dt, initial_omega=params.get("initial.omega"))
-    lines = SteadyLines.from_description(json.loads(json.dumps(describe(sim))))
+    lines = read_description(json.loads(json.dumps(describe(sim))))
     detector = ReversalDetector(lines, tolerance)
     events = []
     for _ in range(int(round(seconds / dt))):
@@ -134,7 +134,7 @@ def test_starting_near_the_stable_half_reports_nothing():
 
 def test_nearest_half_and_its_kinetic_angle():
     sim = Simulation(catalog.build({"system": "suslov"}))
-    lines = SteadyLines.from_description(describe(sim))
+    lines = read_description(describe(sim))
     I = lines.inertia  # noqa: E741 (the paper's name)
     rng = np.random.default_rng(3)
     for _ in range(50):
@@ -172,16 +172,16 @@ def test_malformed_descriptions_are_refused_with_the_reason(edit, reason):
     doc = good_description()
     edit(doc)
     with pytest.raises(DescriptionError, match=reason):
-        SteadyLines.from_description(doc)
+        read_description(doc)
     with pytest.raises(DescriptionError, match="not a JSON object"):
-        SteadyLines.from_description([1, 2])
+        read_description([1, 2])
 
 
 def test_all_steady_system_is_not_trackable():
     # Suslov with a along an eigenvector of I: every omega is steady (after eq. 1.7)
     doc = json.loads(json.dumps(describe(Simulation(catalog.build(
         {"system": "suslov", "suslov.inertia": [1, 0, 0, 0, 2, 0, 0, 0, 3]})))))
-    lines = SteadyLines.from_description(doc)
+    lines = read_description(doc)
     assert doc["all_steady"] and not lines.trackable
     detector = ReversalDetector(lines)
     assert detector.observe_state(0.0, [1.0, 0.0, 0.0]) == []
@@ -217,7 +217,7 @@ def test_transition_to_another_line_matches_an_independent_integration():
 
     system = random_system(np.random.default_rng(30), 3)
     sim = Simulation(Model("custom", system, None), dt=0.01)
-    lines = SteadyLines.from_description(json.loads(json.dumps(describe(sim))))
+    lines = read_description(json.loads(json.dumps(describe(sim))))
     detector = ReversalDetector(lines, TOL)
     events, states = [], {}
     for _ in range(6000):
@@ -266,7 +266,7 @@ def feed(detector, sim, seconds, dt=0.01, skip=None):
 
 def suslov_detector():
     sim = Simulation(catalog.build({"system": "suslov"}), dt=0.01)
-    lines = SteadyLines.from_description(json.loads(json.dumps(describe(sim))))
+    lines = read_description(json.loads(json.dumps(describe(sim))))
     return sim, ReversalDetector(lines, TOL)
 
 
@@ -314,7 +314,7 @@ def test_a_new_publish_spacing_announced_by_a_revision_is_not_a_gap():
     assert kinds(feed(detector, sim, 2.0)) == ["unstable_steady"]
     doc = describe(sim)
     doc["revision"] = 1                           # publish_rate 100 -> 10 Hz
-    detector.set_lines(SteadyLines.from_description(json.loads(json.dumps(doc))))
+    detector.set_lines(read_description(json.loads(json.dumps(doc))))
     events = []
     for _ in range(400):
         for _ in range(10):

@@ -19,7 +19,7 @@ from ros_graph import LATCHED
 from std_msgs.msg import String
 
 from eps_ros.dynamics.catalog import SYSTEMS
-from eps_ros.parameter_policy import BY_NAME, MONITOR_PARAMETERS, SIMULATOR_PARAMETERS, check
+from eps_ros.host.parameter_policy import BY_NAME, MONITOR_PARAMETERS, SIMULATOR_PARAMETERS, check
 from eps_ros.params_file import load_params_file
 
 REPO = Path(__file__).resolve().parents[1]

@@ -22,7 +22,7 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
 
 from eps_ros.dynamics.bounded_yaml import MAX_BYTES
-from eps_ros.stamps import sim_time
+from eps_ros.host.stamps import sim_time
 
 
 def running(probe, sim, seconds=0.5, rate=50):

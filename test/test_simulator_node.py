@@ -19,7 +19,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import SetBool, Trigger
 
-from eps_ros.stamps import sim_time
+from eps_ros.host.stamps import sim_time
 
 
 @pytest.fixture(scope="module")
@@ -372,7 +372,7 @@ def test_publish_rate_changes_live(probe, node):
 def test_parameters_are_declared_with_descriptors(probe, node):
     from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters
 
-    from eps_ros.parameter_policy import SIMULATOR_PARAMETERS
+    from eps_ros.host.parameter_policy import SIMULATOR_PARAMETERS
     names = probe.call(ListParameters, f"{node.node}/list_parameters").result.names
     assert {p.name for p in SIMULATOR_PARAMETERS} <= set(names)
     # every declared parameter has a value (ros2 param dump, GUIs), the empty arrays too

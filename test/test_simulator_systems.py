@@ -14,7 +14,7 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
 
 from eps_ros.dynamics.catalog import SYSTEMS
-from eps_ros.stamps import sim_time
+from eps_ros.host.stamps import sim_time
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -1,4 +1,4 @@
-"""The nodes' BLAS/OpenMP limit (eps_ros.thread_pools), seen from a fresh process."""
+"""The nodes' BLAS/OpenMP limit (eps_ros.host.thread_pools), seen from a fresh process."""
 
 import json
 import os
@@ -10,7 +10,7 @@ import pytest
 PROBE = """
 import json, numpy
 from threadpoolctl import threadpool_info
-from eps_ros.thread_pools import limit_thread_pools
+from eps_ros.host.thread_pools import limit_thread_pools
 before = [p["num_threads"] for p in threadpool_info()]
 held = limit_thread_pools()
 print(json.dumps({"before": before, "after": [p["num_threads"] for p in threadpool_info()]}))

@@ -16,7 +16,7 @@ from closed_forms import suslov_rate, suslov_transit
 from two_hosts import PROBE, Hosts, Record, leftover_namespaces, unavailable, wait
 
 from eps_ros.dynamics import catalog
-from eps_ros.monitor import GAP_MIN
+from eps_ros.nodes.monitor import GAP_MIN
 
 # Without root there are no network namespaces. As root (CI; `make test` installs iproute2)
 # anything else that stops them is a failure of this machine, not a reason to skip.

@@ -31,6 +31,16 @@ def search_paths(system):
     return 2 ** max(system.p - 1, 0)
 
 
+def runs_in_background(system):
+    """Return True when the search of ``system`` is long enough to run on a worker thread.
+
+    The one threshold: the simulator searches a smaller system before it runs it
+    (its default start is off the first line), a larger one while it runs; the
+    CLI shows a progress bar for a larger one.
+    """
+    return search_paths(system) > SYNC_PATHS
+
+
 def find_steady_motions(system, seed=0, progress=None, stats=None) -> SteadySet:
     """Return :func:`steady_motions` of ``system``; a numerical failure is a ModelError."""
     try:

@@ -13,7 +13,7 @@ import time
 import numpy as np
 import rerun as rr
 
-from ..stamps import nanoseconds
+from ..host.stamps import nanoseconds
 from .recording import LEVELS, Recording, set_time, time_column
 from .settings import default_path
 
@@ -24,6 +24,11 @@ MARKERS = {"unstable_steady": "Cross", "departure": "Down", "reversal": "Up", "f
 
 class MonitorMirror:
     """Mirror the monitor's tracking and events into the simulator's recording."""
+
+    @classmethod
+    def open(cls, params, node, log):
+        """Return the mirror the ``rerun.*`` parameters ask for (its file opens with a run)."""
+        return cls(params["rerun.mode"], params["rerun.path"], params["rerun.url"], node, log)
 
     def __init__(self, mode, path, url, node, log):
         self.mode, self.path, self.url, self.node, self.log = mode, path, url, node, log

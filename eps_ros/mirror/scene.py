@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..dynamics.reversal import SteadyLines
+from ..dynamics.description import SteadyLines
 
 #: RGB of each half-line stability (description "stability").
 STABILITY_COLORS = {

@@ -15,9 +15,9 @@ import time
 import numpy as np
 import rerun as rr
 
+from ..dynamics.description import read_description
 from ..dynamics.group import quat_to_matrix
-from ..dynamics.reversal import SteadyLines
-from ..stamps import nanoseconds
+from ..host.stamps import nanoseconds
 from . import scene
 from .blueprint import AXIS_TRAIL, CONTACT_TRAIL, MASS_TRAIL, PHASE_TRAIL, Views, default_blueprint
 from .document import markdown
@@ -60,7 +60,7 @@ class SimulatorMirror:
     def describe(self, doc):
         """Take a new eps/description: layout, geometry and the text page at its sim time."""
         self.flush(force=True)
-        lines = SteadyLines.from_description(doc)
+        lines = read_description(doc)
         space = scene.phase_space(lines)
         views = Views(str(doc.get("group", "none")), space is not None,
                       lines.system.n_constraints > 0, float(doc["energy"]))

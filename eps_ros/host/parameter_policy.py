@@ -15,12 +15,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .dynamics import catalog
-from .dynamics.catalog import Parameter, build, check_scalar, systems_using
-from .dynamics.errors import ModelError
-from .dynamics.integrators import METHODS
-from .dynamics.simulation import Simulation
-from .mirror.settings import DEFAULT_URL, MODES, viewer_address
+from ..dynamics import catalog
+from ..dynamics.catalog import Parameter, build, check_scalar, systems_using
+from ..dynamics.errors import ModelError
+from ..dynamics.integrators import METHODS
+from ..dynamics.simulation import Simulation
+from ..mirror.settings import DEFAULT_URL, MODES, viewer_address
 
 #: More integration steps than this per wall second can never run in real time here:
 #: the cheapest step (rk4, p = 2) costs ~3 us on the CI kind of machine.

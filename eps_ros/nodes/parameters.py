@@ -1,4 +1,4 @@
-"""The parameter tables of :mod:`eps_ros.parameter_policy` as declared ROS parameters.
+"""The parameter tables of :mod:`eps_ros.host.parameter_policy` as declared ROS parameters.
 
 :func:`declare_all` gives every parameter a descriptor (so ``ros2 param
 describe`` shows the README's text and range) and a value (so ``ros2 param
@@ -15,7 +15,7 @@ from __future__ import annotations
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.parameter import Parameter as RosParameter
 
-from .parameter_policy import BY_NAME, READ_ONLY, check, coerce
+from ..host.parameter_policy import BY_NAME, READ_ONLY, check, coerce
 
 _TYPES = {
     "bool": RosParameter.Type.BOOL,

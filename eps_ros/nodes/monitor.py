@@ -22,29 +22,23 @@ from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
-from .dynamics.reversal import POSE_GROUPS, DescriptionError, ReversalDetector, SteadyLines
+from ..dynamics.description import DescriptionError, SteadyLines, read_description
+from ..dynamics.reversal import POSE_GROUPS, ReversalDetector
+from ..host.parameter_policy import MONITOR_PARAMETERS, ParameterRefused, check
+from ..host.repeated_log import RepeatedLog
+from ..host.stamps import seconds, sim_time
+from .graph import LATCHED, LOG_INTERVAL, STREAM, Sender, leveled, open_mirror, status_name
 from .messages import diagnostic_status, diagnostics, serialized_stamp, stamp
-from .node_parameters import declare_all, parameter_value
-from .node_runner import leveled, run_node
-from .parameter_policy import MONITOR_PARAMETERS, ParameterRefused, check
-from .repeated_log import RepeatedLog
-from .stamps import seconds, sim_time
+from .parameters import declare_all, parameter_value
+from .runner import run_node
 
 NODE_NAME = "eps_monitor"
-LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
-                     reliability=ReliabilityPolicy.RELIABLE)
-#: States and events are never dropped by a queue that is too short (1 kHz bursts).
-STREAM = QoSProfile(depth=1000, history=HistoryPolicy.KEEP_LAST,
-                    reliability=ReliabilityPolicy.RELIABLE)
 #: /diagnostics turns WARN when no state arrived for this long [s].
 SILENCE = 2.0
-#: A reason for ignoring input that repeats is logged once per this many seconds [s].
-LOG_INTERVAL = 10.0
 #: Event lines are logged this often [s], off the message callbacks.
 LOG_PERIOD = 0.05
 #: No state for GAP_PERIODS of the stream's own period, and at least GAP_MIN seconds, is a
@@ -123,12 +117,9 @@ class MonitorNode(Node):
         self._period = None         # wall seconds between states, smoothed
         self._silence_reported = False
         self._started = time.monotonic()
-        if self.params["rerun.mode"] != "off":
-            # rerun takes ~0.4 s to import: only a monitor that mirrors pays for it
-            from .mirror.monitor_mirror import MonitorMirror
-            self.mirror = MonitorMirror(self.params["rerun.mode"], self.params["rerun.path"],
-                                        self.params["rerun.url"], NODE_NAME,
-                                        leveled(self.get_logger()))
+        self.log = leveled(self.get_logger())
+        self.mirror = open_mirror("monitor", self.params, NODE_NAME, self.log)
+        self.sender = Sender(self.get_logger())
 
         self.pub_events = self.create_publisher(DiagnosticArray, "eps/events", STREAM)
         self.pub_diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
@@ -187,7 +178,7 @@ class MonitorNode(Node):
         except (ValueError, RecursionError) as exc:
             return self._ignore("description", f"eps/description is not JSON ({exc})")
         try:
-            lines = SteadyLines.from_description(doc)
+            lines = read_description(doc)
         except DescriptionError as exc:
             return self._ignore("description", str(exc))
         old = self.lines
@@ -289,7 +280,7 @@ class MonitorNode(Node):
             # the triggering state's own stamp where we have it: exact, no float round trip
             when = header_stamp if header_stamp is not None and \
                 seconds(header_stamp) == event.t else stamp(event.t)
-            self.pub_events.publish(diagnostics(when, status))
+            self.sender.send(self.pub_events, diagnostics(when, status))
             if self.mirror is not None:
                 self.mirror.event(seconds(when), event.kind, event.level, text, event.angle)
             # a log line costs ~0.6 ms here (console and /rosout): written from a timer,
@@ -322,15 +313,11 @@ class MonitorNode(Node):
         if self.mirror is not None:
             self.mirror.flush()
         while self._log_lines:
-            level, text = self._log_lines.popleft()
-            # rclpy ties one call site to one severity: two calls
-            if level == "WARN":
-                self.get_logger().warning(text)
-            else:
-                self.get_logger().info(text)
+            self.log(*self._log_lines.popleft())
 
     def _publish_diagnostics(self):
         self._ignored_log.flush()
+        self.sender.drops.flush()
         now = time.monotonic()
         silent = now - (self._last_state_wall or self._started)
         values = {"system": "", "revision": -1}
@@ -361,10 +348,10 @@ class MonitorNode(Node):
                       unmatched_states=self.ignored["unmatched_state"],
                       angle_tolerance=self.params["angle_tolerance"],
                       dwell_time=self.params["dwell_time"])
-        self.pub_diagnostics.publish(diagnostics(
+        values["dropped_messages"] = self.sender.dropped
+        self.sender.send(self.pub_diagnostics, diagnostics(
             self.get_clock().now().to_msg(),
-            diagnostic_status(f"{self.get_fully_qualified_name().lstrip('/')}: tracking",
-                              level, message,
+            diagnostic_status(f"{status_name(self)}: tracking", level, message,
                               values["system"], values)))
 
 

@@ -17,26 +17,11 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.signals import SignalHandlerOptions
 
-from .dynamics.errors import ModelError
-from .thread_pools import limit_thread_pools
+from ..dynamics.errors import ModelError
+from ..host.thread_pools import limit_thread_pools
 
 #: Longest wait of the default loop, so a signal is seen within it [s].
 SPIN_TIMEOUT = 0.1
-
-
-def leveled(logger):
-    """Return ``log(level, text)`` writing to an rclpy logger (level 'INFO', 'WARN', 'ERROR').
-
-    rclpy ties one call site to one severity: one call per level.
-    """
-    def log(level, text):
-        if level == "ERROR":
-            logger.error(text)
-        elif level == "WARN":
-            logger.warning(text)
-        else:
-            logger.info(text)
-    return log
 
 
 def run_node(make_node, name, args=None, loop=None):

@@ -16,8 +16,8 @@ from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from .dynamics.group import Attitude, PlanarPose
-from .stamps import split
+from ..dynamics.group import Attitude, PlanarPose
+from ..host.stamps import split
 
 
 def stamp(t):
@@ -30,6 +30,7 @@ class StateMessages:
     """JointState, Odometry and Clock for one system, refilled from a Simulation."""
 
     def __init__(self, simulation, frame_id, child_frame_id):
+        self.system = simulation.system
         self.state = JointState()
         self.state.name = list(simulation.system.labels)
         pose = simulation.pose

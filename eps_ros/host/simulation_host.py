@@ -1,0 +1,443 @@
+"""The running system without ROS: what the simulator node hosts, and every change to it.
+
+:class:`SimulationHost` owns the running :class:`~eps_ros.dynamics.simulation.Simulation`,
+a switch waiting for its steady motions, the background search of a large
+system, the revision, the running parameters and the real-time pacing.  The
+``eps_simulator`` node only maps ROS onto it: its on-set-parameters callback
+calls :meth:`SimulationHost.check` (validation, no effect), its post-set
+callback :meth:`SimulationHost.apply`, every tick :meth:`SimulationHost.advance`,
+the services :meth:`reset`, :meth:`reverse`, :meth:`kick`, :meth:`pause` and
+the subscription :meth:`perturb`.
+
+Every change of what eps/description says goes through one place,
+``_announce``: it bumps the revision and hands the new document to the node,
+which publishes it.  That is also where the recording's note of a change is
+written, so a change is logged, noted and described at one sim time.
+
+When a change takes effect (the contract the README states):
+
+- a change that keeps the model takes effect in the call;
+- a switch to a system of at most ``SYNC_PATHS`` homotopy paths (p <= 8) waits
+  for its steady motions (its default start is off its first line): up to
+  ``SYNC_BUILD`` seconds inside the call, otherwise on a worker thread while the
+  running system goes on; it takes effect at the first :meth:`advance` that
+  finds the search done, and is noted and described at the sim time of that step;
+- a larger system takes effect in the call; its lines arrive in a later revision.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import uuid
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..dynamics.description import describe
+from ..dynamics.errors import ModelError
+from ..dynamics.simulation import Simulation
+from ..dynamics.steady_motions import SteadySet
+from ..dynamics.steady_search import SteadySearch, find_steady_motions, runs_in_background
+from .pacing import Pacer
+from .parameter_policy import Change, ParameterRefused, start_omega
+from .repeated_log import RepeatedLog
+
+#: A switch whose steady motions take longer than this [s] is carried out by a later
+#: step, so a parameter call is answered at once.
+SYNC_BUILD = 0.1
+#: A repeated refusal (eps/perturb, parameters) is logged once per this many seconds.
+LOG_INTERVAL = 10.0
+
+
+def new_simulation(model, params, steady):
+    """Return the Simulation of ``model`` with the integration and start ``params`` ask for."""
+    return Simulation(model, method=params["integration.method"], dt=params["integration.dt"],
+                      initial_omega=start_omega(model, params), steady=steady)
+
+
+def _fmt(v):
+    return "[" + ", ".join(f"{x:.6g}" for x in v) + "]"
+
+
+@dataclass
+class Accepted:
+    """A checked parameter change, ready for :meth:`SimulationHost.apply`.
+
+    ``search`` is the steady-motion search of a rebuilt small system (under way
+    or done), ``sim`` the Simulation of a rebuilt large one; ``note`` says what
+    was set, for the recording.
+    """
+
+    change: Change
+    note: str
+    restart: bool = False
+    search: SteadySearch = None
+    sim: Simulation = None
+
+
+@dataclass
+class Answer:
+    """What a service call did: ``success`` and the sentence that says so."""
+
+    success: bool
+    message: str
+
+
+class SimulationHost:
+    """The running system of one simulator: its Simulation, pending switch, revision and pacing.
+
+    ``policy`` is a :class:`~eps_ros.host.parameter_policy.ParameterPolicy`,
+    ``params`` every simulator parameter by name; a start that cannot run raises
+    ParameterRefused.  ``clock`` gives monotonic wall seconds (the pacing's and
+    the health report's); ``log(level, text)`` writes a log line (level 'INFO',
+    'WARN', 'ERROR'); ``search`` makes the steady-motion searches
+    (:class:`SteadySearch`, or a subclass a test controls).  :meth:`listen`
+    connects the node's outputs.
+
+    Sim time is the one clock: it never goes back (eps/reset and a ``system``
+    switch restart the trajectory, not the clock), and a stamp is never
+    published twice (:meth:`advance` says when there is a new state to publish).
+    """
+
+    def __init__(self, policy, params, clock=time.monotonic, log=None, search=SteadySearch):
+        self.policy, self.clock, self._search_class = policy, clock, search
+        self.log = log or (lambda level, text: None)
+        start = policy.start(params)
+        self.params = start.params          # what the parameters say
+        self.running_params = start.params  # what the running Simulation was built from
+        self.model = start.model            # the model the parameters describe
+        self.search = None                  # the running system's background search
+        if runs_in_background(start.model.system):
+            steady = SteadySet(start.model.system.p, pending=True)
+            self.search = search(start.model.system)
+        else:
+            steady = find_steady_motions(start.model.system)   # a ModelError stops the start
+        self.sim = new_simulation(start.model, start.params, steady)
+        self.rng = np.random.default_rng(self.params["seed"])
+        self.revision = -1                  # the first announcement is revision 0
+        self.recording_id = str(uuid.uuid4())
+        self.paused = False
+        self.halted = None      # why integration stopped on its own, or None
+        self.building = None    # an Accepted switch waiting for its steady motions
+        self.published_t = None     # sim time of the last state published
+        self.state_changed = False  # by a user since then (shown even while paused)
+        self.pacer = Pacer(self.params["real_time_factor"], self.period)
+        self.refusals = RepeatedLog(lambda text: self.log("ERROR", text), LOG_INTERVAL)
+        self._window = (clock(), self.sim.t, self.pacer.overruns)
+        self._describe = self._note = self._restore_parameters = None
+
+    def listen(self, describe, note=None, restore=None):
+        """Connect the outputs and announce the running system (revision 0).
+
+        ``describe(doc)`` publishes a description; ``note(t, text, level)`` puts a
+        command, change or refusal into the recording at sim time t;
+        ``restore(params)`` sets the parameters back to ``params`` (a switch
+        accepted earlier that cannot run after all).
+        """
+        self._describe = describe
+        self._note = note or (lambda t, text, level: None)
+        self._restore_parameters = restore or (lambda params: None)
+        self._announce()
+
+    # -- what the node reads --------------------------------------------------
+    @property
+    def period(self):
+        """Seconds between ticks (1 / publish_rate)."""
+        return 1.0 / self.params["publish_rate"]
+
+    def lines_found(self):
+        """Return how the steady lines of the running system stand, as words."""
+        if self.sim.steady.pending:
+            return ("steady motions searched in the background (eps/description marks "
+                    "them pending)")
+        return f"{len(self.sim.steady.lines)} steady lines"
+
+    def description(self):
+        """Return the eps/description document of the running system now."""
+        doc = describe(self.sim, parameters=dict(self.params))
+        doc.update(revision=self.revision, recording_id=self.recording_id,
+                   sim_time=self.sim.t, paused=self.paused)
+        return doc
+
+    def _announce(self, note=None, level="INFO"):
+        """Bump the revision, note what changed, hand the new description to the node."""
+        self.revision += 1
+        if note:
+            self.note(note, level)
+        if self._describe is not None:
+            self._describe(self.description())
+
+    def note(self, text, level="INFO"):
+        """Put ``text`` into the recording at the current sim time."""
+        if self._note is not None:
+            self._note(self.sim.t, text, level)
+
+    def refused(self, kind, text):
+        """Log a refusal (once per LOG_INTERVAL per kind, with a count) and note it."""
+        self.refusals.log(kind, text)
+        self.note(text, "WARN")
+
+    # -- parameters -----------------------------------------------------------
+    def check(self, changes):
+        """Return the Accepted change ``changes`` (name -> value) make, or raise ParameterRefused.
+
+        Nothing that runs changes: the values are checked, the models they ask
+        for built, a small system's steady-motion search started (a refusal if
+        it fails within SYNC_BUILD) and a large system's Simulation made.
+        """
+        change = self.policy.change(self.params, changes, self.model,
+                                    rebuild=self.building is not None)
+        note = "set " + ", ".join(f"{name} = {value!r}" for name, value in changes.items()
+                                  if name in change.params)
+        if change.model is None:
+            return Accepted(change, note)
+        restart = not change.keep_state or (self.building is not None and
+                                            self.building.restart)
+        if self.building is not None:
+            note = f"{self.building.note}; {note}"      # the earlier change goes with this one
+        system = change.model.system
+        if runs_in_background(system):
+            try:
+                sim = new_simulation(change.model, change.params,
+                                     SteadySet(system.p, pending=True))
+            except ModelError as exc:
+                raise ParameterRefused("system", f"{change.model.name} cannot run: "
+                                                 f"{exc}") from None
+            return Accepted(change, note, restart, sim=sim)
+        search = self._search_class(system)
+        if search.done(wait=SYNC_BUILD) and search.error is not None:
+            raise ParameterRefused("system", f"{change.model.name} cannot run: {search.error}")
+        return Accepted(change, note, restart, search=search)
+
+    def apply(self, accepted):
+        """Carry out a checked change (a switch still searching: at a later :meth:`advance`)."""
+        change = accepted.change
+        self.params = change.params
+        if change.model is None:
+            self._carry_out(change)
+            return self._announce(accepted.note)
+        self.model = change.model
+        if self.building is not None:
+            self.building.search.cancel()       # superseded by this change
+            self.building = None
+        if accepted.sim is not None:
+            return self._swap(accepted, accepted.sim,
+                              self._search_class(change.model.system))
+        self.building = accepted
+        if not self._finish_build():
+            self.log("INFO", f"{change.model.name}: searching its steady motions in the "
+                             f"background; {self.sim.model.name} goes on meanwhile")
+        return None
+
+    def _carry_out(self, change):
+        """Carry out a change on the running Simulation (the model stays)."""
+        sim, params = self.sim, change.params
+        if change.touches("integration.method", "integration.dt"):
+            sim.set_integration(params["integration.method"], params["integration.dt"])
+        if change.touches("initial.omega"):
+            sim.set_initial(params["initial.omega"])
+            sim.reset()
+            self.halted = None
+        self.state_changed = True
+        if change.touches("seed"):
+            self.rng = np.random.default_rng(params["seed"])
+        self.pacer.real_time_factor = params["real_time_factor"]
+        self.pacer.tick_period = self.period
+        self.pacer.anchor(self.clock(), self.sim.t)
+        self.running_params = params
+
+    def _swap(self, accepted, sim, search):
+        """Run the new Simulation of a changed model from now on (its search may go on)."""
+        old = self.sim
+        if self.search is not None:
+            self.search.cancel()        # the old system's: nobody needs its lines now
+        self.search = search
+        if accepted.restart:
+            sim.reset(t=old.t)
+        else:
+            sim.continue_from(old)
+        self.sim, self.halted = sim, None
+        self.log("INFO", f"{sim.model.name}: " + (
+            "restarted from its initial condition" if accepted.restart
+            else f"state kept, energy {old.energy:.12g} -> {sim.energy:.12g}")
+            + f"; {self.lines_found()}")
+        self._carry_out(accepted.change)
+        self._announce(accepted.note)
+
+    def _finish_build(self):
+        """Swap in a switch whose search ended; return False while it still searches."""
+        build = self.building
+        if build is None or not build.search.done():
+            return build is None
+        self.building = None
+        change = build.change
+        try:
+            if build.search.error is not None:
+                raise build.search.error
+            sim = new_simulation(change.model, change.params, build.search.result)
+        except ModelError as exc:
+            # the call was answered long ago: the parameters go back
+            self.log("ERROR", f"{change.model.name} cannot run: {exc}; "
+                              f"{self.sim.model.name} goes on, parameters restored")
+            self.note(f"{build.note} failed: {change.model.name} cannot run: {exc}", "ERROR")
+            self.params, self.model = self.running_params, self.sim.model
+            self._restore_parameters(self.running_params)
+            return True
+        self._swap(build, sim, None)
+        return True
+
+    def _finish_search(self):
+        """Put the lines of a finished background search into the description."""
+        search = self.search
+        if search is None or not search.done():
+            return
+        self.search = None
+        if search.error is not None:
+            self.log("ERROR", f"{self.sim.model.name}: {search.error}; the description "
+                              "lists no steady motions")
+            steady = SteadySet(self.sim.system.p)
+        else:
+            steady = search.result
+            self.log("INFO", f"{self.sim.model.name}: {len(steady.lines)} steady lines found "
+                             f"in {search.seconds:.3g} s ({search.stats.paths} paths)")
+        self.sim.set_steady(steady)
+        self._announce()
+
+    # -- running --------------------------------------------------------------
+    def advance(self, wall, share=None):
+        """Integrate what is due at monotonic time ``wall``; return True if there is a new state.
+
+        A finished search is taken in first.  With ``share`` the integration may
+        take that share of a tick period of real time (time.monotonic()); what
+        it could not do is counted as an overrun.  While paused, a user's change
+        is still shown (at the paused time).
+        """
+        self._finish_build()
+        self._finish_search()
+        if self.halted:
+            return False
+        if self.paused:
+            return self._published_if(self.state_changed)
+        target = self.pacer.target(wall, self.sim.t)
+        deadline = None if share is None else time.monotonic() + share * self.period
+        try:
+            if not self.sim.advance_to(target, latest_step=True, deadline=deadline):
+                self.pacer.fell_behind(wall, target, self.sim.t)
+        except ModelError as exc:
+            return self._halt(str(exc))
+        if not self.sim.is_finite():
+            return self._halt(f"the state became non-finite near t = {self.sim.t:.6g} s")
+        # a stamp is never published twice by the clock
+        return self._published_if(self.published_t is None or self.sim.t > self.published_t)
+
+    def _published_if(self, new):
+        if new:
+            self.published_t, self.state_changed = self.sim.t, False
+        return new
+
+    def _halt(self, reason):
+        self.halted = f"{reason}; integration stopped, call eps/reset"
+        self.log("ERROR", self.halted)
+        self.note(self.halted, "ERROR")
+        return False
+
+    def health(self, wall=None):
+        """Return (level, message, values) of /diagnostics over the window since the last call."""
+        wall = self.clock() if wall is None else wall
+        t, overruns = self.sim.t, self.pacer.overruns
+        wall0, t0, overruns0 = self._window
+        self._window = (wall, t, overruns)
+        achieved = (t - t0) / (wall - wall0) if wall > wall0 and t >= t0 else 0.0
+        energy = self.sim.energy if self.sim.is_finite() else math.nan
+        if self.halted is None and not math.isfinite(energy):
+            self._halt(f"the energy overflowed near t = {t:.6g} s")
+        if self.halted:
+            level, message = "ERROR", self.halted
+        elif overruns > overruns0:
+            level, message = "WARN", (
+                f"running at {achieved:.3g} x real time instead of "
+                f"{self.pacer.real_time_factor:g}: {overruns - overruns0} ticks ran out of "
+                f"time in the last {wall - wall0:.2g} s")
+        else:
+            level, message = "OK", "paused" if self.paused else "running"
+        values = {
+            "system": self.sim.model.name,
+            "energy": energy,
+            "energy_drift": self.sim.energy_drift if math.isfinite(energy) else math.nan,
+            "sim_time": t,
+            "real_time_factor": achieved,
+            "window": wall - wall0,
+            "real_time_factor_target": self.pacer.real_time_factor,
+            "overruns": overruns,
+            "lost_sim_time": self.pacer.lost_sim_time,
+            "paused": self.paused,
+            "halted": self.halted is not None,
+            "building": self.building.change.model.name if self.building else "",
+            "steady_search": (f"{self.search.fraction:.2f}" if self.search is not None
+                              else "done"),
+            "method": self.sim.method.name,
+            "dt": self.sim.dt,
+            "steps": self.sim.steps,
+            "refused_inputs": self.refusals.total,
+        }
+        return level, message, values
+
+    # -- services and input ---------------------------------------------------
+    def reset(self):
+        """Back to the initial condition (a new trajectory_start, a new revision)."""
+        self.sim.reset()
+        self.rng = np.random.default_rng(self.params["seed"])
+        try:
+            self.sim.check_step()
+        except ModelError as exc:
+            self.halted = (f"the initial condition cannot be integrated: {exc}; set "
+                           "initial.omega or integration.dt")
+            return Answer(False, self.halted)
+        self.halted, self.state_changed = None, True
+        self.pacer.anchor(self.clock(), self.sim.t)
+        answer = Answer(True, f"reset to omega = {_fmt(self.sim.omega)} at t = {self.sim.t:.6g}")
+        self._announce()      # a new trajectory_start: the monitor restarts its tracking
+        return answer
+
+    def reverse(self):
+        """Omega -> -omega: the paper's experiment."""
+        if self.halted:
+            return Answer(False, self.halted)
+        self.sim.reverse()
+        self.state_changed = True
+        return Answer(True, f"omega reversed to {_fmt(self.sim.omega)} at t = {self.sim.t:.6g}")
+
+    def kick(self):
+        """Add a random perturbation of relative size ``perturbation.magnitude``."""
+        if self.halted:
+            return Answer(False, self.halted)
+        try:
+            delta = self.sim.kick(self.rng, self.params["perturbation.magnitude"])
+        except ModelError as exc:
+            return Answer(False, f"eps/kick refused: {exc}")
+        self.state_changed = True
+        return Answer(True, f"kicked by delta omega = {_fmt(delta)} at t = {self.sim.t:.6g}")
+
+    def pause(self, paused):
+        """Stop (True) or resume (False) the integration; the description says which."""
+        paused = bool(paused)
+        if self.paused != paused:
+            self.paused = paused
+            self._announce()    # consumers see why states stop
+        if not paused:
+            self.pacer.anchor(self.clock(), self.sim.t)
+        return Answer(True, ("paused" if paused else "resumed") + f" at t = {self.sim.t:.6g}")
+
+    def perturb(self, delta_omega):
+        """Add delta-omega (projected onto the constraints); return False when refused."""
+        try:
+            if self.halted:
+                raise ModelError(self.halted)
+            self.sim.perturb(delta_omega)
+        except ModelError as exc:
+            self.refused(f"eps/perturb: {exc}", f"eps/perturb refused: {exc}")
+            return False
+        self.state_changed = True
+        self.note(f"eps/perturb: delta omega = {_fmt(delta_omega)}")
+        return True

@@ -1,0 +1,292 @@
+"""The running system without ROS: switches, pending and cancelled searches, revisions, restores.
+
+Real Simulations and real steady-motion searches; the wall clock is a number the
+test steps, and a search can be held at its start (``gated``) so that what
+happens while it runs is seen every time, whatever the machine's load.
+"""
+
+import math
+import threading
+
+import numpy as np
+import pytest
+from large_systems import so6_system_file
+
+from eps_ros.dynamics.steady_motions import steady_motions
+from eps_ros.dynamics.steady_search import SteadySearch
+from eps_ros.host.parameter_policy import SIMULATOR_PARAMETERS, ParameterPolicy, ParameterRefused
+from eps_ros.host.simulation_host import SimulationHost
+
+
+def gated():
+    """Return (a SteadySearch class whose searches wait for the gate, the gate)."""
+    gate = threading.Event()
+
+    class GatedSearch(SteadySearch):
+        def _run(self, seed):
+            gate.wait(60)
+            super()._run(seed)
+
+    return GatedSearch, gate
+
+
+class Outputs:
+    """What the host hands the node: descriptions, notes, restores, log lines."""
+
+    def __init__(self):
+        self.docs, self.notes, self.restores, self.lines = [], [], [], []
+
+    def log(self, level, text):
+        self.lines.append((level, text))
+
+    def describe(self, doc):
+        self.docs.append(doc)
+
+    def note(self, t, text, level):
+        self.notes.append((t, text, level))
+
+    def restore(self, params):
+        self.restores.append(params)
+
+
+class Wall:
+    """A monotonic clock the test moves."""
+
+    def __init__(self):
+        self.now = 0.0
+
+    def __call__(self):
+        return self.now
+
+
+def host_of(search=SteadySearch, **params):
+    values = {spec.name: spec.default for spec in SIMULATOR_PARAMETERS}
+    values.update(params)
+    out, wall = Outputs(), Wall()
+    host = SimulationHost(ParameterPolicy(), values, clock=wall, log=out.log, search=search)
+    host.listen(out.describe, out.note, out.restore)
+    return host, out, wall
+
+
+def run_for(host, wall, seconds, period=0.01):
+    """Tick the host through ``seconds`` of wall time; return how many ticks had a new state."""
+    new = 0
+    for _ in range(int(round(seconds / period))):
+        wall.now += period
+        new += host.advance(wall.now)
+    return new
+
+
+def change(host, **values):
+    host.apply(host.check({name.replace("__", "."): v for name, v in values.items()}))
+
+
+def test_listen_announces_revision_zero_and_every_announcement_is_one_revision():
+    host, out, wall = host_of()
+    assert [d["revision"] for d in out.docs] == [0]
+    assert out.docs[0]["system"] == "suslov" and out.docs[0]["pending"] == []
+    run_for(host, wall, 0.5)
+    change(host, real_time_factor=2.0)
+    host.pause(True)
+    host.pause(True)                    # no change: no revision
+    host.pause(False)
+    host.reset()
+    assert [d["revision"] for d in out.docs] == [0, 1, 2, 3, 4]
+    assert [d["paused"] for d in out.docs] == [False, False, True, False, False]
+    assert out.docs[-1]["trajectory_start"] == out.docs[-1]["sim_time"] == host.sim.t > 0
+
+
+def test_check_changes_nothing_and_a_refusal_keeps_the_running_system():
+    host, out, wall = host_of()
+    run_for(host, wall, 0.3)
+    sim, t, params = host.sim, host.sim.t, dict(host.params)
+    accepted = host.check({"system": "chaplygin_sleigh"})
+    assert host.sim is sim and host.params == params and len(out.docs) == 1
+    accepted.search.cancel()
+    with pytest.raises(ParameterRefused, match="suslov.constraint"):
+        host.check({"suslov.constraint": [0.0, 0.0, 0.0]})
+    with pytest.raises(ParameterRefused, match="publish_clock is read-only"):
+        host.check({"publish_clock": False})
+    assert host.sim is sim and host.sim.t == t and host.params == params
+    assert len(out.docs) == 1 and out.notes == []
+
+
+def test_a_change_in_the_call_is_noted_and_described_at_the_sim_time_of_the_call():
+    host, out, wall = host_of()
+    run_for(host, wall, 0.37)
+    t = host.sim.t
+    energy = host.sim.energy
+    change(host, suslov__constraint=[0.0, 0.6, 0.8])   # same n: the state is kept
+    assert out.notes == [(t, "set suslov.constraint = [0.0, 0.6, 0.8]", "INFO")]
+    assert out.docs[-1]["sim_time"] == t and out.docs[-1]["revision"] == 1
+    assert out.docs[-1]["constraints"] == [[0.0, 0.6, 0.8]]
+    a = np.array([0.0, 0.6, 0.8])
+    assert abs(a @ host.sim.omega) < 1e-12          # projected onto the new constraint
+    assert host.sim.energy <= energy * (1 + 1e-12)  # the kinetic-metric projection loses energy
+
+
+def test_a_switch_waiting_for_its_search_takes_effect_when_the_search_is_done():
+    search, gate = gated()
+    host, out, wall = host_of(search=search)
+    run_for(host, wall, 0.2)
+    called_at = host.sim.t
+    change(host, system="chaplygin_sleigh")
+    # the call returned after SYNC_BUILD with the search still held: suslov goes on
+    assert host.building is not None and host.sim.model.name == "suslov"
+    assert host.params["system"] == "chaplygin_sleigh" and len(out.docs) == 1
+    assert host.health()[2]["building"] == "chaplygin_sleigh"
+    assert run_for(host, wall, 0.3) == 30
+    assert host.sim.model.name == "suslov" and len(out.docs) == 1 and out.notes == []
+    gate.set()
+    host.building.search.done(wait=30)
+    run_for(host, wall, 0.01)
+    assert host.sim.model.name == "chaplygin_sleigh" and host.building is None
+    (t, text, level), = out.notes
+    doc = out.docs[-1]
+    assert text == "set system = 'chaplygin_sleigh'" and level == "INFO"
+    # the contract: noted and described at the sim time the switch took effect
+    assert t == doc["sim_time"] == doc["trajectory_start"] > called_at
+    assert doc["system"] == "chaplygin_sleigh" and doc["revision"] == 1
+    assert any("searching its steady motions in the background" in line
+               for _, line in out.lines)
+
+
+def test_a_fast_switch_takes_effect_in_the_call():
+    host, out, wall = host_of()
+    run_for(host, wall, 0.2)
+    t = host.sim.t
+    accepted = host.check({"system": "euler_top"})
+    assert accepted.search.done(wait=30)    # done before apply: nothing waits
+    host.apply(accepted)
+    assert host.sim.model.name == "euler_top"
+    assert out.notes == [(t, "set system = 'euler_top'", "INFO")]
+    assert out.docs[-1]["sim_time"] == out.docs[-1]["trajectory_start"] == t
+
+
+def test_a_second_switch_supersedes_a_waiting_one_and_its_search_is_cancelled():
+    search, gate = gated()
+    host, out, wall = host_of(search=search)
+    change(host, system="chaplygin_sleigh")
+    first = host.building.search
+    change(host, sleigh__mass=2.0)         # rebuilds the waiting sleigh, not the top
+    assert first._cancelled.is_set() and host.building.search is not first
+    assert host.sim.model.name == "suslov"
+    gate.set()
+    host.building.search.done(wait=30)
+    run_for(host, wall, 0.01)
+    assert host.sim.model.name == "chaplygin_sleigh"
+    assert host.sim.system.inertia[0, 0] == 2.0
+    assert [text for _, text, _ in out.notes] == [
+        "set system = 'chaplygin_sleigh'; set sleigh.mass = 2.0"]
+    assert [d["revision"] for d in out.docs] == [0, 1]
+
+
+def test_a_switch_whose_search_fails_later_restores_the_parameters():
+    class FailingSearch(SteadySearch):
+        gate = threading.Event()
+
+        def _run(self, seed):
+            self.gate.wait(60)
+            from eps_ros.dynamics.errors import ModelError
+            self.error = ModelError("the homotopy diverged")
+
+    host, out, wall = host_of(search=FailingSearch)
+    running = dict(host.params)
+    change(host, system="euler_top")
+    assert host.params["system"] == "euler_top"
+    FailingSearch.gate.set()
+    host.building.search.done(wait=30)
+    run_for(host, wall, 0.01)
+    assert host.sim.model.name == "suslov" and host.params == running
+    assert out.restores == [running] and len(out.docs) == 1
+    assert out.notes[-1][2] == "ERROR" and "the homotopy diverged" in out.notes[-1][1]
+
+
+def test_a_large_system_runs_at_once_and_its_lines_arrive_in_a_later_revision(tmp_path):
+    path = so6_system_file(tmp_path / "so6_p9.yaml", 9)
+    search, gate = gated()
+    host, out, wall = host_of(search=search)
+    run_for(host, wall, 0.1)
+    change(host, system="custom", custom__file=str(path))
+    assert host.sim.model.name == "custom" and host.sim.system.p == 9 and host.building is None
+    pending = out.docs[-1]
+    assert pending["pending"] == ["steady_motions"] and pending["steady_motions"] == []
+    assert run_for(host, wall, 0.2) == 20
+    assert len(out.docs) == 2               # nothing more while the search is held
+    assert host.health()[2]["steady_search"] == "0.00"
+    gate.set()
+    host.search.done(wait=120)
+    run_for(host, wall, 0.01)
+    complete = out.docs[-1]
+    assert complete["revision"] == pending["revision"] + 1 and complete["pending"] == []
+    assert complete["trajectory_start"] == pending["trajectory_start"]     # no restart
+    want = steady_motions(host.sim.system)
+    assert len(complete["steady_motions"]) == len(want.lines) > 0
+    for got, line in zip(complete["steady_motions"], want.lines, strict=True):
+        np.testing.assert_allclose(got["direction"], line.omega, rtol=1e-9, atol=1e-12)
+    assert host.health()[2]["steady_search"] == "done"
+
+
+def test_a_switch_away_cancels_the_running_systems_background_search(tmp_path):
+    path = so6_system_file(tmp_path / "so6_p9.yaml", 9)
+    search, gate = gated()
+    host, out, wall = host_of(search=search, system="custom", **{"custom.file": str(path)})
+    background = host.search
+    assert background is not None and out.docs[0]["pending"] == ["steady_motions"]
+    gate.set()              # the new system's search may run; the old one is cancelled
+    change(host, system="suslov")
+    assert background._cancelled.is_set() and host.search is None
+    assert host.sim.model.name == "suslov"
+
+
+def test_paused_publishes_only_a_users_change_and_resumes_on_schedule():
+    host, out, wall = host_of()
+    run_for(host, wall, 0.2)
+    host.pause(True)
+    t = host.sim.t
+    assert run_for(host, wall, 0.5) == 0 and host.sim.t == t
+    host.reverse()
+    assert run_for(host, wall, 0.05) == 1 and host.sim.t == t   # shown once, at the paused time
+    host.pause(False)
+    assert run_for(host, wall, 0.3) == 30
+    assert host.sim.t == pytest.approx(t + 0.3, abs=1e-9)       # no catch-up of the pause
+
+
+def test_pacing_follows_the_stepped_clock_at_the_real_time_factor():
+    host, out, wall = host_of()
+    change(host, real_time_factor=4.0)
+    t0, w0 = host.sim.t, wall.now
+    run_for(host, wall, 1.0)
+    assert host.sim.t - t0 == pytest.approx(4.0 * (wall.now - w0), abs=1e-9)
+    level, message, values = host.health()
+    assert level == "OK" and values["real_time_factor"] == pytest.approx(4.0, rel=1e-6)
+
+
+def test_a_clock_jump_is_an_overrun_not_a_death_spiral():
+    host, out, wall = host_of()
+    run_for(host, wall, 0.1)
+    host.health()
+    t = host.sim.t
+    wall.now += 5.0                 # the machine stalled for five seconds
+    assert host.advance(wall.now)
+    assert host.sim.t - t == pytest.approx(4 * 0.01, abs=1e-9)   # CATCH_UP_TICKS ticks
+    level, message, values = host.health()
+    assert level == "WARN" and values["overruns"] == 1 and "instead of 1" in message
+
+
+def test_refused_perturbations_are_counted_and_noted_and_keep_the_state():
+    host, out, wall = host_of()
+    run_for(host, wall, 0.1)
+    omega = host.sim.omega.copy()
+    assert not host.perturb([math.nan, 0.0, 0.0])
+    assert not host.perturb([1.0, 2.0])
+    np.testing.assert_array_equal(host.sim.omega, omega)
+    assert host.refusals.total == 2 and [n[2] for n in out.notes] == ["WARN", "WARN"]
+    assert host.perturb([0.1, -0.2, 0.0])
+    assert host.sim.omega @ np.array([0.0, 0.0, 1.0]) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_the_start_refuses_what_cannot_run():
+    with pytest.raises(ParameterRefused, match="positive definite") as refused:
+        host_of(**{"suslov.inertia": [1.0, 0, 0, 0, -2.0, 0, 0, 0, 3.0]})
+    assert refused.value.name == "system"
