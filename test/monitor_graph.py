@@ -73,6 +73,19 @@ class Watch:
                                 **{kv.key: kv.value for kv in s.values})
         return None
 
+    def wait_monitored(self, monitor, t, timeout=60.0):
+        """Spin until the monitor reports that it has tracked the states up to sim time ``t``.
+
+        Its events for those states were published before that report: an
+        assertion that no event came is then about states that were seen.
+        """
+        def ready():
+            status = self.tracking(monitor)
+            return status is not None and float(status["sim_time"]) >= t
+        self.probe.spin_until(ready, timeout, f"{monitor.node} tracking up to t = {t} "
+                                              f"({monitor.log()})")
+        return self.tracking(monitor)
+
     def wait_tracking(self, monitor, system=None, revision=None, timeout=20.0):
         """Spin until the monitor reports states of ``system`` at ``revision``."""
         def ready():

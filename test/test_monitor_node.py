@@ -31,6 +31,7 @@ from eps_ros.dynamics import catalog
 from eps_ros.dynamics.description import describe
 from eps_ros.dynamics.group import quat_to_matrix
 from eps_ros.dynamics.simulation import Simulation
+from eps_ros.host.stamps import sim_time
 from eps_ros.nodes.messages import serialized_stamp
 from eps_ros.nodes.messages import stamp as ros_stamp
 
@@ -105,8 +106,9 @@ def test_suslov_default_start_reverses_with_the_closed_form_numbers(probe, start
     while kinetic_angle(offline.omega, stable, inertia) >= TOL:
         offline.step()
     assert abs(reversal.f("duration") - offline.t) <= SPACING + 1e-9
-    # and it stays there
-    probe.spin(0.3)
+    # and it stays there: 5 s of sim time after the arrival
+    probe.spin_until(lambda: sim_time(watch.state.last()) >= reversal.stamp + 5.0,
+                     what="5 s of states after the arrival")
     assert kinetic_angle(watch.state.last().velocity, stable, inertia) < TOL
 
 
@@ -144,8 +146,8 @@ def test_suslov_quiet_on_the_stable_half_then_reverse_swings_the_axis(probe, sta
     stable = np.array(watch.description()["steady_motions"][0]["direction"])
     assert abs(stable[1]) < 1e-12 and abs(stable[2]) < 1e-12      # the line is the e1 axis
     start = stable + np.array([0.0, 0.02, 0.0])                   # 0.014 rad off, stable side
-    revision, _ = restart_at(probe, sim, watch, mon, start)
-    probe.spin(2.0)                                               # 40 s of sim time
+    revision, doc = restart_at(probe, sim, watch, mon, start)
+    watch.wait_monitored(mon, doc["trajectory_start"] + 40.0)     # 40 s of sim time tracked
     assert kinds(events_of(watch.events, revision)) == []
     assert probe.call(Trigger, sim.topic("eps/reverse")).success
     events = watch.wait_events(["unstable_steady", "departure", "reversal"], revision,
@@ -260,8 +262,8 @@ def test_euler_top_flips_at_the_middle_axis_and_is_quiet_at_the_long_one(probe, 
     departures = [e.stamp for e in events if e.kind == "departure"]
     half_period = euler_half_period(np.array([1.0, 2.0, 3.0]), omega0)
     np.testing.assert_allclose(np.diff(departures), half_period, atol=2 * spacing)
-    revision, _ = restart_at(probe, sim, watch, mon, [0.02, 0.02, 1.0])
-    probe.spin(2.5)                                   # 50 s of sim time around the long axis
+    revision, doc = restart_at(probe, sim, watch, mon, [0.02, 0.02, 1.0])
+    watch.wait_monitored(mon, doc["trajectory_start"] + 50.0)   # 50 s around the long axis
     assert events_of(watch.events, revision) == []
     assert watch.tracking(mon)["stability"] == "stable"
 
@@ -314,8 +316,10 @@ def test_monitor_joins_late_follows_a_restarted_simulator_and_a_system_switch(
     assert "heading_change" in events[2].values
     # paused: no states come, and the monitor knows why (the description says so): OK
     assert probe.call(SetBool, sim2.topic("eps/pause"), SetBool.Request(data=True)).success
-    seen = len(events_of(watch.events))
-    probe.spin(2.5)
+    seen, reports = len(events_of(watch.events)), len(mon.statuses(watch.diagnostics))
+    # three more reports (1 Hz) span more than the 2 s of silence that would be a WARN
+    probe.spin_until(lambda: len(mon.statuses(watch.diagnostics)) >= reports + 3,
+                     what="three tracking reports while paused")
     tracking = watch.tracking(mon)
     assert tracking["level"] == 0 and tracking["message"] == "the simulator is paused"
     assert len(events_of(watch.events)) == seen
@@ -330,8 +334,8 @@ def test_constraint_change_that_destabilises_the_rotation_is_reported(probe, sta
     sim, mon, watch = start_pair()
     doc = watch.description()
     stable = np.array(doc["steady_motions"][0]["direction"])
-    revision, _ = restart_at(probe, sim, watch, mon, stable + [0.01, 0.01, 0.0])
-    probe.spin(1.0)
+    revision, start = restart_at(probe, sim, watch, mon, stable + [0.01, 0.01, 0.0])
+    watch.wait_monitored(mon, start["trajectory_start"] + 1.0 * RTF)
     assert events_of(watch.events, revision) == []
     # this plane keeps the spinning top (projected) on the new line, on its unstable half
     # (found by a search over constraint directions; checked through the new description)
@@ -355,7 +359,9 @@ def test_constraint_change_that_destabilises_the_rotation_is_reported(probe, sta
     assert events[3].values["stability"] == "asymptotically_stable"
     # and back: the rotation on the old constraint's stable half is stable again
     assert probe.set_one(sim.node, "suslov.constraint", [0.0, 0.0, 1.0]).successful
-    probe.spin(1.0)
+    back = watch.description(revision + 2)
+    watch.wait_tracking(mon, revision=revision + 2)
+    watch.wait_monitored(mon, back["sim_time"] + 1.0 * RTF)
     assert all(e.kind != "stability_changed" or e.values["new"] != "unstable"
                for e in events_of(watch.events, revision + 2))
 

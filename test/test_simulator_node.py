@@ -54,13 +54,30 @@ def next_state(probe, node, after=None):
 
 
 def paused(probe, node):
-    """Pause the node; return an Inbox of eps/state whose last message is the paused state."""
+    """Pause the node; return an Inbox of eps/state whose last message is the paused state.
+
+    The paused revision's ``sim_time`` is the stamp of the last state published:
+    the inbox is returned once that state has arrived.
+    """
     inbox = probe.listen(JointState, node.topic("eps/state"))
     probe.spin_until(lambda: len(inbox) > 0, what="eps/state")
+    before = description(probe, node)["revision"]
     response = probe.call(SetBool, node.topic("eps/pause"), SetBool.Request(data=True))
     assert response.success and response.message.startswith("paused")
-    probe.spin(0.3)
+    doc = probe.description_after(node.namespace, before, {})
+    assert doc["paused"]
+    probe.spin_until(lambda: any(sim_time(m) == doc["sim_time"] for m in inbox.messages()),
+                     what=f"the state at the paused time {doc['sim_time']}")
+    assert sim_time(inbox.last()) == doc["sim_time"]
     return inbox
+
+
+def reports_while_paused(probe, node, count=2):
+    """Spin until ``count`` /diagnostics reports say paused (each ~1 s apart)."""
+    diags = probe.listen(DiagnosticArray, "/diagnostics")
+    probe.spin_until(lambda: sum(v["paused"] == "true" for _, v in node.statuses(diags))
+                     >= count, what=f"{count} reports while paused")
+    diags.close()
 
 
 def changed_state(probe, inbox, count):
@@ -139,7 +156,7 @@ def test_reset_reverse_kick_and_pause(probe, node):
     # paused: nothing is published (no stamp twice); resumed: time goes on from there
     inbox = paused(probe, node)
     count, frozen = len(inbox), inbox.last()
-    probe.spin(0.5)
+    reports_while_paused(probe, node)
     assert len(inbox) == count
     response = probe.call(SetBool, node.topic("eps/pause"), SetBool.Request(data=False))
     assert response.success and response.message.startswith("resumed")
@@ -213,8 +230,13 @@ def test_perturb_adds_projected_delta_and_refuses_bad_input(probe, node):
             continue
         probe.spin_until(lambda r=reason, k=seen: node.log().count(r) > k,
                          what=f"refusal '{reason}'")
-        probe.spin(0.2)
-        np.testing.assert_array_equal(inbox.last().velocity, after)   # nothing changed
+    # a zero perturbation is taken and shown once: the state it shows is the one before
+    # the refused ones, and it is the only state published since
+    count = len(inbox)
+    pub.publish(Float64MultiArray(data=[0.0, 0.0, 0.0]))
+    probe.spin_until(lambda: len(inbox) > count, what="the state after a zero perturbation")
+    assert len(inbox) == count + 1
+    np.testing.assert_array_equal(inbox.last().velocity, after)   # nothing changed
     inbox.close()
     probe.node.destroy_publisher(pub)
     assert probe.call(SetBool, node.topic("eps/pause"), SetBool.Request(data=False)).success
@@ -262,7 +284,8 @@ def test_bad_parameter_is_refused_with_reason_and_state_kept(probe, node, name, 
 def test_live_constraint_change_projects_the_state_in_the_kinetic_metric(probe, node):
     before = description(probe, node)
     reset(probe, node)
-    probe.spin(0.6)
+    started = description(probe, node)["trajectory_start"]
+    next_state(probe, node, after=started + 0.6)       # away from the start
     # paused, the state the change starts from is the one last published
     inbox = paused(probe, node)
     count, frozen = len(inbox), inbox.last()

@@ -109,16 +109,20 @@ def test_sim_time_is_one_monotonic_clock_on_every_output(probe, start_simulator)
     diags = probe.listen(DiagnosticArray, "/diagnostics")
     probe.spin_until(lambda: len(state) > 100, what="eps/state")
     scheduled = [sim_time(m) for m in state.messages()]
+    def more_states(k=20):
+        count = len(state)
+        probe.spin_until(lambda: len(state) >= count + k, what=f"{k} more states")
+
     assert probe.call(Trigger, sim.topic("eps/reset")).success
-    probe.spin(0.3)
+    more_states()
     assert all(r.successful for r in probe.set_parameters(sim.node, {"system": "euler_top"}))
-    doc = sim.description(probe, revision=1)
-    probe.spin(0.3)
+    doc = sim.description(probe, revision=2)
+    assert doc["system"] == "euler_top"
+    more_states()
     assert probe.call(SetBool, sim.topic("eps/pause"), SetBool.Request(data=True)).success
-    probe.spin(0.3)
     assert probe.call(SetBool, sim.topic("eps/pause"), SetBool.Request(data=False)).success
     probe.spin_until(lambda: len(sim.statuses(diags)) >= 2, what="2 diagnostics")
-    probe.spin(0.3)
+    more_states()
     stamps = [sim_time(m) for m in state.messages()]
     # never back (reset, system switch), never twice (pause)
     assert all(b > a for a, b in zip(stamps, stamps[1:])), np.diff(stamps).min()
@@ -138,16 +142,18 @@ def test_sim_time_is_one_monotonic_clock_on_every_output(probe, start_simulator)
 def test_no_clock_when_disabled(probe, start_simulator):
     sim = start_simulator(params={"publish_clock": False})
     clock = probe.listen(Clock, "/clock")
+    state = probe.listen(JointState, sim.topic("eps/state"))
     sim.description(probe)
-    probe.spin(1.0)
+    probe.spin_until(lambda: len(state) >= 100, what="100 states")    # 1 s of publishing
     assert len(clock) == 0
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_clean_exit_on_signal(probe, start_simulator, sig):
     sim = start_simulator(params={"publish_rate": 1000.0})
+    state = probe.listen(JointState, sim.topic("eps/state"))
     sim.description(probe)
-    probe.spin(1.0)
+    probe.spin_until(lambda: len(state) >= 200, what="200 states")    # running at 1 kHz
     rc, seconds = sim.stop(sig)
     assert rc == 0 and seconds < 2.0, sim.log()
     assert "Traceback" not in sim.log() and "Error" not in sim.log()
@@ -176,7 +182,9 @@ def test_non_finite_state_halts_with_error_diagnostic_until_reset(probe, start_s
     status, values = [(s, v) for s, v in sim.statuses(diags) if s.level == b"\x02"][0]
     assert "eps/reset" in status.message and values["halted"] == "true"
     state = probe.listen(JointState, sim.topic("eps/state"))
-    probe.spin(0.5)
+    reports = len(sim.statuses(diags))
+    probe.spin_until(lambda: len(sim.statuses(diags)) >= reports + 2, what="2 more reports")
+    assert all(v["halted"] == "true" for _, v in sim.statuses(diags)[reports:])
     assert len(state) == 0                                  # nothing published while halted
     assert not probe.call(Trigger, sim.topic("eps/reverse")).success
     assert probe.call(Trigger, sim.topic("eps/reset")).success

@@ -38,7 +38,8 @@ from ..dynamics.description import describe
 from ..dynamics.errors import ModelError
 from ..dynamics.simulation import Simulation
 from ..dynamics.steady_motions import SteadySet
-from ..dynamics.steady_search import SteadySearch, find_steady_motions, runs_in_background
+from ..dynamics.steady_search import (SteadySearch, find_steady_motions, runs_in_background,
+                                       search_paths)
 from .pacing import Pacer
 from .parameter_policy import Change, ParameterRefused, start_omega
 from .repeated_log import RepeatedLog
@@ -149,8 +150,8 @@ class SimulationHost:
     def lines_found(self):
         """Return how the steady lines of the running system stand, as words."""
         if self.sim.steady.pending:
-            return ("steady motions searched in the background (eps/description marks "
-                    "them pending)")
+            return (f"steady motions searched in the background ({search_paths(self.sim.system)}"
+                    " paths; eps/description marks them pending)")
         return f"{len(self.sim.steady.lines)} steady lines"
 
     def description(self):

@@ -342,6 +342,7 @@ class MonitorNode(Node):
             else:
                 level, message = "OK", "tracking"
         values.update(events=self.events, states=self.states,
+                      sim_time=self._last_state_t if self._last_state_t is not None else -1.0,
                       ignored_states=self.ignored["state"],
                       ignored_descriptions=self.ignored["description"],
                       ignored_poses=self.ignored["pose"],
