@@ -38,8 +38,12 @@ from ..dynamics.description import describe
 from ..dynamics.errors import ModelError
 from ..dynamics.simulation import Simulation
 from ..dynamics.steady_motions import SteadySet
-from ..dynamics.steady_search import (SteadySearch, find_steady_motions, runs_in_background,
-                                       search_paths)
+from ..dynamics.steady_search import (
+    SteadySearch,
+    find_steady_motions,
+    runs_in_background,
+    search_paths,
+)
 from .pacing import Pacer
 from .parameter_policy import Change, ParameterRefused, start_omega
 from .repeated_log import RepeatedLog
