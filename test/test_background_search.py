@@ -7,7 +7,6 @@ happens during the search can be seen; and p = 10, the size users start with.
 
 import json
 import signal
-import time
 
 import numpy as np
 import pytest
@@ -19,14 +18,13 @@ from std_msgs.msg import String
 from std_srvs.srv import SetBool, Trigger
 
 from eps_ros.dynamics.custom_system import load_custom
-from eps_ros.dynamics.steady_motions import steady_motions
 from eps_ros.host.stamps import sim_time
 
 
 def test_runs_during_the_search_and_publishes_the_lines_when_found(
         start_simulator, start_monitor, probe, tmp_path):
     path = so6_system_file(tmp_path / "so6_p12.yaml", 12)
-    expected = steady_motions(load_custom(str(path)))
+    system = load_custom(str(path))
     sim = start_simulator(params={"system": "custom", "custom.file": str(path)})
     mon = start_monitor(namespace=sim.namespace)
     docs = probe.listen(String, sim.topic("eps/description"), LATCHED)
@@ -53,10 +51,17 @@ def test_runs_during_the_search_and_publishes_the_lines_when_found(
     assert complete["trajectory_start"] == first["trajectory_start"]   # no restart
     assert complete["initial_omega"] == first["initial_omega"]
     lines = [np.array(s["direction"]) for s in complete["steady_motions"]]
-    assert len(lines) == len(expected.lines) > 0
-    for line, want in zip(lines, expected.lines, strict=True):
-        np.testing.assert_allclose(line, want.omega, rtol=1e-9, atol=1e-12)
-    assert complete["index_sum"] == expected.index_sum == 0     # Theorem 3, p even
+    # each line a steady motion of (4.1) at energy 1, no two alike (the search's own
+    # agreement with an independent tracker is test_homotopy's; this is the transport)
+    assert len(lines) > 0
+    for w in lines:
+        z = system.reduce_omega(w)
+        np.testing.assert_allclose(system.full_omega(z), w, atol=1e-12)   # on the constraints
+        assert system.energy(z) == pytest.approx(1.0, rel=1e-9)
+        assert np.linalg.norm(system.field(z)) < 1e-9
+    units = np.array([w / np.linalg.norm(w) for w in lines])
+    assert np.abs(units @ units.T - np.eye(len(lines))).max() < 1 - 1e-6
+    assert complete["index_sum"] == 0                          # Theorem 3, p even
     # integration ran during the search: states stamped before the complete revision
     assert any(sim_time(m) < complete["sim_time"] for m in states.messages())
     # the monitor said why it reported nothing, then tracks the complete revision
@@ -104,12 +109,17 @@ def test_switching_systems_during_a_search(start_simulator, probe, tmp_path):
     assert result.successful, result.reason
     doc = probe.description(sim.namespace, doc["revision"] + 1)
     assert doc["system"] == "suslov" and doc["pending"] == [] and len(doc["steady_motions"]) == 1
-    probe.spin(1.0)
-    # the cancelled search never reports into the new system's description
-    later = probe.description(sim.namespace)
-    assert later["system"] == "suslov" and later["revision"] == doc["revision"]
-    assert "steady lines found" not in sim.log()
+    # the cancelled search never reports into the new system's description: two health
+    # reports later, the next revision is the reset's own
+    diagnostics = probe.listen(DiagnosticArray, "/diagnostics")
+    probe.spin_until(lambda: sum(v["steady_search"] == "done" and v["system"] == "suslov"
+                                 for _, v in sim.statuses(diagnostics)) >= 2,
+                     what="two reports of suslov")
     assert probe.call(Trigger, sim.topic("eps/reset")).success
+    later = probe.description(sim.namespace, doc["revision"] + 1)
+    assert later["system"] == "suslov" and later["revision"] == doc["revision"] + 1
+    assert later["trajectory_start"] > doc["trajectory_start"]           # the reset's
+    assert "steady lines found" not in sim.log()
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
@@ -119,6 +129,9 @@ def test_a_signal_during_the_search_exits_at_once(start_simulator, probe, tmp_pa
     sim = start_simulator(params={"system": "custom", "custom.file": str(path)})
     doc = probe.description(sim.namespace)
     assert doc["pending"] == ["steady_motions"]
-    time.sleep(0.5)
+    diagnostics = probe.listen(DiagnosticArray, "/diagnostics")
+    probe.spin_until(lambda: any(v["steady_search"] != "done"
+                                 for _, v in sim.statuses(diagnostics)),
+                     what="a report while the search runs")
     rc, seconds = sim.stop(sig, timeout=10.0)
     assert rc == 0 and seconds < 2.0 and "Traceback" not in sim.log(), (rc, seconds, sim.log())

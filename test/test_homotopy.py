@@ -11,8 +11,9 @@ from eps_ros.dynamics.eps_system import EPSSystem
 from eps_ros.dynamics.lie_algebra import LieAlgebra
 from eps_ros.dynamics.steady_motions import steady_motions
 
-#: Random systems per p compared with the reference in the suite (bench/steady.py: 50 each).
-SAMPLES = {3: 50, 4: 50, 5: 50, 6: 50, 7: 10, 8: 4}
+#: Random systems per p compared with the reference in the suite (bench/steady.py: 50 each;
+#: 50 here cost the suite ~40 CPU-seconds more for the same verdict on every run so far).
+SAMPLES = {3: 30, 4: 30, 5: 20, 6: 15, 7: 6, 8: 3}
 
 
 @pytest.mark.parametrize("p", sorted(SAMPLES))

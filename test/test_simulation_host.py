@@ -233,10 +233,16 @@ def test_a_switch_away_cancels_the_running_systems_background_search(tmp_path):
     host, out, wall = host_of(search=search, system="custom", **{"custom.file": str(path)})
     background = host.search
     assert background is not None and out.docs[0]["pending"] == ["steady_motions"]
-    gate.set()              # the new system's search may run; the old one is cancelled
-    change(host, system="suslov")
-    assert background._cancelled.is_set() and host.search is None
-    assert host.sim.model.name == "suslov"
+    change(host, system="suslov")           # both searches held: suslov waits for its own
+    assert host.building is not None and host.sim.system.p == 9
+    gate.set()
+    host.building.search.done(wait=30)
+    run_for(host, wall, 0.01)
+    assert host.sim.model.name == "suslov" and host.search is None
+    # the old search was cancelled before it could start: it ends without lines
+    assert background._cancelled.is_set()
+    assert background.done(wait=30) and background.result is None
+    assert [d["pending"] for d in out.docs] == [["steady_motions"], []]
 
 
 def test_paused_publishes_only_a_users_change_and_resumes_on_schedule():
