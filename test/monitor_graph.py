@@ -8,13 +8,10 @@ from dataclasses import dataclass
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
 from eps_ros.host.stamps import sim_time
-
-#: eps/events and eps/state as the monitor publishes / reads them: reliable, deep.
-STREAM = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+from eps_ros.nodes.graph import STREAM  # noqa: F401 (eps/events and eps/state as the monitor has them)
 
 
 @dataclass

@@ -207,7 +207,7 @@ def test_a_flood_of_bad_perturbations_is_logged_once_per_interval(probe, start_s
     # one subscription takes them in order: a refusal of another kind comes after the flood
     pub.publish(Float64MultiArray(data=[math.nan, 0.0, 0.0]))
     probe.spin_until(lambda: "NaN or inf" in sim.log(), what="the refusal after the flood")
-    refusals = sim.log().count("eps/perturb refused: eps/perturb must have")
+    refusals = sim.log().count("eps/perturb refused: perturbation must have")
     assert sent > 3000 and 1 <= refusals <= 2, (sent, refusals)
     running(probe, sim)
 

@@ -19,7 +19,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import SetBool, Trigger
 
-from eps_ros.host.stamps import sim_time
+from eps_ros.host.stamps import nanoseconds, sim_time
 
 
 @pytest.fixture(scope="module")
@@ -39,6 +39,8 @@ def description(probe, node):
 
 
 def reset(probe, node):
+    """Bring the module's node to a known state: running, at its initial condition."""
+    assert probe.call(SetBool, node.topic("eps/pause"), SetBool.Request(data=False)).success
     response = probe.call(Trigger, node.topic("eps/reset"))
     assert response.success, response.message
 
@@ -66,10 +68,16 @@ def paused(probe, node):
     assert response.success and response.message.startswith("paused")
     doc = probe.description_after(node.namespace, before, {})
     assert doc["paused"]
-    probe.spin_until(lambda: any(sim_time(m) == doc["sim_time"] for m in inbox.messages()),
+    paused_at = nanoseconds(doc["sim_time"])
+    probe.spin_until(lambda: any(ns(m) == paused_at for m in inbox.messages()),
                      what=f"the state at the paused time {doc['sim_time']}")
-    assert sim_time(inbox.last()) == doc["sim_time"]
+    assert ns(inbox.last()) == paused_at
     return inbox
+
+
+def ns(msg):
+    """Return a message's stamp in integer nanoseconds (exact, unlike float seconds)."""
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
 
 
 def reports_while_paused(probe, node, count=2):
@@ -268,6 +276,7 @@ REFUSED = [
 @pytest.mark.parametrize("name,value,reason", REFUSED,
                          ids=[f"{n}={v}" for n, v, _ in REFUSED])
 def test_bad_parameter_is_refused_with_reason_and_state_kept(probe, node, name, value, reason):
+    reset(probe, node)
     before = description(probe, node)
     state = next_state(probe, node)
     result = probe.set_one(node.node, name, value)

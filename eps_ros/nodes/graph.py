@@ -88,3 +88,10 @@ def open_mirror(node_kind, params, node_name, log, **context):
     else:
         from ..mirror.monitor_mirror import MonitorMirror as Mirror
     return Mirror.open(params, node=node_name, log=log, **context)
+
+
+def close_mirror(mirror):
+    """Close a node's mirror (a file gets its footer) if there is one; return None."""
+    if mirror is not None:
+        mirror.close()
+    return None

@@ -31,7 +31,16 @@ from ..dynamics.reversal import POSE_GROUPS, ReversalDetector
 from ..host.parameter_policy import MONITOR_PARAMETERS, ParameterRefused, check
 from ..host.repeated_log import RepeatedLog
 from ..host.stamps import seconds, sim_time
-from .graph import LATCHED, LOG_INTERVAL, STREAM, Sender, leveled, open_mirror, status_name
+from .graph import (
+    LATCHED,
+    LOG_INTERVAL,
+    STREAM,
+    Sender,
+    close_mirror,
+    leveled,
+    open_mirror,
+    status_name,
+)
 from .messages import diagnostic_status, diagnostics, serialized_stamp, stamp
 from .parameters import declare_all, parameter_value
 from .runner import run_node
@@ -290,9 +299,7 @@ class MonitorNode(Node):
     def destroy_node(self):
         """Write the event lines still queued, then destroy the node."""
         self._flush_log()
-        if self.mirror is not None:
-            self.mirror.close()
-            self.mirror = None
+        self.mirror = close_mirror(self.mirror)
         super().destroy_node()
 
     def _check_silence(self):

@@ -28,7 +28,7 @@ from std_srvs.srv import SetBool, Trigger
 from ..host.pacing import spin_at_rate
 from ..host.parameter_policy import SIMULATOR_PARAMETERS, ParameterPolicy, ParameterRefused
 from ..host.simulation_host import SimulationHost
-from .graph import LATCHED, SERVICE_QOS, Sender, leveled, open_mirror, status_name
+from .graph import LATCHED, SERVICE_QOS, Sender, close_mirror, leveled, open_mirror, status_name
 from .messages import StateMessages, diagnostic_status, diagnostics, stamp
 from .parameters import declare_all, parameter_value, ros_parameter, value_of
 from .runner import run_node
@@ -212,9 +212,7 @@ class SimulatorNode(Node):
 
     def destroy_node(self):
         """Close the recording (a file gets its footer), then destroy the node."""
-        if self.mirror is not None:
-            self.mirror.close()
-            self.mirror = None
+        self.mirror = close_mirror(self.mirror)
         super().destroy_node()
 
 
