@@ -8,6 +8,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from eps_ros.host.thread_pools import limit_thread_pools
+
+#: One BLAS thread per test process, as in the nodes: the suite's matrices are small, and
+#: OpenBLAS's spinning second thread in each of the parallel workers costs a core for nothing.
+_POOLS = limit_thread_pools()
+
 
 def pytest_configure(config):
     config.addinivalue_line(
