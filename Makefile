@@ -7,7 +7,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export ROS_DOMAIN_ID ?= 42
 export PYTHONDONTWRITEBYTECODE = 1
 
-.PHONY: venv tools run test fuzz bench soak screenshots figures lint clean
+.PHONY: venv tools run test fuzz bench soak screenshots figures docs lint clean
 
 venv: $(VENV)/.installed
 
@@ -66,6 +66,13 @@ figures: venv
 # docs/images/*.png: what Rerun shows of three default runs (needs mesa-vulkan-drivers)
 screenshots: venv
 	$(PY) docs/screenshots.py
+
+# build/docs/index.html: the reference of the library's front door (eps_ros.dynamics);
+# nitpicky, warnings are errors (test/test_api_reference.py builds it too)
+docs: venv
+	$(PY) -m pip install -q -e '.[docs]'
+	$(PY) -m sphinx -W -n -q -b html docs/api build/docs
+	@echo "build/docs/index.html"
 
 lint: venv
 	$(PY) -m ruff check eps_ros test bench examples docs

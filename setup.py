@@ -28,7 +28,9 @@ setup(
         # a real ROS 2 install already provides these: never install them twice
         "ros": ROS_WHEELS,
         "test": ["pytest", "pytest-xdist", "hypothesis", "ruff", "colcon-core", "colcon-ros",
-                 "colcon-python-setup-py", "matplotlib", "numba"],
+                 "colcon-python-setup-py", "matplotlib", "numba", "sphinx>=9.0.4,<10"],
+        # make docs: the library's reference (Sphinx autodoc + napoleon)
+        "docs": ["sphinx>=9.0.4,<10"],
         # ensembles of the explicit methods as one compiled loop (integrators/compiled.py)
         "fast": ["numba"],
         # make figures: the paper's figures (eps_ros/paper)

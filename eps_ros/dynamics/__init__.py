@@ -1,4 +1,43 @@
-"""The mathematics (numpy/scipy only): Lie algebras, EPS reduction, integrators, steady motions.
+"""The engine as a Python library: EPS systems, their motion, steady motions and reversals.
 
-Nothing here imports rclpy or rerun.
+The front door for users in Python and Jupyter (numpy/scipy only; nothing here
+imports rclpy or rerun)::
+
+    from eps_ros import dynamics as eps
+
+    model = eps.catalog_model("suslov")          # or custom_model(path), model_of(EPSSystem)
+    steady = eps.steady_motions(model.system)    # every SLSM (4.3), stability, index (4.7)
+    path = eps.trajectory(model, 30.0)           # omega, reaction, energy, pose
+    events = eps.reversal_events(path)           # unstable_steady, departure, reversal
+
+A system is (g, I, A, K) as in V. V. Kozlov, *The phenomenon of reversal in the
+Euler-Poincare-Suslov nonholonomic systems*: a Lie algebra g
+(:class:`LieAlgebra`), an SPD inertia I, constraints A omega = 0 and a Rayleigh
+dissipation K (:class:`EPSSystem`, eqs. 1.3, 1.4, 3.1).  The names below are
+the public ones; everything else in ``eps_ros.dynamics`` is an internal of the
+ROS nodes and may change.  The tutorial is docs/python.md; ``make docs`` builds
+the reference.
 """
+
+from .catalog import Model, catalog_model, custom_model, model_of
+from .description import describe
+from .eps_system import EPSSystem
+from .errors import ModelError
+from .lie_algebra import LieAlgebra
+from .reversal import Event, ReversalDetector, reversal_events
+from .simulation import Simulation, Trajectory, ensemble, trajectory
+from .steady_motions import SLSM, SteadySet, steady_motions
+
+__all__ = [
+    # systems
+    "LieAlgebra", "EPSSystem", "Model", "catalog_model", "custom_model", "model_of",
+    "ModelError",
+    # motion
+    "trajectory", "Trajectory", "ensemble", "Simulation",
+    # steady motions
+    "steady_motions", "SteadySet", "SLSM",
+    # the reversal
+    "reversal_events", "Event", "ReversalDetector",
+    # the description document
+    "describe",
+]

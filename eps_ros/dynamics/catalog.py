@@ -81,7 +81,19 @@ def defaults():
 
 @dataclass
 class Model:
-    """A built system with what the catalog knows about it."""
+    """A system ready to run: its name, the EPSSystem and how its pose is reconstructed.
+
+    Parameters
+    ----------
+    name : str
+        The catalog name (``suslov``, ...) or the custom system's.
+    system : EPSSystem
+        (g, I, A, K), eqs. (1.3), (1.4), (3.1).
+    pose : type or None
+        The pose class: a unit quaternion on SO(3), (x, y, yaw) on E(2) (eq.
+        2.5_12), a matrix for other matrix groups, None without a group.
+
+    """
 
     name: str
     system: EPSSystem
@@ -89,7 +101,7 @@ class Model:
 
     @property
     def group(self) -> str:
-        """The group's name in the description: 'so3', 'se2', 'matrix' or 'none'."""
+        """Return the group's name in the description ('so3', 'se2', 'matrix' or 'none')."""
         return self.pose.group if self.pose is not None else "none"
 
     def initial_pose(self) -> Pose | None:
@@ -204,6 +216,79 @@ def build(params) -> Model:
                          f"these values: {exc}") from None
 
 
+def catalog_model(name="suslov", parameters=None) -> Model:
+    """Return one of the paper's systems, as the simulator node would run it.
+
+    Parameters
+    ----------
+    name : str
+        ``suslov`` (eq. 1.6), ``chaplygin_sleigh`` (eqs. 2.2-2.5),
+        ``caratheodory_sleigh`` (eqs. 3.1-3.2), ``euler_top``, ``suslov_son``
+        (Section 1) or ``custom`` (with ``custom.file``).
+    parameters : dict, optional
+        Catalog parameters by their ROS names, e.g. ``{"sleigh.xi": 0.4}``;
+        missing ones take their defaults (README, "Parameters"; inertia in
+        kg m^2, masses in kg, lengths in m, friction k in kg/s).
+
+    Returns
+    -------
+    Model
+        ``name``, ``system`` (the :class:`EPSSystem`) and ``pose`` (how its
+        group element is reconstructed).
+
+    Raises
+    ------
+    ModelError
+        A value that builds no valid system, with what is allowed.
+
+    """
+    return build({**(parameters or {}), "system": name})
+
+
+def model_of(system, name=None) -> Model:
+    """Return a :class:`Model` for an :class:`EPSSystem` built from arrays.
+
+    Parameters
+    ----------
+    system : EPSSystem
+        The system (g, I, A, K) of eqs. (1.3), (1.4), (3.1).
+    name : str, optional
+        The model's name (default: the system's).
+
+    Returns
+    -------
+    Model
+        With a matrix-group pose when the algebra was given by basis matrices
+        (g moves by dg/dt = g sum omega_i E_i), no pose otherwise.
+
+    """
+    pose = MatrixPose if system.algebra.basis is not None else None
+    return Model(name or system.name, system, pose)
+
+
+def custom_model(path) -> Model:
+    """Return the system of a custom YAML file (format: docs/custom.md), validated.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file: basis matrices or structure constants, inertia, constraints,
+        dissipation.
+
+    Returns
+    -------
+    Model
+        As :func:`model_of` gives it.
+
+    Raises
+    ------
+    ModelError
+        What is wrong with the file (antisymmetry, Jacobi identity, SPD inertia, rank).
+
+    """
+    return model_of(load_custom(str(path)), name="custom")
+
+
 def _build(params) -> Model:
     full = defaults()
     unknown = set(params) - set(full)
@@ -246,6 +331,5 @@ def _build(params) -> Model:
         path = full["custom.file"]
         if not path:
             raise ModelError("system 'custom' needs custom.file: the path of a system YAML")
-        sysm = load_custom(path)
-        return Model(name, sysm, MatrixPose if sysm.algebra.basis is not None else None)
+        return model_of(load_custom(path), name)
     raise ModelError(f"unknown system {name!r}; allowed: {', '.join(SYSTEMS)}")

@@ -49,7 +49,25 @@ def steady_motion_entry(line):
 
 
 def describe(simulation, parameters=None):
-    """Return the description of a Simulation's system (and its initial condition)."""
+    """Return the description of a Simulation's system: the document of eps/description.
+
+    Parameters
+    ----------
+    simulation : Simulation
+        Its system, initial condition, method and steady motions are described.
+    parameters : dict, optional
+        Parameter values to include.
+
+    Returns
+    -------
+    dict
+        JSON-ready: ``schema``, ``system``, ``n``, ``p``, ``labels``,
+        ``structure_constants``, ``inertia``, ``constraints``, ``dissipation``,
+        ``group``, ``initial_omega``, ``energy`` [J], ``steady_motions`` (each with
+        ``direction`` at T = 1, ``eigenvalues`` of (4.6), ``stability`` of both
+        halves, ``index`` (4.7)), ``index_sum``, ``euler_characteristic`` (Theorem 3).
+
+    """
     sysm = simulation.system
     steady = simulation.steady
     doc = {
@@ -266,5 +284,22 @@ def read_description(doc):
     The inverse of :func:`describe`: every field a reader relies on is checked
     (schema, shapes, finiteness, stability names), so a malformed document is
     one clear error, never an exception from deep inside the linear algebra.
+
+    Parameters
+    ----------
+    doc : dict
+        A description, as :func:`describe` or eps/description gives it.
+
+    Returns
+    -------
+    SteadyLines
+        The rebuilt system, its half-lines with their stability, and the
+        kinetic-energy metric (``angle``, ``nearest``, ``e_folding_time``).
+
+    Raises
+    ------
+    DescriptionError
+        What is wrong with the document.
+
     """
     return SteadyLines._read(doc)

@@ -69,9 +69,45 @@ def check_spd(a, what) -> np.ndarray:
 
 
 class EPSSystem:
-    """An EPS system (g, I, A, K).
+    """An EPS system (g, I, A, K): eqs. (1.3), (1.4) and, with friction, (3.1).
 
-    Inertia I is SPD, constraints A have full row rank, dissipation K is PSD.
+    m = I omega, dm_i/dt = sum c_ji^k m_k omega_j - (K omega)_i + (A^T lambda)_i,
+    A omega = 0.  With N an orthonormal basis of ker A and omega = N z, the
+    reduced field is dz/dt = Q(z, z) - D z (4.1), precomputed once.
+
+    Parameters
+    ----------
+    algebra : LieAlgebra
+        The Lie algebra g (dimension n).
+    inertia : array_like
+        I, shape (n, n), symmetric positive definite [kg m^2 on SO(3)].
+    constraints : array_like, optional
+        A, shape (m, n), full row rank: the left-invariant constraints A omega = 0.
+    dissipation : array_like, optional
+        K, shape (n, n), positive semidefinite: Rayleigh friction (Section 3).
+    name : str
+        A name for messages and descriptions.
+
+    Attributes
+    ----------
+    n : int
+        Dimension of g.
+    p : int
+        Dimension of the reduced state z: p = n - m.
+    inertia : numpy.ndarray
+        I as validated, (n, n).
+    constraints : numpy.ndarray
+        A, (m, n); (0, n) without constraints.
+    dissipation : numpy.ndarray
+        K, (n, n).
+    labels : tuple of str
+        The names of omega's coordinates.
+
+    Raises
+    ------
+    ModelError
+        Wrong shapes, I not SPD, dependent constraint rows, K not PSD.
+
     """
 
     def __init__(self, algebra: LieAlgebra, inertia, constraints=None, dissipation=None,
@@ -207,19 +243,19 @@ class EPSSystem:
     # -- the same for one state as a tuple (generated code, see kernels.py) ----
     @cached_property
     def field_tuple(self):
-        """The function z -> tuple: :meth:`field` for one state held as a tuple of floats."""
+        """Return :meth:`field` for one state held as a tuple of floats (generated code)."""
         Q = np.zeros_like(self.Q)       # the pair tensor: Q[a,b,c] z_b z_c over b <= c only
         Q[:, self.pairs[0], self.pairs[1]] = self.Q_pairs
         return quadratic_form("field", Q, self.D, numpy_above=None)
 
     @cached_property
     def energy_tuple(self):
-        """The function z -> (T,): :meth:`energy` for one state."""
+        """Return :meth:`energy` for one state held as a tuple, as a 1-tuple (generated code)."""
         return quadratic_form("energy", 0.5 * self.M[None, :, :], numpy_above=None)
 
     @cached_property
     def reaction_tuple(self):
-        """The function z -> tuple: :meth:`reaction` for one state.
+        """Return :meth:`reaction` for one state held as a tuple (generated code).
 
         Both terms of A^T lambda = I N v(z) - F(N z) are quadratic in z (plus the
         linear friction), so the reaction is one more quadratic form; entries that

@@ -26,9 +26,38 @@ def hat3(w) -> np.ndarray:
 class LieAlgebra:
     """A Lie algebra g with basis E_1..E_n and structure constants ``c[i, j, k]``.
 
-    ``c[i, j, k]`` is c_ij^k of eq. (1.1).  ``basis`` is an (n, d, d) array of
-    matrices when the algebra was given by matrices (it is then a matrix group's
-    algebra and can be exponentiated), otherwise ``None``.
+    ``c[i, j, k]`` is c_ij^k of eq. (1.1): [E_i, E_j] = sum_k c_ij^k E_k.  Build
+    one from structure constants (this constructor), from basis matrices of a
+    matrix group (:meth:`from_basis`, e.g. E(2) as 3 x 3 homogeneous matrices,
+    which gives (2.1)), or take :meth:`so` (n) or :meth:`se2`.  Antisymmetry and
+    the Jacobi identity are checked.
+
+    Parameters
+    ----------
+    structure_constants : array_like
+        Shape (n, n, n), antisymmetric in its first two indices.
+    labels : sequence of str, optional
+        Names of the n coordinates of omega (default ``e1 .. en``).
+    basis : array_like, optional
+        Shape (n, d, d): the matrices E_i, when the algebra is a matrix group's
+        (its element can then be reconstructed by dg/dt = g sum omega_i E_i).
+    name : str
+        A name for messages.
+
+    Attributes
+    ----------
+    n : int
+        The dimension.
+    c : numpy.ndarray
+        The structure constants, shape (n, n, n).
+    basis : numpy.ndarray or None
+        The basis matrices, or None.
+
+    Raises
+    ------
+    ModelError
+        Constants of the wrong shape, not antisymmetric, or failing Jacobi.
+
     """
 
     def __init__(self, structure_constants, labels=None, basis=None, name="custom"):

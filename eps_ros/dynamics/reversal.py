@@ -43,7 +43,29 @@ SPACING_STATES = 8
 
 @dataclass
 class Event:
-    """One monitor event; ``values`` are the kind's extra keys, in order."""
+    """One event of the reversal (docs/monitor.md), as the monitor publishes it.
+
+    Parameters
+    ----------
+    kind : str
+        ``unstable_steady``, ``departure``, ``reversal``, ``flip``,
+        ``transition``, ``stability_changed`` or ``gap``.
+    t : float
+        Sim time of the state that completed it [s].
+    half : HalfLine
+        The half-line: ``line`` (index into the steady lines), ``half`` ('+1' along
+        its direction, '-1' against), ``stability``.
+    angle : float
+        Kinetic-energy angle arccos(w.I.d / sqrt(w.I.w d.I.d)) to it [rad].
+    energy : float
+        T of the state [J].
+    revision : int
+        The description revision it belongs to.
+    values : dict
+        The kind's own numbers: ``e_folding_time`` [s]; ``duration`` [s],
+        ``heading_change`` (E(2)) or ``axis_turn`` (SO(3)) [rad]; ...
+
+    """
 
     kind: str
     t: float
@@ -89,8 +111,20 @@ class ReversalDetector:
     the order they happened.  An arrival needs the pose at departure and at
     arrival (eps/odom is a separate topic whose message for a tick comes just
     after the state), so it and the events after it are held until the pose of
-    its sim time is in, at most :data:`POSE_WAIT_STATES` further states.  Sim
+    its sim time is in, at most ``POSE_WAIT_STATES`` further states.  Sim
     time running backwards (a simulator restarted) restarts tracking.
+    :func:`reversal_events` runs one over a whole :class:`Trajectory`.
+
+    Parameters
+    ----------
+    lines : SteadyLines
+        The described half-lines (``description.read_description`` of a
+        :func:`describe` document, as the monitor reads eps/description).
+    angle_tolerance : float
+        "Near a half-line" means an angle below this [rad].
+    dwell_time : float
+        Sim seconds a motion must stay near before it counts [s].
+
     """
 
     def __init__(self, lines, angle_tolerance=0.05, dwell_time=0.0):
@@ -327,3 +361,43 @@ class ReversalDetector:
             d_to = self.lines.unit(self.lines.half(event.half.line, 1))
             event.values["axis_turn"] = angle_between(quat_rotate(origin.pose, d_from),
                                                       quat_rotate(pose, d_to))
+
+
+def reversal_events(trajectory, angle_tolerance=0.05, dwell_time=0.0):
+    """Return the events the monitor would report on a :class:`Trajectory`.
+
+    The same :class:`ReversalDetector` the ``eps_monitor`` node runs, fed each
+    sample's state and then its pose, as eps/state and eps/odom bring them.
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+        From :func:`trajectory` (its description
+        carries the steady lines and their stability, Theorem 2).
+    angle_tolerance : float
+        "Near a half-line" means a kinetic-energy angle below this [rad].
+    dwell_time : float
+        Sim seconds a motion must stay near before it counts [s].
+
+    Returns
+    -------
+    list of Event
+        In order: ``unstable_steady`` (with ``e_folding_time`` [s]), ``departure``,
+        ``reversal`` / ``flip`` / ``transition`` (with ``duration`` [s] and, on
+        E(2), ``heading_change`` [rad] or, on SO(3), ``axis_turn`` [rad]), ...
+        (docs/monitor.md).
+
+    """
+    from .description import read_description
+    lines = read_description(trajectory.description)
+    detector = ReversalDetector(lines, angle_tolerance, dwell_time)
+    columns = trajectory.pose_columns
+    events = []
+    for t, omega, pose in zip(trajectory.t, trajectory.omega, trajectory.pose):
+        events += detector.observe_state(t, omega)
+        if lines.group == "se2":
+            yaw = pose[columns.index("yaw")]
+            events += detector.observe_pose(t, math.remainder(yaw, 2.0 * math.pi))
+        elif lines.group == "so3":
+            events += detector.observe_pose(t, tuple(pose))
+    return events

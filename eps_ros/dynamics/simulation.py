@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -51,11 +52,43 @@ def default_initial_z(system, steady):
 class Simulation:
     """Integrate one model with a fixed-step method and reconstruct its pose.
 
-    The integrator runs on a grid t_n = t0 + n dt; the state can be read at any
-    time in between (:meth:`advance_to`): omega from the cubic Hermite
-    interpolant of the step (order 4, like gauss4; rescaled onto the energy level
-    when K = 0) and the pose from a Magnus step over the part of the step done.
+    The reduced equations (4.1) on a grid t_n = t0 + n dt, the pose by a
+    Lie-group method; the state can be read at any time in between
+    (:meth:`advance_to`): omega from the cubic Hermite interpolant of the step
+    (order 4, like gauss4; rescaled onto the energy level when K = 0) and the
+    pose from a Magnus step over the part of the step done.
     So the publish rate and dt are independent, and sim time is never rounded to dt.
+    The user's actions of the ROS node are here too: :meth:`reset`,
+    :meth:`reverse` (omega -> -omega, the paper's experiment), :meth:`perturb`,
+    :meth:`kick`.  For a whole sampled run, :func:`trajectory` is simpler.
+
+    Parameters
+    ----------
+    model : Model
+        What to integrate.
+    method : str
+        ``gauss4``, ``gauss6`` (energy conserved to rounding), ``rk4`` or ``rk8``.
+    dt : float
+        Step [s].
+    initial_omega : sequence of float, optional
+        n values, projected onto the constraints; default: just off the
+        unstable half-line of the first SLSM, at energy 1.
+    steady : SteadySet, optional
+        The model's steady motions if known (else searched when first needed).
+
+    Attributes
+    ----------
+    t : float
+        Sim time [s].
+    omega : numpy.ndarray
+        omega now (n) [rad/s on SO(3)].
+    reaction : numpy.ndarray
+        The constraint reaction A^T lambda now (n).
+    energy : float
+        T = 1/2 omega . I omega [J] (eq. 1.5).
+    pose : object
+        The group element now (``values()`` gives its columns), or None.
+
     """
 
     def __init__(self, model, method="gauss4", dt=1e-2, initial_omega=None, steady=None):
@@ -325,7 +358,7 @@ class Simulation:
         self.energy_reference = self.energy
 
     def kick(self, rng, magnitude):
-        """Add a random delta-omega on the constraints, magnitude x |omega| long; return it."""
+        """Add a random delta-omega on the constraints, magnitude x abs(omega) long; return it."""
         direction = self.system.project(rng.standard_normal(self.system.n))
         scale = magnitude * max(np.linalg.norm(self.omega), 1e-12)
         delta = scale * direction / np.linalg.norm(direction)
@@ -346,3 +379,133 @@ class Simulation:
     def is_finite(self):
         """Return False once the state has overflowed."""
         return all(map(math.isfinite, self._z_now))
+
+
+@dataclass
+class Trajectory:
+    """One sampled trajectory: what :func:`trajectory` returns.
+
+    Attributes
+    ----------
+    t : numpy.ndarray
+        Sim times [s], shape (N,).
+    omega : numpy.ndarray
+        The algebra coordinates omega at those times, shape (N, n): body angular
+        velocity [rad/s] on SO(3), (u, v, omega) [m/s, m/s, rad/s] on E(2).
+    reaction : numpy.ndarray
+        The constraint reaction A^T lambda (eqs. 1.3-1.4), shape (N, n).
+    energy : numpy.ndarray
+        T = 1/2 omega . I omega (1.5) [J], shape (N,).
+    pose : numpy.ndarray
+        The group element's columns (``pose_columns``), shape (N, k); k = 0 for
+        a model without a pose.
+    pose_columns : tuple of str
+        ``qx qy qz qw`` (SO(3), unit quaternion body to world), ``x y yaw``
+        (E(2), [m, m, rad]) or the matrix entries ``g11 ..``.
+    labels : tuple of str
+        The names of the omega components.
+    description : dict
+        The system's description at the start (the document of
+        ``eps-ros analyze --json``): its steady motions, for
+        :func:`reversal_events`.
+
+    """
+
+    t: np.ndarray
+    omega: np.ndarray
+    reaction: np.ndarray
+    energy: np.ndarray
+    pose: np.ndarray
+    pose_columns: tuple
+    labels: tuple
+    description: dict = field(repr=False)
+
+
+def trajectory(model, duration, initial_omega=None, method="gauss4", dt=0.01, every=1):
+    """Integrate one model for ``duration`` seconds and sample it every ``every`` steps.
+
+    The reduced equations (4.1) on a fixed grid with the chosen method, the pose
+    by a Lie-group method (dg/dt = g sum omega_i E_i; eq. 2.5_12 on E(2)).
+
+    Parameters
+    ----------
+    model : Model
+        From :func:`catalog_model`, :func:`custom_model` or :func:`model_of`.
+    duration : float
+        Sim time to integrate [s].
+    initial_omega : sequence of float, optional
+        n values, projected onto the constraints in the kinetic-energy metric;
+        default: just off the unstable half-line of the first SLSM at energy 1,
+        so the reversal begins on its own.
+    method : str
+        ``gauss4`` or ``gauss6`` (Gauss-Legendre, energy conserved to rounding),
+        ``rk4`` or ``rk8``.
+    dt : float
+        Step [s].
+    every : int
+        Keep every ``every``-th step (1: all of them).
+
+    Returns
+    -------
+    Trajectory
+        Times, omega, reaction, energy and pose at the kept steps, the first at t = 0.
+
+    """
+    from .description import describe
+    sim = Simulation(model, method=method, dt=dt, initial_omega=initial_omega)
+    steps, every = int(round(duration / dt)), max(1, int(every))
+    rows = []
+    for k in range(steps + 1):
+        if k % every == 0:
+            pose = sim.pose.values() if sim.pose is not None else ()
+            rows.append((sim.t, sim.omega, sim.reaction, sim.energy, pose))
+        if k < steps:
+            sim.step()
+    t, omega, reaction, energy, pose = zip(*rows)
+    columns = tuple(sim.pose.columns) if sim.pose is not None else ()
+    return Trajectory(np.array(t), np.array(omega), np.array(reaction), np.array(energy),
+                      np.array(pose, dtype=float).reshape(len(rows), len(columns)), columns,
+                      tuple(model.system.labels), describe(sim))
+
+
+def ensemble(system, initial_omegas, duration, method="gauss4", dt=0.01, every=1):
+    """Integrate many initial conditions of one system at once (vectorised over the batch).
+
+    The reduced equations (4.1) only, no pose: a pose needs one :func:`trajectory`
+    each.
+
+    Parameters
+    ----------
+    system : EPSSystem
+        The system (``model.system``).
+    initial_omegas : array_like
+        Shape (B, n): B initial conditions, each projected onto the constraints.
+    duration : float
+        Sim time [s].
+    method : str
+        As in :func:`trajectory`.
+    dt : float
+        Step [s].
+    every : int
+        Keep every ``every``-th step.
+
+    Returns
+    -------
+    t : numpy.ndarray
+        Sim times [s], shape (N,).
+    omega : numpy.ndarray
+        Shape (N, B, n).
+
+    """
+    stepper = make_method(method, system)
+    z = system.reduce_omega(np.atleast_2d(np.asarray(initial_omegas, dtype=float)))
+    steps, every = int(round(duration / dt)), max(1, int(every))
+    times, omegas = [0.0], [system.full_omega(z)]
+    done = 0
+    while done < steps:
+        k = min(every, steps - done)
+        z = stepper.integrate(z, dt, k)
+        done += k
+        times.append(done * dt)
+        omegas.append(system.full_omega(z))
+    return np.array(times), np.array(omegas)

@@ -27,7 +27,32 @@ STABILITIES = ("asymptotically_stable", "stable", "unstable", "neutral")
 
 @dataclass
 class SLSM:
-    """One straight line of steady motions, described at its unit-energy point."""
+    """One straight line of steady motions (4.3), described at its unit-energy point.
+
+    Parameters
+    ----------
+    z, omega : numpy.ndarray
+        The direction at energy T = 1: reduced (p) and full omega = N z (n) [rad/s].
+    eigenvalues, eigenvalues_reversed : numpy.ndarray
+        The spectrum of (4.6) at z and at -z (complex, p each; one is 0).
+    unstable, stable : int
+        u(z) and s(z): eigenvalues with Re > 0 and Re < 0 at z.
+    unstable_reversed, stable_reversed : int
+        u(-z), s(-z) (Theorem 2: u(z) = s(-z) when K = 0).
+    asymptotically_stable : bool
+        The half-line through z is asymptotically stable on its energy level.
+    degenerate : bool
+        More than one zero eigenvalue: the index (4.7) is undefined.
+
+    Attributes
+    ----------
+    index : int or None
+        j(z) + j(-z), j = (-1)^s (eq. 4.7).
+    stability : tuple of str
+        Of the half through z and of the one through -z: ``asymptotically_stable``,
+        ``stable``, ``unstable`` or ``neutral``.
+
+    """
 
     z: np.ndarray                    # reduced direction, energy T = 1
     omega: np.ndarray                # full omega = N z
@@ -79,8 +104,24 @@ def half_stability(unstable, stable, p, degenerate):
 class SteadySet:
     """All SLSMs of a system, plus the degenerate cases the paper names.
 
-    ``pending``: the search is still running (:class:`steady_search.SteadySearch`);
-    ``lines`` is empty until it ends.
+    Parameters
+    ----------
+    p : int
+        Dimension of the reduced state.
+    lines : list of SLSM
+        The lines, stable first.
+    all_steady : bool
+        The reduced field vanishes identically (e.g. Suslov's top with Ia = rho a).
+    pending : bool
+        A background search is still running; ``lines`` is empty until it ends.
+
+    Attributes
+    ----------
+    index_sum : int or None
+        The sum of the indices (4.7); None if a line is degenerate.
+    euler_characteristic : int
+        chi(S^(p-1)) = 1 + (-1)^(p+1): what Theorem 3 says the sum is.
+
     """
 
     p: int
@@ -120,10 +161,30 @@ def _reduced_problem(system):
 def steady_motions(system, seed=0, progress=None, stats=None) -> SteadySet:
     """Return every real SLSM of ``system`` (an :class:`EPSSystem`), ordered deterministically.
 
-    Ordering: lines with an asymptotically stable half-line first, then by
-    index, then by the direction's coordinates, so "the first SLSM" is stable.
-    ``progress`` and ``stats`` go to :func:`homotopy.track_all` (fraction done; a
-    :class:`homotopy.Tracking` to fill).
+    The straight lines of steady motions (4.3) are the real solutions of
+    Q(z, z) = 0 on ker D, found without initial guesses by a total-degree
+    homotopy (2^(p-1) paths); each is classified by the spectrum of (4.6) on
+    both halves (Theorem 2), with its index (4.7).  Ordering: lines with an
+    asymptotically stable half-line first, then by index, then by the
+    direction's coordinates, so "the first SLSM" is stable.
+
+    Parameters
+    ----------
+    system : EPSSystem
+        The system.
+    seed : int
+        Seed of the homotopy's random start system.
+    progress : callable, optional
+        Called with the fraction of paths done.
+    stats : object, optional
+        A ``homotopy.Tracking`` to fill with path counts.
+
+    Returns
+    -------
+    SteadySet
+        The lines (:class:`SLSM`), ``index_sum`` and ``euler_characteristic``
+        (Theorem 3: equal), ``all_steady`` when the field vanishes identically.
+
     """
     result = SteadySet(p=system.p)
     problem = _reduced_problem(system)
