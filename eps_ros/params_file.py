@@ -39,6 +39,25 @@ def load_params_file(path):
     return params
 
 
+def check_params_file(path):
+    """Raise ModelError (what is wrong with which file) unless rcl can read ``path``.
+
+    A ROS parameter file is a YAML mapping of node names (or ``/**``) to
+    ``{ros__parameters: {...}}``.  rcl's own parser ends ``rclpy.init`` with an
+    RCLError and a traceback; the nodes check their ``--params-file`` arguments
+    with this first.
+    """
+    doc = load_yaml(path, "--params-file")
+    if not isinstance(doc, dict):
+        kind = "empty" if doc is None else f"a YAML {type(doc).__name__}"
+        raise ModelError(f"--params-file {path}: the file is {kind}; a parameter file maps "
+                         "node names (or /**) to {ros__parameters: {name: value}}")
+    for node, section in doc.items():
+        if not isinstance(section, dict) or not isinstance(section.get("ros__parameters"), dict):
+            raise ModelError(f"--params-file {path}: {node!r} must map to "
+                             "{ros__parameters: {name: value}}")
+
+
 def parse_assignment(text):
     """Return (name, value) from 'NAME=VALUE' where VALUE is YAML."""
     name, sep, value = text.partition("=")

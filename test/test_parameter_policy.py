@@ -22,6 +22,7 @@ from hypothesis.control import currently_in_test_context
 from eps_ros.dynamics import catalog
 from eps_ros.dynamics.bounded_yaml import MAX_BYTES, load_yaml
 from eps_ros.dynamics.errors import ModelError
+from eps_ros.dynamics.integrators import METHODS
 from eps_ros.dynamics.simulation import Simulation
 from eps_ros.host.parameter_policy import (
     BY_NAME,
@@ -299,3 +300,95 @@ def test_an_unquoted_off_is_the_mirror_mode_off():
     assert check("rerun.mode", False) == "off"
     with pytest.raises(ParameterRefused, match="rerun.mode must be a string; got a bool"):
         check("rerun.mode", True)
+
+
+# -- every accepted state runs: tiny and huge omega, large perturbations ----------------
+#: The energy each method keeps over 10 s, relative (Gauss: rounding; explicit: the
+#: substep rule's 1e-6 per step over at most 1000 grid steps).
+ENERGY_TOLERANCE = {"gauss4": 1e-10, "gauss6": 1e-10, "rk4": 2e-3, "rk8": 2e-3}
+RUN = settings(max_examples=max(8, settings().max_examples // 10), deadline=None)
+
+
+def runs_ten_seconds(params, omega=None, perturbation=None):
+    """Accepted (check_initial / perturb) means: 10 s of sim time, finite, energy kept."""
+    model = POLICY.build(params)
+    sim = Simulation(model, params["integration.method"], params["integration.dt"],
+                     initial_omega=omega)
+    if perturbation is not None:
+        try:
+            sim.perturb(perturbation)
+        except ModelError as exc:
+            event("perturbation refused")
+            assert "cannot be integrated" in str(exc) or "<= 1e+06" in str(exc), exc
+            return False
+    energy = sim.energy
+    sim.advance_to(sim.t + 10.0)
+    assert sim.is_finite(), (omega, perturbation)
+    if energy > 0.0:
+        assert abs(sim.energy / energy - 1.0) <= ENERGY_TOLERANCE[sim.method.name]
+    assert sim.pose.drift() < 1e-12
+    return True
+
+
+@RUN
+@given(exponent=st.floats(-300.0, 6.0), direction=st.lists(st.floats(-1.0, 1.0), min_size=3,
+                                                            max_size=3),
+       method=st.sampled_from(sorted(METHODS)))
+@example(exponent=-300.0, direction=[1.0, 1.0, 0.0], method="gauss4")
+@example(exponent=-200.0, direction=[1.0, 0.0, 0.0], method="gauss4")
+@example(exponent=-300.0, direction=[1.0, 1.0, 0.0], method="rk4")
+def test_an_accepted_initial_omega_runs_from_1e_300_to_1e6(exponent, direction, method):
+    omega = [10.0 ** exponent * x for x in direction]
+    params = {**DEFAULTS.params, "integration.method": method, "initial.omega": omega}
+    try:
+        POLICY.change(DEFAULTS.params, {"integration.method": method, "initial.omega": omega},
+                      DEFAULTS.model)
+    except ParameterRefused as exc:
+        event("refused")
+        assert "cannot be integrated" in str(exc) or "<= 1e+06" in str(exc), exc
+        return
+    if not any(omega):
+        return
+    runs_ten_seconds(params, omega=omega)
+
+
+@RUN
+@given(size=st.floats(0.0, 1e6), method=st.sampled_from(sorted(METHODS)))
+@example(size=5000.0, method="gauss4")
+@example(size=6000.0, method="gauss4")
+@example(size=9000.0, method="gauss4")
+def test_an_accepted_perturbation_runs(size, method):
+    runs_ten_seconds({**DEFAULTS.params, "integration.method": method},
+                     perturbation=[size, size, 0.0])
+
+
+def test_no_islands_every_perturbation_up_to_9000_is_taken_and_runs():
+    """Before: 2000, 4000, 7000, 8000 refused; 3000 ran; 5000, 6000, 9000 taken and halted."""
+    for size in range(1000, 10000, 1000):
+        assert runs_ten_seconds(DEFAULTS.params, perturbation=[size, size, 0.0]), size
+
+
+def test_refusals_read_as_sentences():
+    # no numpy reprs, no warnings on the way, one "refused" per refusal
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for changes in ({"initial.omega": [1e7, 0.0, 0.0]},
+                        {"suslov.constraint": [1e308, 1e308, 0.0]},
+                        {"suslov.inertia": [1e150, 0, 0, 0, 1, 0, 0, 0, 1]}):
+            with pytest.raises(ParameterRefused) as refused:
+                POLICY.change(DEFAULTS.params, changes, DEFAULTS.model)
+            assert "np." not in str(refused.value), refused.value
+
+
+def test_start_values_of_systems_that_do_not_run_are_checked_at_start(tmp_path):
+    deep = tmp_path / "deep.yaml"
+    deep.write_text("name: " + "[" * 40 + "]" * 40 + "\n")
+    for name, value, reason in (
+            ("euler_top.inertia", [1.0, 0, 0, 0, -2.0, 0, 0, 0, 3.0], "positive definite"),
+            ("suslov_son.mass_tensor", [1.0, 2.0, 3.0], "16 values"),
+            ("custom.file", str(deep), "nested")):
+        with pytest.raises(ParameterRefused, match=reason) as refused:
+            POLICY.start({**DEFAULTS.params, name: value})
+        assert refused.value.name == name
+        assert name in str(refused.value) or refused.value.name == name

@@ -7,6 +7,7 @@ happens while it runs is seen every time, whatever the machine's load.
 
 import math
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -16,6 +17,7 @@ from eps_ros.dynamics.steady_motions import steady_motions
 from eps_ros.dynamics.steady_search import SteadySearch
 from eps_ros.host.parameter_policy import SIMULATOR_PARAMETERS, ParameterPolicy, ParameterRefused
 from eps_ros.host.simulation_host import SimulationHost
+from eps_ros.host.stamps import nanoseconds
 
 
 def gated():
@@ -77,6 +79,17 @@ def run_for(host, wall, seconds, period=0.01):
     return new
 
 
+def settle(host, wall, timeout=60.0):
+    """Tick until a waiting switch has taken effect (its search, and any before it, ended)."""
+    end = time.monotonic() + timeout
+    while host.building is not None:
+        assert time.monotonic() < end, "the switch never took effect"
+        for search in [host.building.search, *host._superseded]:
+            if search is not None:
+                search.done(wait=1.0)
+        run_for(host, wall, 0.01)
+
+
 def change(host, **values):
     host.apply(host.check({name.replace("__", "."): v for name, v in values.items()}))
 
@@ -102,7 +115,7 @@ def test_check_changes_nothing_and_a_refusal_keeps_the_running_system():
     sim, t, params = host.sim, host.sim.t, dict(host.params)
     accepted = host.check({"system": "chaplygin_sleigh"})
     assert host.sim is sim and host.params == params and len(out.docs) == 1
-    accepted.search.cancel()
+    assert accepted.search is None                  # not even a search thread started
     with pytest.raises(ParameterRefused, match="suslov.constraint"):
         host.check({"suslov.constraint": [0.0, 0.0, 0.0]})
     with pytest.raises(ParameterRefused, match="publish_clock is read-only"):
@@ -111,14 +124,30 @@ def test_check_changes_nothing_and_a_refusal_keeps_the_running_system():
     assert len(out.docs) == 1 and out.notes == []
 
 
-def test_a_change_in_the_call_is_noted_and_described_at_the_sim_time_of_the_call():
+def test_a_change_that_keeps_the_model_takes_effect_in_the_call():
     host, out, wall = host_of()
     run_for(host, wall, 0.37)
     t = host.sim.t
+    change(host, integration__method="gauss6", integration__dt=0.005)
+    assert host.sim.method.name == "gauss6" and host.sim.dt == 0.005
+    assert out.notes == [(t, "set integration.method = 'gauss6', integration.dt = 0.005",
+                          "INFO")]
+    assert out.docs[-1]["sim_time"] == t and out.docs[-1]["revision"] == 1
+
+
+def test_a_rebuilt_model_takes_effect_at_the_next_step_noted_and_described_then():
+    host, out, wall = host_of()
+    run_for(host, wall, 0.37)
+    called = host.sim.t
     energy = host.sim.energy
     change(host, suslov__constraint=[0.0, 0.6, 0.8])   # same n: the state is kept
-    assert out.notes == [(t, "set suslov.constraint = [0.0, 0.6, 0.8]", "INFO")]
-    assert out.docs[-1]["sim_time"] == t and out.docs[-1]["revision"] == 1
+    assert host.building is not None and len(out.docs) == 1     # answered at once
+    run_for(host, wall, 0.01)                                   # the search starts
+    settle(host, wall)
+    (t, text, level), = out.notes
+    assert text == "set suslov.constraint = [0.0, 0.6, 0.8]" and level == "INFO"
+    assert t == out.docs[-1]["sim_time"] and called <= t <= called + 0.01 + 1e-12
+    assert out.docs[-1]["revision"] == 1
     assert out.docs[-1]["constraints"] == [[0.0, 0.6, 0.8]]
     a = np.array([0.0, 0.6, 0.8])
     assert abs(a @ host.sim.omega) < 1e-12          # projected onto the new constraint
@@ -131,15 +160,14 @@ def test_a_switch_waiting_for_its_search_takes_effect_when_the_search_is_done():
     run_for(host, wall, 0.2)
     called_at = host.sim.t
     change(host, system="chaplygin_sleigh")
-    # the call returned after SYNC_BUILD with the search still held: suslov goes on
+    # the call returned at once with the search still held: suslov goes on
     assert host.building is not None and host.sim.model.name == "suslov"
     assert host.params["system"] == "chaplygin_sleigh" and len(out.docs) == 1
     assert host.health()[2]["building"] == "chaplygin_sleigh"
     assert run_for(host, wall, 0.3) == 30
     assert host.sim.model.name == "suslov" and len(out.docs) == 1 and out.notes == []
     gate.set()
-    host.building.search.done(wait=30)
-    run_for(host, wall, 0.01)
+    settle(host, wall)
     assert host.sim.model.name == "chaplygin_sleigh" and host.building is None
     (t, text, level), = out.notes
     doc = out.docs[-1]
@@ -151,29 +179,47 @@ def test_a_switch_waiting_for_its_search_takes_effect_when_the_search_is_done():
                for _, line in out.lines)
 
 
-def test_a_fast_switch_takes_effect_in_the_call():
+def test_a_burst_of_switches_is_answered_at_once_and_only_the_last_takes_effect():
+    search, gate = gated()
+    host, out, wall = host_of(search=search)
+    systems = ["chaplygin_sleigh", "euler_top", "suslov_son", "caratheodory_sleigh"] * 30
+    for k, system in enumerate(systems):
+        change(host, system=system)
+        assert host.advance(wall.now + 0.01 * (k + 1))    # the running system goes on
+    wall.now += 0.01 * len(systems)
+    assert host.sim.model.name == "suslov" and len(out.docs) == 1
+    gate.set()
+    settle(host, wall)
+    assert host.sim.model.name == "caratheodory_sleigh" and len(out.docs) == 2
+    assert out.notes[-1][1].count("set system") == len(systems)
+
+
+def test_while_paused_every_change_has_a_stamp_of_its_own():
     host, out, wall = host_of()
-    run_for(host, wall, 0.2)
-    t = host.sim.t
-    accepted = host.check({"system": "euler_top"})
-    assert accepted.search.done(wait=30)    # done before apply: nothing waits
-    host.apply(accepted)
-    assert host.sim.model.name == "euler_top"
-    assert out.notes == [(t, "set system = 'euler_top'", "INFO")]
-    assert out.docs[-1]["sim_time"] == out.docs[-1]["trajectory_start"] == t
+    run_for(host, wall, 1.41)
+    host.pause(True)
+    paused_at, stamps = host.sim.t, []
+    for act in (host.reverse, host.kick, host.reset, lambda: host.perturb([0.01, 0.0, 0.0])):
+        act()
+        if host.advance(wall.now):
+            stamps.append(nanoseconds(host.sim.t))
+        assert not host.advance(wall.now)           # nothing new: nothing published
+    start = nanoseconds(paused_at)
+    assert stamps == [start + 1, start + 2, start + 3, start + 4]
 
 
 def test_a_second_switch_supersedes_a_waiting_one_and_its_search_is_cancelled():
     search, gate = gated()
     host, out, wall = host_of(search=search)
     change(host, system="chaplygin_sleigh")
+    run_for(host, wall, 0.01)              # its search starts (held at the gate)
     first = host.building.search
     change(host, sleigh__mass=2.0)         # rebuilds the waiting sleigh, not the top
+    run_for(host, wall, 0.01)
     assert first._cancelled.is_set() and host.building.search is not first
     assert host.sim.model.name == "suslov"
     gate.set()
-    host.building.search.done(wait=30)
-    run_for(host, wall, 0.01)
+    settle(host, wall)
     assert host.sim.model.name == "chaplygin_sleigh"
     assert host.sim.system.inertia[0, 0] == 2.0
     assert [text for _, text, _ in out.notes] == [
@@ -194,9 +240,9 @@ def test_a_switch_whose_search_fails_later_restores_the_parameters():
     running = dict(host.params)
     change(host, system="euler_top")
     assert host.params["system"] == "euler_top"
-    FailingSearch.gate.set()
-    host.building.search.done(wait=30)
     run_for(host, wall, 0.01)
+    FailingSearch.gate.set()
+    settle(host, wall)
     assert host.sim.model.name == "suslov" and host.params == running
     assert out.restores == [running] and len(out.docs) == 1
     assert out.notes[-1][2] == "ERROR" and "the homotopy diverged" in out.notes[-1][1]
@@ -235,9 +281,9 @@ def test_a_switch_away_cancels_the_running_systems_background_search(tmp_path):
     assert background is not None and out.docs[0]["pending"] == ["steady_motions"]
     change(host, system="suslov")           # both searches held: suslov waits for its own
     assert host.building is not None and host.sim.system.p == 9
-    gate.set()
-    host.building.search.done(wait=30)
     run_for(host, wall, 0.01)
+    gate.set()
+    settle(host, wall)
     assert host.sim.model.name == "suslov" and host.search is None
     # the old search was cancelled before it could start: it ends without lines
     assert background._cancelled.is_set()
@@ -252,7 +298,9 @@ def test_paused_publishes_only_a_users_change_and_resumes_on_schedule():
     t = host.sim.t
     assert run_for(host, wall, 0.5) == 0 and host.sim.t == t
     host.reverse()
-    assert run_for(host, wall, 0.05) == 1 and host.sim.t == t   # shown once, at the paused time
+    assert run_for(host, wall, 0.05) == 1                       # shown once,
+    assert host.sim.t == pytest.approx(t + 1e-9, abs=1e-15)     # a nanosecond on
+    t = host.sim.t
     host.pause(False)
     assert run_for(host, wall, 0.3) == 30
     assert host.sim.t == pytest.approx(t + 0.3, abs=1e-9)       # no catch-up of the pause
@@ -296,3 +344,52 @@ def test_the_start_refuses_what_cannot_run():
     with pytest.raises(ParameterRefused, match="positive definite") as refused:
         host_of(**{"suslov.inertia": [1.0, 0, 0, 0, -2.0, 0, 0, 0, 3.0]})
     assert refused.value.name == "system"
+
+
+def test_a_step_the_running_state_cannot_take_is_refused_and_it_keeps_running():
+    host, out, wall = host_of(**{"integration.method": "rk4", "integration.dt": 1e-4})
+    assert host.perturb([3e5, 3e5, 0.0])                  # taken: substeps at dt = 1e-4
+    run_for(host, wall, 0.01)
+    omega = host.sim.omega.copy()
+    with pytest.raises(ParameterRefused, match="integration.dt: the running state cannot"):
+        host.check({"integration.dt": 0.1})
+    assert host.sim.dt == 1e-4 and np.array_equal(host.sim.omega, omega)
+    assert run_for(host, wall, 0.05) == 5 and host.halted is None
+    assert host.health()[2]["substeps"] > 0
+
+
+def test_a_halt_stops_publishing_until_reset_and_says_so():
+    # a step no substep can take, forced past the checks the parameters go through
+    host, out, wall = host_of(**{"integration.method": "rk4", "integration.dt": 1e-4})
+    assert host.perturb([3e5, 3e5, 0.0])
+    host.advance(wall.now)                                  # the pacing starts here
+    host.sim.set_integration("rk4", 0.1)
+    assert not host.advance(wall.now + 0.2)
+    level, message, values = host.health()
+    assert level == "ERROR" and "eps/reset" in message and values["halted"]
+    assert "cannot be integrated" in message
+    assert run_for(host, wall, 0.3) == 0                   # nothing published while halted
+    assert not host.reverse().success and not host.kick().success
+    assert not host.perturb([0.1, 0.0, 0.0])
+    assert any(level == "ERROR" and "cannot be integrated" in text for _, text, level in out.notes)
+    host.sim.set_integration("rk4", 1e-4)
+    assert host.reset().success and host.halted is None
+    assert run_for(host, wall, 0.05) == 5 and host.sim.is_finite()
+    # halted again; a good initial.omega restarts it as eps/reset would
+    assert host.perturb([3e5, 3e5, 0.0])
+    host.sim.set_integration("rk4", 0.1)
+    run_for(host, wall, 0.05)
+    assert host.halted
+    change(host, initial__omega=[0.0, 1.0, 0.0], integration__dt=1e-4)
+    assert host.halted is None and run_for(host, wall, 0.05) == 5
+
+
+def test_a_perturbation_no_substep_can_take_is_refused_once_in_one_sentence():
+    host, out, wall = host_of(**{"integration.method": "rk4", "integration.dt": 0.1})
+    omega = host.sim.omega.copy()
+    assert not host.perturb([9e5, 9e5, 0.0])
+    (_, text, level), = out.notes
+    assert level == "WARN" and text.count("refused") == 1, text
+    assert text.startswith("eps/perturb refused: the state cannot be integrated at "
+                           "integration.dt = 0.1 s: even 4096 substeps fail"), text
+    assert np.array_equal(host.sim.omega, omega) and host.halted is None

@@ -242,3 +242,51 @@ def test_a_system_switch_never_stops_the_state_stream(probe, start_simulator):
     assert np.diff(arrivals).max() < 0.5, np.diff(arrivals).max()
     stamps = [sim_time(m) for m in state.messages()]
     assert all(b > a for a, b in zip(stamps, stamps[1:]))
+
+
+def test_kicks_of_ten_times_omega_keep_the_top_running(probe, start_simulator):
+    """Before: the 5th eps/kick at perturbation.magnitude 10 (|omega| ~ 9e3) halted the node."""
+    sim = start_simulator(params={"perturbation.magnitude": 10.0})
+    sim.description(probe)
+    diags = probe.listen(DiagnosticArray, "/diagnostics")
+    state = probe.listen(JointState, sim.topic("eps/state"))
+    for k in range(6):
+        answer = probe.call(Trigger, sim.topic("eps/kick"))
+        assert answer.success, (k, answer.message)
+        count = len(state)
+        probe.spin_until(lambda c=count: len(state) > c + 5, what=f"states after kick {k}")
+    reports = len(sim.statuses(diags))
+    probe.spin_until(lambda: len(sim.statuses(diags)) >= reports + 2, what="2 more reports")
+    status, values = sim.statuses(diags)[-1]
+    assert values["halted"] == "false" and status.level != b"\x02", status.message
+    assert all(math.isfinite(v) for v in state.last().velocity)
+    assert max(abs(v) for v in state.last().velocity) > 1e3
+
+
+@pytest.mark.parametrize("name,value,reason", [
+    ("euler_top.inertia", [1.0, 0.0, 0.0, 0.0, -2.0, 0.0, 0.0, 0.0, 3.0], "positive definite"),
+    ("suslov_son.mass_tensor", [1.0, 2.0, 3.0], "16 values")])
+def test_a_bad_start_value_of_a_system_that_does_not_run_stops_the_start(
+        start_simulator, name, value, reason):
+    sim = start_simulator(params={name: value})
+    assert sim.proc.wait(30) == 1
+    log = sim.log()
+    assert f"cannot start: {name}" in log and reason in log and "Traceback" not in log, log
+    assert len(log.strip().splitlines()) == 1, log
+
+
+@pytest.mark.parametrize("content,reason", [
+    (None, "cannot be read"),
+    (b"{[}: not yaml\n  - x: [\n", "not valid YAML"),
+    (b"- 1\n- 2\n", "a YAML list"),
+    (b"\xff\xfe\n", "not UTF-8")], ids=["missing", "not_yaml", "a_list", "not_utf8"])
+def test_a_params_file_rcl_cannot_read_is_one_line_and_exit_1(start_simulator, tmp_path,
+                                                              content, reason):
+    path = tmp_path / "params.yaml"
+    if content is not None:
+        path.write_bytes(content)
+    sim = start_simulator(params_file=path)
+    assert sim.proc.wait(30) == 1
+    log = sim.log()
+    assert "cannot start: --params-file" in log and str(path) in log and reason in log, log
+    assert "Traceback" not in log and len(log.strip().splitlines()) == 1, log

@@ -425,3 +425,73 @@ def test_parameters_are_declared_with_descriptors(probe, node):
     assert clock.read_only
     assert (son_n.integer_range[0].from_value, son_n.integer_range[0].to_value) == (3, 8)
     assert omega0.type == 8 and "projected onto the constraints" in omega0.description
+
+
+def test_while_paused_each_change_is_one_state_with_a_stamp_of_its_own(probe, node):
+    reset(probe, node)
+    inbox = paused(probe, node)
+    count, paused_at = len(inbox), ns(inbox.last())
+    pub = probe.node.create_publisher(Float64MultiArray, node.topic("eps/perturb"), 10)
+    probe.spin_until(lambda: pub.get_subscription_count() > 0, what="eps/perturb subscriber")
+    actions = [lambda: probe.call(Trigger, node.topic("eps/reverse")),
+               lambda: probe.call(Trigger, node.topic("eps/kick")),
+               lambda: probe.call(Trigger, node.topic("eps/reset")),
+               lambda: pub.publish(Float64MultiArray(data=[0.01, 0.0, 0.0]))]
+    for k, act in enumerate(actions):
+        act()
+        probe.spin_until(lambda k=k: len(inbox) > count + k, what=f"the state of change {k}")
+    reports_while_paused(probe, node)
+    assert len(inbox) == count + 4                          # one state per change, no more
+    stamps = [ns(m) for m in inbox.messages()[count:]]
+    assert stamps == [paused_at + 1, paused_at + 2, paused_at + 3, paused_at + 4]
+    states = [tuple(m.velocity) for m in inbox.messages()[count - 1:]]
+    assert len(set(states)) == len(states)                  # every one a different state
+    probe.node.destroy_publisher(pub)
+    inbox.close()
+    assert probe.call(SetBool, node.topic("eps/pause"), SetBool.Request(data=False)).success
+
+
+@pytest.mark.realtime
+def test_a_burst_of_system_switches_never_stops_the_state_stream(probe, node):
+    """120 pipelined switches: all answered, and the node never stalls 5 periods.
+
+    The node's own account: a tick more than 4 periods late is an overrun and gives up
+    sim time (/diagnostics ``overruns``, ``lost_sim_time``).  Before: 22 overruns and
+    2.17 s of sim time lost in one burst; here compared with the same node's own
+    baseline over the seconds before it.
+    """
+    from rcl_interfaces.msg import Parameter as ParameterMsg
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    reset(probe, node)
+    diags = probe.listen(DiagnosticArray, "/diagnostics")
+
+    def report(after):
+        probe.spin_until(lambda: len(node.statuses(diags)) > after, what="a health report")
+        values = node.statuses(diags)[-1][1]
+        return len(node.statuses(diags)), int(values["overruns"]), float(
+            values["lost_sim_time"])
+
+    n0, overruns0, lost0 = report(0)
+    n1, overruns1, lost1 = report(n0 + 1)             # a baseline: two reports on
+    client = probe.node.create_client(SetParameters, f"{node.node}/set_parameters",
+                                      qos_profile=QoSProfile(
+                                          depth=200, reliability=ReliabilityPolicy.RELIABLE))
+    probe.spin_until(client.service_is_ready, what="set_parameters")
+    futures = []
+    for system in ["chaplygin_sleigh", "euler_top", "caratheodory_sleigh", "suslov"] * 30:
+        request = SetParameters.Request(parameters=[ParameterMsg(
+            name="system", value=Parameter("system", value=system).get_parameter_value())])
+        futures.append(client.call_async(request))
+    probe.spin_until(lambda: all(f.done() for f in futures), timeout=60, what="120 answers")
+    assert all(f.result().results[0].successful for f in futures)
+    last = probe.description_after(node.namespace, -1, {"system": "suslov"})
+    assert last["system"] == "suslov"
+    n2, overruns2, lost2 = report(n1 + 1)
+    n3, overruns3, lost3 = report(n2 + 1)             # covers the burst and its switch
+    baseline = overruns1 - overruns0
+    assert overruns3 - overruns1 <= baseline + 2, (overruns3 - overruns1, baseline)
+    assert lost3 - lost1 <= (lost1 - lost0) + 5 * 0.01, (lost3 - lost1, lost1 - lost0)
+    probe.node.destroy_client(client)
+    diags.close()

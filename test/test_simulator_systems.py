@@ -168,37 +168,27 @@ def test_bad_configuration_at_start_is_a_clear_error(start_simulator):
     assert "cannot start" in log and "positive definite" in log and "Traceback" not in log
 
 
-def test_non_finite_state_halts_with_error_diagnostic_until_reset(probe, start_simulator):
-    # rk4 at dt = 0.1 from |omega| ~ 2e3: the first step is finite (so the perturbation is
-    # taken), the next few grow by squares until the floats overflow
+def test_a_state_one_step_cannot_take_is_substepped_and_runs(probe, start_simulator):
+    # rk4 at dt = 0.1 from |omega| ~ 2e3 (h |omega| ~ 200): one step blows up; before
+    # substepping the node halted here.  A halt itself: test_simulation_host.
     sim = start_simulator(params={"integration.method": "rk4", "integration.dt": 0.1})
     sim.description(probe)
     diags = probe.listen(DiagnosticArray, "/diagnostics")
+    state = probe.listen(JointState, sim.topic("eps/state"))
     pub = probe.node.create_publisher(Float64MultiArray, sim.topic("eps/perturb"), 10)
     probe.spin_until(lambda: pub.get_subscription_count() > 0, what="subscriber")
     pub.publish(Float64MultiArray(data=[1e3, 2e3, 0.0]))
-    probe.spin_until(lambda: any(s.level == b"\x02" for s, _ in sim.statuses(diags)),
-                     what="ERROR diagnostic")
-    status, values = [(s, v) for s, v in sim.statuses(diags) if s.level == b"\x02"][0]
-    assert "eps/reset" in status.message and values["halted"] == "true"
-    state = probe.listen(JointState, sim.topic("eps/state"))
+    probe.spin_until(lambda: any(int(v["substeps"]) > 0 for _, v in sim.statuses(diags)),
+                     what="substeps on /diagnostics")
     reports = len(sim.statuses(diags))
     probe.spin_until(lambda: len(sim.statuses(diags)) >= reports + 2, what="2 more reports")
-    assert all(v["halted"] == "true" for _, v in sim.statuses(diags)[reports:])
-    assert len(state) == 0                                  # nothing published while halted
-    assert not probe.call(Trigger, sim.topic("eps/reverse")).success
-    assert probe.call(Trigger, sim.topic("eps/reset")).success
-    probe.spin_until(lambda: len(state) > 0, what="state after reset")
-    assert all(math.isfinite(v) for v in state.last().velocity)
-
-    # halted again; a good initial.omega restarts it as eps/reset would
-    pub.publish(Float64MultiArray(data=[1e3, 2e3, 0.0]))
-    probe.spin_until(lambda: sum(s.level == b"\x02" for s, _ in sim.statuses(diags)) > 1,
-                     what="the second ERROR diagnostic")
-    assert probe.set_one(sim.node, "initial.omega", [0.0, 1.0, 0.0]).successful
+    assert all(v["halted"] == "false" and s.level != b"\x02" for s, v in sim.statuses(diags))
+    energies = [float(v["energy"]) for _, v in sim.statuses(diags)[reports:]]
+    assert energies[0] > 1e6 and max(energies) / min(energies) - 1 < 1e-3   # rk4, kept
     count = len(state)
-    probe.spin_until(lambda: len(state) > count + 10, what="state after initial.omega")
+    probe.spin_until(lambda: len(state) > count + 10, what="states after the perturbation")
     assert all(math.isfinite(v) for v in state.last().velocity)
+    assert probe.call(Trigger, sim.topic("eps/reverse")).success
 
 
 def test_default_start_reverses_within_a_minute(probe, start_simulator):

@@ -210,7 +210,10 @@ def build(params) -> Model:
     values given says so instead of escaping as LinAlgError.
     """
     try:
-        return _build(params)
+        # values near the floats' limits are refused by the checks, with a reason, not
+        # announced by numpy's overflow warnings on the way
+        with np.errstate(over="ignore", invalid="ignore"):
+            return _build(params)
     except (np.linalg.LinAlgError, FloatingPointError, OverflowError) as exc:
         raise ModelError(f"system {params.get('system', 'suslov')!r} cannot be built from "
                          f"these values: {exc}") from None

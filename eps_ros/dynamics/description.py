@@ -103,6 +103,14 @@ def _dot(a, b):
     return sum(map(operator.mul, a, b))
 
 
+def _unit_max(w):
+    """Return w / max |w_i| (None at rest or when not finite): angles without underflow."""
+    size = max(map(abs, w), default=0.0)
+    if not 0.0 < size < math.inf:
+        return None
+    return tuple(x / size for x in w)
+
+
 class DescriptionError(ModelError):
     """An eps/description document that cannot be monitored (malformed, unknown schema)."""
 
@@ -244,8 +252,14 @@ class SteadyLines:
         return sum(x * _dot(row, w) for x, row in zip(w, self._rows))
 
     def angle(self, omega, half, _along=None):
-        """Return the kinetic-energy angle between omega and a half-line (accurate near 0)."""
+        """Return the kinetic-energy angle between omega and a half-line (accurate near 0).
+
+        Scale-free: omega is divided by its largest component first, so a motion of
+        1e-300 rad/s (whose w.I.w underflows) has its angle like any other.
+        """
         w = omega if isinstance(omega, tuple) else tuple(map(float, omega))
+        if _along is None:
+            w = _unit_max(w) or w
         along = _dot(self._metric[half.key], w) if _along is None else _along
         # the perpendicular part itself, not 1 - cos^2: no cancellation at small angles
         perp = tuple(x - along * d for x, d in zip(w, self._unit[half.key]))
@@ -256,16 +270,17 @@ class SteadyLines:
         if not self._lines:
             return None
         w = tuple(map(float, omega))
-        two_t = self._norm2(w)
-        if not two_t > 0.0:
+        u = _unit_max(w)
+        if u is None:
             return None
         best, along = None, 0.0
         for line in self._lines:
-            c = _dot(self._metric[line.key], w)
+            c = _dot(self._metric[line.key], u)
             if best is None or abs(c) > abs(along):
                 best, along = line, c
         half = best if along >= 0.0 else self.half(best.line, -1)
-        return half, self.angle(w, half, abs(along)), 0.5 * two_t
+        # T itself may underflow to 0 for a tiny motion: the angle does not
+        return half, self.angle(u, half, abs(along)), 0.5 * self._norm2(w)
 
     def e_folding_time(self, half, energy):
         """Return 1 / max Re of the spectrum of (4.6) at the point of ``half`` with energy T.

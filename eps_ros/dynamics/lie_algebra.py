@@ -7,6 +7,8 @@ this reproduces the paper's commutation relations (2.1).
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from .errors import ModelError
@@ -119,6 +121,7 @@ class LieAlgebra:
         return cls(c, labels=labels, basis=E, name=name)
 
     @classmethod
+    @functools.lru_cache(maxsize=16)
     def so(cls, n: int, angular_velocity=True) -> "LieAlgebra":
         """Return the rotation algebra of R^n, basis E_ij = e_i e_j^T - e_j e_i^T (i < j).
 
@@ -140,6 +143,7 @@ class LieAlgebra:
         return cls.from_basis(mats, labels, name=f"so{n}")
 
     @classmethod
+    @functools.lru_cache(maxsize=1)
     def se2(cls) -> "LieAlgebra":
         """Return e(2) with the homogeneous generators E_xi, E_eta, E_phi of Section 2."""
         e_xi = np.zeros((3, 3))

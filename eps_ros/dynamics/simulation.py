@@ -26,6 +26,12 @@ GRID_SNAP = 1e-6
 #: Largest |omega_i| a user may set or perturb to [rad/s]: far beyond any mechanism, and
 #: its energy (<= 1e12 x 1e12 with the model's bounded inertia) is a float.
 MAX_OMEGA = 1e6
+#: A step is taken as 2, 4, ... up to 2^MAX_HALVINGS substeps when one step of dt is too
+#: large for the state; beyond that the state cannot be integrated at this dt (refused).
+MAX_HALVINGS = 12
+#: A step is too large when it is not finite, its stage equations do not converge, or it
+#: changes the energy by more than this fraction (K = 0; with friction: raises it by more).
+ENERGY_JUMP = 1e-6
 
 
 def default_initial_z(system, steady):
@@ -137,7 +143,7 @@ class Simulation:
         The default is the current time: the trajectory restarts, the clock does
         not go back (a new Simulation starts at t = 0).
         """
-        self.steps = 0
+        self.steps = self.substeps = 0
         if t is not None:
             self.t = float(t)
         self.trajectory_start = self.t
@@ -153,7 +159,7 @@ class Simulation:
         if other.system.n != self.system.n:
             raise ModelError(f"cannot continue a state of dimension {other.system.n} "
                              f"in a system of dimension {self.system.n}")
-        self.steps, self.t = other.steps, other.t
+        self.steps, self.substeps, self.t = other.steps, other.substeps, other.t
         self.trajectory_start = other.trajectory_start
         pose = self.model.initial_pose()
         if other.model.pose is self.model.pose and pose is not None:
@@ -167,6 +173,16 @@ class Simulation:
         self.method = make_method(method, self.system)
         self.dt = float(dt)
         self._restart(self.z, self.pose)
+
+    def shift_time(self, seconds):
+        """Move the clock on by ``seconds`` without integrating: the state stays as shown.
+
+        The paused simulator uses it so that a changed state gets a stamp of its
+        own; the step grid restarts at the new time.
+        """
+        pose = self.pose
+        self.t += float(seconds)
+        self._restart(self._z_now, pose)
 
     def set_z(self, z):
         """Replace the reduced state at the current time (keeps t and pose)."""
@@ -219,7 +235,7 @@ class Simulation:
             raise ModelError(f"{what} must be finite; it contains NaN or inf")
         if np.abs(w).max() > MAX_OMEGA:
             raise ModelError(f"{what} must have every |value| <= {MAX_OMEGA:g} rad/s; "
-                             f"got {np.abs(w).max()!r}")
+                             f"got {float(np.abs(w).max())!r}")
         return w
 
     @property
@@ -258,14 +274,64 @@ class Simulation:
         return self._t0 + k * self.dt
 
     def _lookahead(self):
-        """Return (z1, f1, Omega) of the step from the current grid point (computed once)."""
+        """Return (z1, f1, pose steps) of the step from the current grid point (computed once).
+
+        The pose steps are the Magnus steps to right-multiply by: one, or one per
+        substep when the step had to be split (:meth:`_grid_step`).
+        """
         if self._next is None:
-            z1 = self.method.step_tuple(self._z_grid, self.dt)
-            f1 = self.method.field_tuple(z1)
-            omega_step = (self._magnus(self._z_grid, z1, self._f_grid, f1, self.dt)
-                          if self._pose_grid is not None else None)
-            self._next = (z1, f1, omega_step)
+            self._next = self._grid_step(self._z_grid, self._f_grid)
         return self._next
+
+    def _grid_step(self, z0, f0):
+        """Return (z1, f1, pose steps) of one step of dt, split into substeps if it must be.
+
+        One step of dt is kept when it is finite and keeps the energy (K = 0) or
+        does not raise it (K != 0) to ENERGY_JUMP; otherwise the same interval is
+        taken as 2, 4, ... 2^MAX_HALVINGS equal substeps (counted in ``substeps``),
+        so a state that one step cannot take (|omega| dt >> 1, or a Gauss stage
+        iteration that does not converge) is still integrated on the same grid.
+        """
+        method, magnus, posed = self.method, self._magnus, self._pose_grid is not None
+        for halvings in range(MAX_HALVINGS + 1):
+            n = 1 << halvings
+            h, z, f, steps = self.dt / n, z0, f0, []
+            for _ in range(n):
+                try:
+                    z1 = method.step_tuple(z, h)
+                    f1 = method.field_tuple(z1)
+                except (ModelError, ValueError, OverflowError, ZeroDivisionError,
+                        FloatingPointError, np.linalg.LinAlgError):
+                    break
+                if not self._acceptable(z, z1):
+                    break
+                if posed:
+                    steps.append(magnus(z, z1, f, f1, h))
+                z, f = z1, f1
+            else:
+                self.substeps += n - 1
+                return z, f, steps
+        raise ModelError(f"the state cannot be integrated at integration.dt = {self.dt!r} s: "
+                         f"even {1 << MAX_HALVINGS} substeps fail from |omega| = "
+                         f"{float(np.abs(self.system.full_omega(z0)).max()):.3g}; lower "
+                         "integration.dt or |omega|")
+
+    def _acceptable(self, z0, z1):
+        """Return True when the step z0 -> z1 is finite and keeps the energy as it must."""
+        if not all(map(math.isfinite, z1)):
+            return False
+        size = max(map(abs, z0))
+        if not size > 0.0:
+            return True
+        energy = self.system.energy_tuple
+        # relative to the start's energy, on states divided by |z0|: no underflow
+        e0 = energy(tuple(x / size for x in z0))[0]
+        e1 = energy(tuple(x / size for x in z1))[0]
+        if not math.isfinite(e1):
+            return False
+        if self.system.conservative:
+            return abs(e1 - e0) <= ENERGY_JUMP * e0
+        return e1 <= e0 * (1.0 + ENERGY_JUMP)
 
     def _commit(self, steps, deadline=None):
         """Take ``steps`` grid steps, or fewer if time.monotonic() passes ``deadline``.
@@ -275,14 +341,16 @@ class Simulation:
         done, steps = 0, int(steps)
         try:
             while done < steps:
-                z1, f1, omega_step = self._lookahead()
-                if omega_step is not None:
+                z1, f1, pose_steps = self._lookahead()
+                for omega_step in pose_steps:
                     self._pose_grid.right_multiply_exp(omega_step)
                 self._z_grid, self._f_grid, self._next = z1, f1, None
                 self._k += 1
                 done += 1
                 if deadline is not None and time.monotonic() >= deadline:
                     break
+        except ModelError:
+            raise                       # it says why (no substep could take the state)
         except (ValueError, OverflowError):
             # math.sin(inf) and friends: the state has left the floats
             raise ModelError(f"the state became non-finite near t = {self.t:.6g} s") from None
@@ -322,16 +390,30 @@ class Simulation:
             z1, f1, _ = self._lookahead()
             z = hermite(self._z_grid, z1, self._f_grid, f1, self.dt, theta)
             if self.system.conservative:
-                # back onto the energy level the grid keeps to rounding
-                energy = self.system.energy_tuple
-                scale = math.sqrt(energy(self._z_grid)[0] / energy(z)[0])
-                z = tuple(scale * x for x in z)
+                z = self._on_energy_level(z)
+        except ModelError:
+            raise                       # it says why (no substep could take the state)
         except (ValueError, OverflowError, ZeroDivisionError):
             raise ModelError(f"the state became non-finite near t = {t:.6g} s") from None
         partial = None if self._pose_grid is None else (
             self._z_grid, z1, self._f_grid, f1, theta)
         self._set_current(z, self._pose_grid, partial)
         return True
+
+    def _on_energy_level(self, z):
+        """Return z rescaled onto the grid's energy level (K = 0), without underflow.
+
+        T is quadratic, so T(zg) / T(z) is computed on both divided by max |z|:
+        a state of 1e-300 rad/s has T ~ 1e-600, which is 0 in floats.
+        """
+        size = max(map(abs, z))
+        if not size > 0.0:
+            return z
+        energy = self.system.energy_tuple
+        ratio = energy(tuple(x / size for x in self._z_grid))[0] / \
+            energy(tuple(x / size for x in z))[0]
+        scale = math.sqrt(ratio)
+        return tuple(scale * x for x in z)
 
     def reverse(self):
         """Omega -> -omega: the paper's experiment (the steady motion changes stability)."""
@@ -353,7 +435,7 @@ class Simulation:
         except ModelError as exc:
             self._restart(before, pose)
             self.energy_reference = reference
-            raise ModelError(f"perturbation refused: {exc}") from None
+            raise ModelError(str(exc)) from None     # the caller says "refused"
         # the drift measures the integrator, not what the user did
         self.energy_reference = self.energy
 
@@ -369,7 +451,9 @@ class Simulation:
         """Raise ModelError unless one step from the current state stays finite."""
         try:
             z1 = self._lookahead()[0]
-        except (ValueError, OverflowError, ZeroDivisionError, ModelError):
+        except ModelError:
+            raise                       # no substep could take it: the message says so
+        except (ValueError, OverflowError, ZeroDivisionError):
             z1 = (math.nan,)
         if not all(map(math.isfinite, z1)):
             raise ModelError(f"the state cannot be integrated: one {self.method.name} step of "

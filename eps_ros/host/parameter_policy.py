@@ -266,15 +266,33 @@ class ParameterPolicy:
         return build(self.physics(params, system))
 
     def start(self, params):
-        """Return the Change that starts from ``params`` (every value checked)."""
+        """Return the Change that starts from ``params`` (every value checked).
+
+        Checked exactly as a live change would be: a value for a system that is
+        not running (``euler_top.inertia`` while the Suslov top runs) is built
+        into that system now, so a bad one stops the start with its name.
+        """
         params = {name: check(name, params[name]) for name in BY_NAME if name in params}
         check_pacing(params)
         try:
             model = self.build(params)
         except ModelError as exc:
             raise ParameterRefused("system", str(exc)) from None
+        defaults = catalog.defaults()
+        for name in sorted(PHYSICS):
+            if name in params and params[name] != defaults[name]:
+                try:
+                    self._build_others(params, name)
+                except ModelError as exc:
+                    raise _blamed(exc, [name]) from None
         check_initial(model, params)
         return Change(params, frozenset(params), model, keep_state=False)
+
+    def _build_others(self, params, name):
+        """Build every system but the selected one that parameter ``name`` feeds."""
+        for system in systems_using(name):
+            if system != params["system"] and not (system == "custom" and not params[name]):
+                self.build(params, system)
 
     def change(self, params, changes, running, rebuild=False):
         """Return the Change that ``changes`` make to ``params``, or raise ParameterRefused.
@@ -300,9 +318,7 @@ class ParameterPolicy:
         try:
             # a value for a system that is not running is refused now, not at the switch
             for name in physics:
-                for system in systems_using(name):
-                    if system != new["system"] and not (system == "custom" and not new[name]):
-                        self.build(new, system)
+                self._build_others(new, name)
             rebuild = rebuild or "system" in changed or any(
                 new["system"] in systems_using(name) for name in physics)
             model = self.build(new) if rebuild else running

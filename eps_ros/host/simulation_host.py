@@ -18,11 +18,17 @@ When a change takes effect (the contract the README states):
 
 - a change that keeps the model takes effect in the call;
 - a switch to a system of at most ``SYNC_PATHS`` homotopy paths (p <= 8) waits
-  for its steady motions (its default start is off its first line): up to
-  ``SYNC_BUILD`` seconds inside the call, otherwise on a worker thread while the
-  running system goes on; it takes effect at the first :meth:`advance` that
-  finds the search done, and is noted and described at the sim time of that step;
+  for its steady motions (its default start is off its first line) on a worker
+  thread while the running system goes on: the call is answered at once, and the
+  switch takes effect at the first :meth:`advance` that finds the search done
+  (usually the next tick), noted and described at the sim time of that step; a
+  newer switch supersedes a waiting one, so a burst of switches never stops the
+  running system;
 - a larger system takes effect in the call; its lines arrive in a later revision.
+
+While paused, a user's change (reset, reverse, kick, perturbation, parameter) is
+published once, stamped one nanosecond after the state before it: the clock
+never goes back, and no stamp ever carries two different states.
 """
 
 from __future__ import annotations
@@ -48,9 +54,9 @@ from .pacing import Pacer
 from .parameter_policy import Change, ParameterRefused, start_omega
 from .repeated_log import RepeatedLog
 
-#: A switch whose steady motions take longer than this [s] is carried out by a later
-#: step, so a parameter call is answered at once.
-SYNC_BUILD = 0.1
+#: While paused, each change of the state moves sim time on by this much [s], so that
+#: the changed state has a stamp of its own (one nanosecond: the stamps' resolution).
+PAUSED_STEP = 1e-9
 #: A repeated refusal (eps/perturb, parameters) is logged once per this many seconds.
 LOG_INTERVAL = 10.0
 
@@ -125,6 +131,7 @@ class SimulationHost:
         self.paused = False
         self.halted = None      # why integration stopped on its own, or None
         self.building = None    # an Accepted switch waiting for its steady motions
+        self._superseded = []   # cancelled searches of earlier switches, until they end
         self.published_t = None     # sim time of the last state published
         self.state_changed = False  # by a user since then (shown even while paused)
         self.pacer = Pacer(self.params["real_time_factor"], self.period)
@@ -188,14 +195,18 @@ class SimulationHost:
         """Return the Accepted change ``changes`` (name -> value) make, or raise ParameterRefused.
 
         Nothing that runs changes: the values are checked, the models they ask
-        for built, a small system's steady-motion search started (a refusal if
-        it fails within SYNC_BUILD) and a large system's Simulation made.
+        for built, a small system's steady-motion search started (its result is
+        taken in by a later :meth:`advance`; a search that fails there restores
+        the parameters) and a large system's Simulation made.
         """
         change = self.policy.change(self.params, changes, self.model,
                                     rebuild=self.building is not None)
         note = "set " + ", ".join(f"{name} = {value!r}" for name, value in changes.items()
                                   if name in change.params)
         if change.model is None:
+            if change.touches("integration.method", "integration.dt") and \
+                    not change.touches("initial.omega"):
+                self._check_running_state(change.params)
             return Accepted(change, note)
         restart = not change.keep_state or (self.building is not None and
                                             self.building.restart)
@@ -210,10 +221,20 @@ class SimulationHost:
                 raise ParameterRefused("system", f"{change.model.name} cannot run: "
                                                  f"{exc}") from None
             return Accepted(change, note, restart, sim=sim)
-        search = self._search_class(system)
-        if search.done(wait=SYNC_BUILD) and search.error is not None:
-            raise ParameterRefused("system", f"{change.model.name} cannot run: {search.error}")
-        return Accepted(change, note, restart, search=search)
+        # the search starts at the next step (:meth:`_finish_build`): a burst of switches
+        # starts one search per tick at most, never one per call
+        return Accepted(change, note, restart)
+
+    def _check_running_state(self, params):
+        """Refuse a method or step that the running state cannot be integrated with."""
+        name = "integration.dt" if params["integration.dt"] != self.params["integration.dt"] \
+            else "integration.method"
+        try:
+            Simulation(self.sim.model, params["integration.method"], params["integration.dt"],
+                       initial_omega=self.sim.omega, steady=self.sim.steady).check_step()
+        except ModelError as exc:
+            raise ParameterRefused(name, f"{name}: the running state cannot be integrated "
+                                         f"this way: {exc}") from None
 
     def apply(self, accepted):
         """Carry out a checked change (a switch still searching: at a later :meth:`advance`)."""
@@ -224,15 +245,14 @@ class SimulationHost:
             return self._announce(accepted.note)
         self.model = change.model
         if self.building is not None:
-            self.building.search.cancel()       # superseded by this change
+            if self.building.search is not None:
+                self.building.search.cancel()   # superseded by this change
+                self._superseded.append(self.building.search)
             self.building = None
         if accepted.sim is not None:
             return self._swap(accepted, accepted.sim,
                               self._search_class(change.model.system))
         self.building = accepted
-        if not self._finish_build():
-            self.log("INFO", f"{change.model.name}: searching its steady motions in the "
-                             f"background; {self.sim.model.name} goes on meanwhile")
         return None
 
     def _carry_out(self, change):
@@ -271,8 +291,19 @@ class SimulationHost:
         self._announce(accepted.note)
 
     def _finish_build(self):
-        """Swap in a switch whose search ended; return False while it still searches."""
+        """Start a waiting switch's search, or swap it in once the search ended.
+
+        Return False while it still searches.
+        """
         build = self.building
+        self._superseded = [s for s in self._superseded if not s.done()]
+        if build is not None and build.search is None:
+            if self._superseded:
+                return False    # one search at a time: a burst must not pile up threads
+            build.search = self._search_class(build.change.model.system)
+            if not build.search.done(wait=0.0):
+                self.log("INFO", f"{build.change.model.name}: searching its steady motions "
+                                 f"in the background; {self.sim.model.name} goes on meanwhile")
         if build is None or not build.search.done():
             return build is None
         self.building = None
@@ -323,6 +354,8 @@ class SimulationHost:
         if self.halted:
             return False
         if self.paused:
+            if self.state_changed:
+                self.sim.shift_time(PAUSED_STEP)    # its own stamp, the clock goes on
             return self._published_if(self.state_changed)
         target = self.pacer.target(wall, self.sim.t)
         deadline = None if share is None else time.monotonic() + share * self.period
@@ -384,6 +417,7 @@ class SimulationHost:
             "method": self.sim.method.name,
             "dt": self.sim.dt,
             "steps": self.sim.steps,
+            "substeps": self.sim.substeps,
             "refused_inputs": self.refusals.total,
         }
         return level, message, values

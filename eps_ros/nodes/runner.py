@@ -19,9 +19,16 @@ from rclpy.signals import SignalHandlerOptions
 
 from ..dynamics.errors import ModelError
 from ..host.thread_pools import limit_thread_pools
+from ..params_file import check_params_file
+from .graph import RCLError
 
 #: Longest wait of the default loop, so a signal is seen within it [s].
 SPIN_TIMEOUT = 0.1
+
+
+def _params_files(argv):
+    """Return the paths after each ``--params-file`` in a command line."""
+    return [argv[k + 1] for k, arg in enumerate(argv[:-1]) if arg == "--params-file"]
 
 
 def run_node(make_node, name, args=None, loop=None):
@@ -30,12 +37,20 @@ def run_node(make_node, name, args=None, loop=None):
     ``loop(executor, node, stopped)`` replaces the default loop (``spin_once``
     until ``stopped()``); the simulator passes its deadline loop.
     """
+    def cannot_start(reason):
+        print(f"[{name}] cannot start: {' '.join(str(reason).split())}", file=sys.stderr)
+        return 1
+
     try:
         pools = limit_thread_pools()    # noqa: F841 (held for the life of the node)
-    except ValueError as exc:
-        print(f"[{name}] cannot start: {exc}", file=sys.stderr)
-        return 1
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+        for path in _params_files(sys.argv if args is None else args):
+            check_params_file(path)
+    except ValueError as exc:           # ModelError is one
+        return cannot_start(exc)
+    try:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    except RCLError as exc:             # what rcl refuses beyond the checks above
+        return cannot_start(str(exc).splitlines()[0] if str(exc) else repr(exc))
     stop = []
 
     def on_signal(*_):
@@ -50,9 +65,8 @@ def run_node(make_node, name, args=None, loop=None):
         node = make_node()
     except (ModelError, ParameterException) as exc:
         # ParameterException: rclpy's own refusal of a start value
-        print(f"[{name}] cannot start: {exc}", file=sys.stderr)
         rclpy.try_shutdown()
-        return 1
+        return cannot_start(exc)
     except KeyboardInterrupt:
         rclpy.try_shutdown()
         return 0
