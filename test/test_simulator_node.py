@@ -192,8 +192,8 @@ def test_kick_is_reproducible_with_seed_and_has_the_set_magnitude(probe, node):
         kick = probe.call(Trigger, node.topic("eps/kick"))
         assert kick.success
         after = changed_state(probe, inbox, count)
-        # published once, at the paused sim time: the kick is a jump at that instant
-        assert sim_time(after) == sim_time(before)
+        # published once, a nanosecond after the paused state: the kick is a jump
+        assert ns(after) == ns(before) + 1
         before = np.array(before.velocity)
         delta = np.array(after.velocity) - before
         inbox.close()
@@ -300,14 +300,15 @@ def test_live_constraint_change_projects_the_state_in_the_kinetic_metric(probe, 
     count, frozen = len(inbox), inbox.last()
     w_old = np.array(frozen.velocity)
     a_new = np.array([0.0, 0.6, 0.8])
+    paused_revision = description(probe, node)["revision"]
     result = probe.set_one(node.node, "suslov.constraint", a_new.tolist())
     assert result.successful, result.reason
-    probe.spin_until(lambda: description(probe, node)["revision"] > before["revision"],
-                     what="new revision")
-    doc = description(probe, node)
+    doc = probe.description_after(node.namespace, paused_revision,
+                                  {"suslov.constraint": a_new.tolist()})
+    assert doc["revision"] > before["revision"]
     np.testing.assert_allclose(doc["constraints"][0], a_new)
     changed = changed_state(probe, inbox, count)
-    assert sim_time(changed) == sim_time(frozen)                # not restarted
+    assert ns(changed) == ns(frozen) + 1        # not restarted: a nanosecond after pausing
     # the impulse an ideal constraint exerts: the I-orthogonal projection onto a.w = 0
     Iinv_a = np.linalg.solve(np.array(doc["inertia"]), a_new)
     expected = w_old - Iinv_a * (a_new @ w_old) / (a_new @ Iinv_a)

@@ -45,9 +45,10 @@ def test_live_system_switch_restarts_from_that_systems_start(probe, start_simula
     assert abs(msg.velocity[1]) < 1e-12                              # the blade: v = 0
     np.testing.assert_allclose(msg.velocity, doc["initial_omega"], atol=0.2)
     # a system with another dimension
-    result = probe.set_parameters(sim.node, {"system": "suslov_son", "suslov_son.n": 5})
+    values = {"system": "suslov_son", "suslov_son.n": 5}
+    result = probe.set_parameters(sim.node, values)
     assert all(r.successful for r in result), [r.reason for r in result]
-    doc = sim.description(probe, revision=3)
+    doc = probe.description_after(sim.namespace, doc["revision"], values)
     assert doc["n"] == 10 and doc["p"] == 4
 
 
