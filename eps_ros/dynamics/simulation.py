@@ -293,6 +293,7 @@ class Simulation:
         iteration that does not converge) is still integrated on the same grid.
         """
         method, magnus, posed = self.method, self._magnus, self._pose_grid is not None
+        energy = self.system.energy_tuple
         for halvings in range(MAX_HALVINGS + 1):
             n = 1 << halvings
             h, z, f, steps = self.dt / n, z0, f0, []
@@ -303,7 +304,7 @@ class Simulation:
                 except (ModelError, ValueError, OverflowError, ZeroDivisionError,
                         FloatingPointError, np.linalg.LinAlgError):
                     break
-                if not self._acceptable(z, z1):
+                if not self._acceptable(z, z1, energy(z)[0]):
                     break
                 if posed:
                     steps.append(magnus(z, z1, f, f1, h))
@@ -316,17 +317,20 @@ class Simulation:
                          f"{float(np.abs(self.system.full_omega(z0)).max()):.3g}; lower "
                          "integration.dt or |omega|")
 
-    def _acceptable(self, z0, z1):
-        """Return True when the step z0 -> z1 is finite and keeps the energy as it must."""
+    def _acceptable(self, z0, z1, e0):
+        """Return True when the step z0 -> z1 (T(z0) = e0) is finite and keeps the energy."""
         if not all(map(math.isfinite, z1)):
             return False
-        size = max(map(abs, z0))
-        if not size > 0.0:
-            return True
         energy = self.system.energy_tuple
-        # relative to the start's energy, on states divided by |z0|: no underflow
-        e0 = energy(tuple(x / size for x in z0))[0]
-        e1 = energy(tuple(x / size for x in z1))[0]
+        if 1e-200 < e0 < 1e200:
+            e1 = energy(z1)[0]
+        else:
+            # a tiny (or huge) state: both energies of the states divided by |z0|
+            size = max(map(abs, z0))
+            if not 0.0 < size < math.inf:
+                return True
+            e0 = energy(tuple(x / size for x in z0))[0]
+            e1 = energy(tuple(x / size for x in z1))[0]
         if not math.isfinite(e1):
             return False
         if self.system.conservative:
