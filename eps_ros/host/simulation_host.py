@@ -19,11 +19,11 @@ When a change takes effect (the contract the README states):
 - a change that keeps the model takes effect in the call;
 - a switch to a system of at most ``SYNC_PATHS`` homotopy paths (p <= 8) waits
   for its steady motions (its default start is off its first line) on a worker
-  thread while the running system goes on: the call is answered at once, and the
-  switch takes effect at the first :meth:`advance` that finds the search done
-  (usually the next tick), noted and described at the sim time of that step; a
-  newer switch supersedes a waiting one, so a burst of switches never stops the
-  running system;
+  thread while the running system goes on: the call is answered at once, the
+  search starts at the next :meth:`advance` (one search at a time), and the
+  switch takes effect at the first :meth:`advance` that finds it done (a few
+  ticks later), noted and described at the sim time of that step; a newer switch
+  supersedes a waiting one, so a burst of switches never stops the running system;
 - a larger system takes effect in the call; its lines arrive in a later revision.
 
 While paused, a user's change (reset, reverse, kick, perturbation, parameter) is
