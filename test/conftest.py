@@ -8,10 +8,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import eps_ros.dynamics  # noqa: F401,E402 (loads numpy's and scipy's BLAS before the limit)
 from eps_ros.host.thread_pools import limit_thread_pools
 
 #: One BLAS thread per test process, as in the nodes: the suite's matrices are small, and
 #: OpenBLAS's spinning second thread in each of the parallel workers costs a core for nothing.
+#: threadpoolctl limits the libraries loaded so far: numpy's and scipy's are, above.
 _POOLS = limit_thread_pools()
 
 

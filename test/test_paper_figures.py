@@ -21,7 +21,9 @@ def test_figures_and_their_claims(tmp_path):
     """``python -m eps_ros.paper --small --rrd``: every PNG and file, every figure's claim."""
     out = subprocess.run([sys.executable, "-m", "eps_ros.paper", "--small", "--out",
                           str(tmp_path), "--rrd", str(tmp_path / "rrd")], cwd=ROOT,
-                         capture_output=True, text=True, check=True, timeout=300)
+                         capture_output=True, text=True, check=True, timeout=300,
+                         # one BLAS thread, as in the test processes (conftest.py)
+                         env={**os.environ, "OPENBLAS_NUM_THREADS": "1"})
     checks = json.loads(out.stdout)
     for module in FIGURES:
         png = (tmp_path / f"{module.NAME}.png").read_bytes()
