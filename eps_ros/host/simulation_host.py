@@ -75,9 +75,10 @@ def _fmt(v):
 class Accepted:
     """A checked parameter change, ready for :meth:`SimulationHost.apply`.
 
-    ``search`` is the steady-motion search of a rebuilt small system (under way
-    or done), ``sim`` the Simulation of a rebuilt large one; ``note`` says what
-    was set, for the recording.
+    ``search`` is the steady-motion search of a rebuilt small system once a
+    step has started it (None before: a check starts no thread), ``sim`` the
+    Simulation of a rebuilt large one; ``note`` says what was set, for the
+    recording.
     """
 
     change: Change
