@@ -206,3 +206,24 @@ def test_compiled_ensemble_is_the_numpy_batch_to_rounding(name, system):
     out = method.integrate(big, 0.001, steps)
     np.testing.assert_allclose(out[:64], method.integrate(Z, 0.001, steps), rtol=1e-12,
                                atol=1e-13)
+
+
+def test_between_grid_points_a_substepped_step_is_read_on_its_substeps():
+    """|omega| dt ~ 25 with rk4: each step of 0.01 s is split; a time between grid points is
+    read off the substep that holds it (state and pose), against a fine grid of 1e-5 s.
+
+    Read off the whole step instead, the state was 18 % and the quaternion 0.68 away.
+    """
+    m = model("suslov")
+    w0 = [2000.0, 1500.0, 0.0]
+    coarse = Simulation(m, method="rk4", dt=0.01, initial_omega=w0)
+    fine = Simulation(m, method="rk4", dt=1e-5, initial_omega=w0)
+    for t in np.arange(0.0037, 0.05, 0.0073):
+        coarse.advance_to(t)
+        fine.advance_to(t)
+        assert coarse.t == t and abs(fine.t - t) < 1e-15
+        scale = np.abs(fine.omega).max()
+        np.testing.assert_allclose(coarse.omega, fine.omega, atol=1e-3 * scale)
+        np.testing.assert_allclose(coarse.pose.q, fine.pose.q, atol=1e-3)
+        assert coarse.pose.drift() < 1e-12
+    assert coarse.substeps > 5 * 20

@@ -203,7 +203,7 @@ class Simulation:
 
     def _set_current(self, zt, pose, partial=None):
         # the stepping runs on tuples (generated kernels), the rest on numpy; ``partial``
-        # (z0, z1, f0, f1, theta): the pose is that part of the step past ``pose``, made
+        # (z0, z1, f0, f1, theta, h): the pose is that part of the step past ``pose``, made
         # only when asked for (an SO(n) step is a matrix exponential, and no topic
         # carries that pose)
         self._z_now, self._pose_now, self._partial = zt, pose, partial
@@ -212,10 +212,10 @@ class Simulation:
     def pose(self):
         """The pose on the group at the current time (None where there is none)."""
         if self._partial is not None:
-            z0, z1, f0, f1, theta = self._partial
+            z0, z1, f0, f1, theta, h = self._partial
             pose = self._pose_now.copy()
             try:
-                pose.right_multiply_exp(self._magnus(z0, z1, f0, f1, self.dt, theta))
+                pose.right_multiply_exp(self._magnus(z0, z1, f0, f1, h, theta))
             except (ValueError, OverflowError, ZeroDivisionError):
                 raise ModelError(f"the pose became non-finite near t = {self.t:.6g} s") from None
             self._pose_now, self._partial = pose, None
@@ -274,7 +274,7 @@ class Simulation:
         return self._t0 + k * self.dt
 
     def _lookahead(self):
-        """Return (z1, f1, pose steps) of the step from the current grid point (computed once).
+        """Return (z1, f1, pose steps, substates) of the step from the grid point (once).
 
         The pose steps are the Magnus steps to right-multiply by: one, or one per
         substep when the step had to be split (:meth:`_grid_step`).
@@ -284,7 +284,10 @@ class Simulation:
         return self._next
 
     def _grid_step(self, z0, f0):
-        """Return (z1, f1, pose steps) of one step of dt, split into substeps if it must be.
+        """Return (z1, f1, pose steps, substates) of one step of dt, split if it must be.
+
+        ``substates`` is None for one step, else the (z, f) at every substep
+        boundary (n + 1 of them), for the state and pose between grid points.
 
         One step of dt is kept when it is finite and keeps the energy (K = 0) or
         does not raise it (K != 0) to ENERGY_JUMP; otherwise the same interval is
@@ -296,7 +299,7 @@ class Simulation:
         energy = self.system.energy_tuple
         for halvings in range(MAX_HALVINGS + 1):
             n = 1 << halvings
-            h, z, f, steps = self.dt / n, z0, f0, []
+            h, z, f, steps, states = self.dt / n, z0, f0, [], [(z0, f0)]
             for _ in range(n):
                 try:
                     z1 = method.step_tuple(z, h)
@@ -309,9 +312,10 @@ class Simulation:
                 if posed:
                     steps.append(magnus(z, z1, f, f1, h))
                 z, f = z1, f1
+                states.append((z, f))
             else:
                 self.substeps += n - 1
-                return z, f, steps
+                return z, f, steps, (states if n > 1 else None)
         raise ModelError(f"the state cannot be integrated at integration.dt = {self.dt!r} s: "
                          f"even {1 << MAX_HALVINGS} substeps fail from |omega| = "
                          f"{float(np.abs(self.system.full_omega(z0)).max()):.3g}; lower "
@@ -345,7 +349,7 @@ class Simulation:
         done, steps = 0, int(steps)
         try:
             while done < steps:
-                z1, f1, pose_steps = self._lookahead()
+                z1, f1, pose_steps, _ = self._lookahead()
                 for omega_step in pose_steps:
                     self._pose_grid.right_multiply_exp(omega_step)
                 self._z_grid, self._f_grid, self._next = z1, f1, None
@@ -391,18 +395,37 @@ class Simulation:
             return reached
         self.t = float(t)
         try:
-            z1, f1, _ = self._lookahead()
-            z = hermite(self._z_grid, z1, self._f_grid, f1, self.dt, theta)
+            z1, f1, pose_steps, substates = self._lookahead()
+            (z0, f0), (z1, f1), pose, h, theta = self._within(theta, z1, f1, pose_steps,
+                                                              substates)
+            z = hermite(z0, z1, f0, f1, h, theta)
             if self.system.conservative:
                 z = self._on_energy_level(z)
         except ModelError:
             raise                       # it says why (no substep could take the state)
         except (ValueError, OverflowError, ZeroDivisionError):
             raise ModelError(f"the state became non-finite near t = {t:.6g} s") from None
-        partial = None if self._pose_grid is None else (
-            self._z_grid, z1, self._f_grid, f1, theta)
-        self._set_current(z, self._pose_grid, partial)
+        partial = None if pose is None else (z0, z1, f0, f1, theta, h)
+        self._set_current(z, pose, partial)
         return True
+
+    def _within(self, theta, z1, f1, pose_steps, substates):
+        """Return the (sub)step that holds the fraction theta of the step from the grid point.
+
+        ((z0, f0), (z1, f1), the pose at its start, its length, theta within it): the
+        step itself, or, when it was split, the substep theta falls in, with the pose
+        moved by the substeps before it.
+        """
+        if substates is None:
+            return (self._z_grid, self._f_grid), (z1, f1), self._pose_grid, self.dt, theta
+        n = len(substates) - 1
+        j = min(int(theta * n), n - 1)
+        pose = self._pose_grid
+        if pose is not None and j:
+            pose = pose.copy()
+            for omega_step in pose_steps[:j]:
+                pose.right_multiply_exp(omega_step)
+        return substates[j], substates[j + 1], pose, self.dt / n, theta * n - j
 
     def _on_energy_level(self, z):
         """Return z rescaled onto the grid's energy level (K = 0), without underflow.
