@@ -153,6 +153,10 @@ class Probe:
         if client is None:
             client = self.node.create_client(srv_type, name)
             self.spin_until(client.service_is_ready, timeout, f"service {name}")
+            # service_is_ready sees the server's request reader; whether the server's
+            # response writer has matched our reader is not observable from here, and
+            # every service of the simulator changes its state, so a probe call that could
+            # be lost cannot be sent instead: the one remaining fixed wait of the suite
             self.spin(0.3)
             self._clients[(srv_type, name)] = client
         future = client.call_async(request if request is not None else srv_type.Request())

@@ -116,8 +116,11 @@ def test_a_rate_change_takes_effect_at_once(probe, start_simulator):
     sim.description(probe)
     assert not probe.set_one(sim.node, "publish_rate", 1e-9).successful
     state = probe.listen(JointState, sim.topic("eps/state"))    # matched before the clock runs
+    diags = probe.listen(DiagnosticArray, "/diagnostics")
     assert probe.set_one(sim.node, "publish_rate", 0.1).successful
-    probe.spin(1.0)
+    # a health report after the change: the loop is in its 10 s wait, and it answers
+    reports = len(sim.statuses(diags))
+    probe.spin_until(lambda: len(sim.statuses(diags)) > reports, what="a report at 0.1 Hz")
     before = len(state)
     t0 = time.monotonic()
     assert probe.set_one(sim.node, "publish_rate", 100.0).successful
@@ -176,14 +179,16 @@ def test_every_service_request_is_answered_under_a_hammer(probe, start_simulator
         end = time.monotonic() + 30
         while not all(f.done() for f in burst) and time.monotonic() < end:
             executor.spin_once(timeout_sec=0.05)
-            probe.spin(0.0)
+            probe.spin(0.0)             # a poll (no wait): the probe takes what arrived
         answered += sum(f.done() for f in burst)
     elapsed = time.monotonic() - t0
     executor.remove_node(node)
     node.destroy_node()
     assert answered == 3000
     assert probe.call(SetBool, sim.topic("eps/pause"), SetBool.Request(data=False)).success
-    probe.spin(1.5)
+    # the next report after the hammer: every one sent while it lasted has arrived
+    reports = len(sim.statuses(diags))
+    probe.spin_until(lambda: len(sim.statuses(diags)) > reports, what="a report after")
     # health messages kept coming while the requests were served
     ours = sim.statuses(diags)
     assert len(ours) >= elapsed * 0.5, (len(ours), elapsed)
@@ -203,7 +208,7 @@ def test_a_flood_of_bad_perturbations_is_logged_once_per_interval(probe, start_s
         for k in range(20):
             pub.publish(bad if k % 3 == 0 else good)
             sent += 1
-        probe.spin(0.01)
+        probe.spin(0.01)                # paces the sender; the loop ends on count and time
     # one subscription takes them in order: a refusal of another kind comes after the flood
     pub.publish(Float64MultiArray(data=[math.nan, 0.0, 0.0]))
     probe.spin_until(lambda: "NaN or inf" in sim.log(), what="the refusal after the flood")

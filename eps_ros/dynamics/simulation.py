@@ -296,7 +296,6 @@ class Simulation:
         iteration that does not converge) is still integrated on the same grid.
         """
         method, magnus, posed = self.method, self._magnus, self._pose_grid is not None
-        energy = self.system.energy_tuple
         for halvings in range(MAX_HALVINGS + 1):
             n = 1 << halvings
             h, z, f, steps, states = self.dt / n, z0, f0, [], [(z0, f0)]
@@ -307,7 +306,7 @@ class Simulation:
                 except (ModelError, ValueError, OverflowError, ZeroDivisionError,
                         FloatingPointError, np.linalg.LinAlgError):
                     break
-                if not self._acceptable(z, z1, energy(z)[0]):
+                if not self._acceptable(z, z1):
                     break
                 if posed:
                     steps.append(magnus(z, z1, f, f1, h))
@@ -321,20 +320,27 @@ class Simulation:
                          f"{float(np.abs(self.system.full_omega(z0)).max()):.3g}; lower "
                          "integration.dt or |omega|")
 
-    def _acceptable(self, z0, z1, e0):
-        """Return True when the step z0 -> z1 (T(z0) = e0) is finite and keeps the energy."""
+    def _energies(self, reference, z):
+        """Return T(reference) and T(z) on one scale, without under- or overflow.
+
+        T is quadratic, so their ratio is the same on both states divided by
+        max |reference|: a state of 1e-300 rad/s has T ~ 1e-600, which is 0 in floats.
+        """
+        energy = self.system.energy_tuple
+        e0 = energy(reference)[0]
+        size = max(map(abs, reference))
+        if 1e-200 < e0 < 1e200 or not 0.0 < size < math.inf:
+            return e0, energy(z)[0]
+        return (energy(tuple(x / size for x in reference))[0],
+                energy(tuple(x / size for x in z))[0])
+
+    def _acceptable(self, z0, z1):
+        """Return True when the step z0 -> z1 is finite and keeps the energy as it must."""
         if not all(map(math.isfinite, z1)):
             return False
-        energy = self.system.energy_tuple
-        if 1e-200 < e0 < 1e200:
-            e1 = energy(z1)[0]
-        else:
-            # a tiny (or huge) state: both energies of the states divided by |z0|
-            size = max(map(abs, z0))
-            if not 0.0 < size < math.inf:
-                return True
-            e0 = energy(tuple(x / size for x in z0))[0]
-            e1 = energy(tuple(x / size for x in z1))[0]
+        e0, e1 = self._energies(z0, z1)
+        if not e0 > 0.0:
+            return True                 # at rest: nothing to keep
         if not math.isfinite(e1):
             return False
         if self.system.conservative:
@@ -428,18 +434,11 @@ class Simulation:
         return substates[j], substates[j + 1], pose, self.dt / n, theta * n - j
 
     def _on_energy_level(self, z):
-        """Return z rescaled onto the grid's energy level (K = 0), without underflow.
-
-        T is quadratic, so T(zg) / T(z) is computed on both divided by max |z|:
-        a state of 1e-300 rad/s has T ~ 1e-600, which is 0 in floats.
-        """
-        size = max(map(abs, z))
-        if not size > 0.0:
+        """Return z rescaled onto the grid's energy level (K = 0), without underflow."""
+        e_grid, e_z = self._energies(self._z_grid, z)
+        if not e_z > 0.0:
             return z
-        energy = self.system.energy_tuple
-        ratio = energy(tuple(x / size for x in self._z_grid))[0] / \
-            energy(tuple(x / size for x in z))[0]
-        scale = math.sqrt(ratio)
+        scale = math.sqrt(e_grid / e_z)
         return tuple(scale * x for x in z)
 
     def reverse(self):

@@ -292,21 +292,21 @@ class SimulationHost:
         self._announce(accepted.note)
 
     def _finish_build(self):
-        """Start a waiting switch's search, or swap it in once the search ended.
-
-        Return False while it still searches.
-        """
+        """Start a waiting switch's search, or swap it in once the search ended."""
         build = self.building
-        self._superseded = [s for s in self._superseded if not s.done()]
-        if build is not None and build.search is None:
+        if build is None:
+            return
+        if self._superseded:
+            self._superseded = [s for s in self._superseded if not s.done()]
+        if build.search is None:
             if self._superseded:
-                return False    # one search at a time: a burst must not pile up threads
+                return          # one search at a time: a burst must not pile up threads
             build.search = self._search_class(build.change.model.system)
             if not build.search.done(wait=0.0):
                 self.log("INFO", f"{build.change.model.name}: searching its steady motions "
                                  f"in the background; {self.sim.model.name} goes on meanwhile")
-        if build is None or not build.search.done():
-            return build is None
+        if not build.search.done():
+            return
         self.building = None
         change = build.change
         try:
@@ -320,9 +320,8 @@ class SimulationHost:
             self.note(f"{build.note} failed: {change.model.name} cannot run: {exc}", "ERROR")
             self.params, self.model = self.running_params, self.sim.model
             self._restore_parameters(self.running_params)
-            return True
+            return
         self._swap(build, sim, None)
-        return True
 
     def _finish_search(self):
         """Put the lines of a finished background search into the description."""
