@@ -111,13 +111,18 @@ def test_example_listener_prints_energy_and_events(probe, start_simulator, start
         events = sim.topic("eps/events")
         probe.spin_until(lambda: probe.node.count_publishers(events) > 0 and
                          probe.node.count_subscribers(events) > 0, what="eps/events matched")
-        probe.spin(0.5)
-        # the listener joined at some point of the run: restart it from the default start
+        # the listener joined at some point of the run: restart it from the default start.
+        # The graph shows both ends before DDS has matched them; a run whose first event
+        # (unstable_steady, at the restart itself) did not reach the listener is run
+        # again: its reversal arrived, so the next one is matched from its start
         from std_srvs.srv import Trigger
-        assert probe.call(Trigger, sim.topic("eps/reset")).success
-        after_reset = len(out.text)
-        out.wait_for("event reversal", 60, start=after_reset)
-        out.wait_for("energy = ", 10, start=after_reset)
+        for _ in range(3):
+            assert probe.call(Trigger, sim.topic("eps/reset")).success
+            after_reset = len(out.text)
+            out.wait_for("event reversal", 60, start=after_reset)
+            out.wait_for("energy = ", 10, start=after_reset)
+            if "event unstable_steady" in out.text[after_reset:]:
+                break
     finally:
         rc = ctrl_c(proc)
     assert rc == 0, out.text
