@@ -9,6 +9,7 @@ imports rclpy or rerun)::
     steady = eps.steady_motions(model.system)    # every SLSM (4.3), stability, index (4.7)
     path = eps.trajectory(model, 30.0)           # omega, reaction, energy, pose
     events = eps.reversal_events(path)           # unstable_steady, departure, reversal
+    held = eps.trajectory(model, 30.0, effort=lambda t, omega: -0.1 * omega)   # a command u
 
 A system is (g, I, A, K) as in V. V. Kozlov, *The phenomenon of reversal in the
 Euler-Poincare-Suslov nonholonomic systems*: a Lie algebra g
@@ -21,6 +22,7 @@ the reference.
 
 from .catalog import Model, catalog_model, custom_model, model_of
 from .description import describe
+from .effort import Effort
 from .eps_system import EPSSystem
 from .errors import ModelError
 from .lie_algebra import LieAlgebra
@@ -33,7 +35,7 @@ __all__ = [
     "LieAlgebra", "EPSSystem", "Model", "catalog_model", "custom_model", "model_of",
     "ModelError",
     # motion
-    "trajectory", "Trajectory", "ensemble", "Simulation",
+    "trajectory", "Trajectory", "ensemble", "Simulation", "Effort",
     # steady motions
     "steady_motions", "SteadySet", "SLSM",
     # the reversal

@@ -195,15 +195,29 @@ class EPSSystem:
         return self.full_omega(self.reduce_omega(omega))
 
     # -- the reduced field (4.1) ---------------------------------------------
-    def field(self, z) -> np.ndarray:
-        """Return dz/dt = Q(z, z) - D z for one state (p,) or a batch (B, p)."""
+    def field(self, z, b=None) -> np.ndarray:
+        """Return dz/dt = Q(z, z) - D z (+ b) for one state (p,) or a batch (B, p).
+
+        ``b`` is a held generalized force in reduced form (:meth:`reduced_force`).
+        """
         # component-major: p(p+1)/2 long products instead of B tiny outer products
         zT = np.asarray(z, dtype=float).T
         i, j = self.pairs
         out = self.Q_pairs @ (zT[i] * zT[j])
         if not self.conservative:
             out -= self.D @ zT
+        if b is not None:
+            out += np.asarray(b, dtype=float).reshape((-1,) + (1,) * (out.ndim - 1))
         return out.T
+
+    def reduced_force(self, u) -> np.ndarray:
+        """Return b = M^-1 N^T u: what a generalized force u (n) adds to dz/dt.
+
+        With u on the right of the momentum equation (1.3), dm/dt = ... + u + A^T lambda,
+        the reduction (4.1) keeps N^T u, the part the constraints admit; the rest is
+        taken up by the reaction (:meth:`reaction`).  Its power is omega.u = z.(N^T u).
+        """
+        return np.linalg.solve(self.M, self.N.T @ np.asarray(u, dtype=float))
 
     def jacobian(self, z) -> np.ndarray:
         """Return dv/dz, eq. (4.6): (p, p) for one state, (B, p, p) for a batch."""
@@ -227,10 +241,20 @@ class EPSSystem:
         return (np.einsum("...j,ijl,...l->...i", omega, self.coadjoint, omega)
                 - omega @ self.dissipation.T)
 
-    def reaction(self, z) -> np.ndarray:
-        """Return the constraint reaction A^T lambda = I domega/dt - F(omega), eq. (1.4)."""
+    def reaction(self, z, u=None) -> np.ndarray:
+        """Return the constraint reaction A^T lambda = I domega/dt - F(omega) (- u), eq. (1.4).
+
+        With a generalized force u (n) the reaction also holds what the constraints
+        do not let it do: :meth:`effort_reaction` of u.
+        """
         omega = self.full_omega(z)
-        return self.full_omega(self.field(z)) @ self.inertia.T - self.unconstrained_force(omega)
+        out = self.full_omega(self.field(z)) @ self.inertia.T - self.unconstrained_force(omega)
+        return out if u is None else out + self.effort_reaction(u)
+
+    def effort_reaction(self, u) -> np.ndarray:
+        """Return the part of A^T lambda a generalized force u causes: (I N M^-1 N^T - 1) u."""
+        u = np.asarray(u, dtype=float)
+        return self.inertia @ self.N @ self.reduced_force(u) - u
 
     def multipliers(self, z) -> np.ndarray:
         """Return lambda (one per constraint) with A^T lambda = reaction(z)."""
@@ -244,9 +268,19 @@ class EPSSystem:
     @cached_property
     def field_tuple(self):
         """Return :meth:`field` for one state held as a tuple of floats (generated code)."""
-        Q = np.zeros_like(self.Q)       # the pair tensor: Q[a,b,c] z_b z_c over b <= c only
+        return quadratic_form("field", self._pair_tensor(), self.D, numpy_above=None)
+
+    def _pair_tensor(self):
+        """Return Q with Q[a,b,c] z_b z_c summed over b <= c only (fewer generated terms)."""
+        Q = np.zeros_like(self.Q)
         Q[:, self.pairs[0], self.pairs[1]] = self.Q_pairs
-        return quadratic_form("field", Q, self.D, numpy_above=None)
+        return Q
+
+    @cached_property
+    def forced_field_tuple(self):
+        """Return (z, b) -> :meth:`field` of the tuple z plus the held force b (generated code)."""
+        return quadratic_form("forced_field", self._pair_tensor(), self.D, numpy_above=None,
+                              offset=True)
 
     @cached_property
     def energy_tuple(self):

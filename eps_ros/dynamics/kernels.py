@@ -70,14 +70,16 @@ def linear_map(matrix, name="linear"):
     return compile_kernel(f"def {name}(x):\n    return ({rows},)\n", name)
 
 
-def quadratic_form(name, Q, D=None, numpy_above=LARGE_FORM):
+def quadratic_form(name, Q, D=None, numpy_above=LARGE_FORM, offset=False):
     """Return z -> tuple: out_a = sum_bc Q[a,b,c] z_b z_c - sum_b D[a,b] z_b, for one state.
 
     Straight-line Python, or one numpy product on the pairs z_b z_c (b <= c) when
-    the form has more than ``numpy_above`` nonzero terms (None: never).
+    the form has more than ``numpy_above`` nonzero terms (None: never).  With
+    ``offset`` the function is (z, b) -> tuple and adds the constant b_a to out_a
+    (the forced field: a command held over a step, (1.3) with an external force).
     """
     size = np.count_nonzero(Q) + (0 if D is None else np.count_nonzero(D))
-    if numpy_above is not None and size > numpy_above:
+    if numpy_above is not None and size > numpy_above and not offset:
         return _quadratic_numpy(Q, D)
     p = Q.shape[1]
     coefficients = [Q[a].ravel() for a in range(Q.shape[0])]
@@ -85,8 +87,11 @@ def quadratic_form(name, Q, D=None, numpy_above=LARGE_FORM):
     if D is not None:
         coefficients = [np.concatenate([q, -d]) for q, d in zip(coefficients, D)]
         factors += [f"z[{b}]" for b in range(p)]
-    rows = ", ".join(terms(row, factors) for row in coefficients)
-    return compile_kernel(f"def {name}(z):\n    return ({rows},)\n", name)
+    rows = [terms(row, factors) for row in coefficients]
+    if offset:
+        rows = ", ".join(f"{row} + b[{a}]" for a, row in enumerate(rows))
+        return compile_kernel(f"def {name}(z, b):\n    return ({rows},)\n", name)
+    return compile_kernel(f"def {name}(z):\n    return ({', '.join(rows)},)\n", name)
 
 
 def _quadratic_numpy(Q, D=None):

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .effort import Effort
 from .errors import ModelError
 from .group import MagnusStep, MatrixPose, hermite
 from .integrators import make_method
@@ -66,7 +67,9 @@ class Simulation:
     So the publish rate and dt are independent, and sim time is never rounded to dt.
     The user's actions of the ROS node are here too: :meth:`reset`,
     :meth:`reverse` (omega -> -omega, the paper's experiment), :meth:`perturb`,
-    :meth:`kick`.  For a whole sampled run, :func:`trajectory` is simpler.
+    :meth:`kick`, and :meth:`command`, a generalized force held over the steps
+    (zero-order hold, :class:`Effort`).  For a whole sampled run,
+    :func:`trajectory` is simpler.
 
     Parameters
     ----------
@@ -111,6 +114,8 @@ class Simulation:
         self._magnus = MagnusStep(self.system)
         self.method = make_method(method, self.system)
         self._steady = steady
+        # the last command given, the one the next step takes up, and the one the method holds
+        self.effort = self._pending = self._held = None
         self.set_initial(initial_omega)
         self.reset()
 
@@ -168,11 +173,31 @@ class Simulation:
         self._restart(self.system.reduce_omega(other.omega), pose)
         self.energy_reference = self.energy
 
+    def take_effort(self, other):
+        """Hold the command ``other`` (a Simulation of the same n) holds, from the next step."""
+        if other.effort is not None:
+            self.effort = self._pending = other.effort.moved_to(self.system)
+
     def set_integration(self, method, dt):
         """Switch integrator and step; the state goes on from the current time."""
         self.method = make_method(method, self.system)
         self.dt = float(dt)
+        self._pending, self._held = self._pending or self._held, None   # held by the new one
         self._restart(self.z, self.pose)
+
+    def command(self, u, hold=math.inf):
+        """Apply the generalized force u (n values) from the next step boundary on.
+
+        It holds until the next command or for ``hold`` sim seconds (inf or 0:
+        until the next command), after which u = 0 (:class:`Effort`).  ModelError
+        (nothing changes) if u has the wrong length or is not finite.
+        """
+        self.effort = self._pending = Effort.on(self.system, u, self.t, hold)
+
+    @property
+    def applied_effort(self):
+        """The command the current step integrates (an :class:`Effort`), or None (u = 0)."""
+        return self._held
 
     def shift_time(self, seconds):
         """Move the clock on by ``seconds`` without integrating: the state stays as shown.
@@ -255,12 +280,19 @@ class Simulation:
 
     @property
     def reaction(self):
-        """Constraint reaction A^T lambda (n values)."""
-        return self.system.reaction(self.z)
+        """Constraint reaction A^T lambda (n values), with the applied command's share."""
+        return self.reaction_under(None if self._held is None else self._held.u)
+
+    def reaction_under(self, u):
+        """Return the reaction A^T lambda now if the force u (n values, or None) acts."""
+        return self.system.reaction(self.z, u)
 
     def sample(self):
         """Return (omega, reaction) as tuples of floats: the publishers' fast path."""
-        return self._magnus.full(self._z_now), self.system.reaction_tuple(self._z_now)
+        reaction = self.system.reaction_tuple(self._z_now)
+        if self._held is not None:
+            reaction = tuple(a + b for a, b in zip(reaction, self._held.reaction))
+        return self._magnus.full(self._z_now), reaction
 
     @property
     def energy_drift(self):
@@ -280,8 +312,25 @@ class Simulation:
         substep when the step had to be split (:meth:`_grid_step`).
         """
         if self._next is None:
+            self._hold_effort()
             self._next = self._grid_step(self._z_grid, self._f_grid)
         return self._next
+
+    def _hold_effort(self):
+        """Put the command that acts over the step from the grid point into the method.
+
+        Zero-order hold: a command given since the last grid point starts here, and
+        one whose time ran out (``expires``) stops here.  ``_held`` is always what
+        the method integrates.
+        """
+        effort = self._pending if self._pending is not None else self._held
+        self._pending = None
+        if effort is not None and self._grid_time(self._k) >= effort.expires - GRID_SNAP * self.dt:
+            effort = None
+        if effort is not self._held:
+            self._held = effort
+            self.method.force(None if effort is None else effort.reduced)
+            self._f_grid = self.method.field_tuple(self._z_grid)
 
     def _grid_step(self, z0, f0):
         """Return (z1, f1, pose steps, substates) of one step of dt, split if it must be.
@@ -306,7 +355,7 @@ class Simulation:
                 except (ModelError, ValueError, OverflowError, ZeroDivisionError,
                         FloatingPointError, np.linalg.LinAlgError):
                     break
-                if not self._acceptable(z, z1):
+                if not self._acceptable(z, z1, h):
                     break
                 if posed:
                     steps.append(magnus(z, z1, f, f1, h))
@@ -321,31 +370,43 @@ class Simulation:
                          "integration.dt or |omega|")
 
     def _energies(self, reference, z):
-        """Return T(reference) and T(z) on one scale, without under- or overflow.
+        """Return T(reference), T(z) and the scale s they are taken at, without under- or overflow.
 
         T is quadratic, so their ratio is the same on both states divided by
-        max |reference|: a state of 1e-300 rad/s has T ~ 1e-600, which is 0 in floats.
+        s = max |reference|: a state of 1e-300 rad/s has T ~ 1e-600, which is 0 in
+        floats.  s = 1 where T(reference) is a comfortable float.
         """
         energy = self.system.energy_tuple
         e0 = energy(reference)[0]
         size = max(map(abs, reference))
         if 1e-200 < e0 < 1e200 or not 0.0 < size < math.inf:
-            return e0, energy(z)[0]
+            return e0, energy(z)[0], 1.0
         return (energy(tuple(x / size for x in reference))[0],
-                energy(tuple(x / size for x in z))[0])
+                energy(tuple(x / size for x in z))[0], size)
 
-    def _acceptable(self, z0, z1):
-        """Return True when the step z0 -> z1 is finite and keeps the energy as it must."""
+    def _acceptable(self, z0, z1, h):
+        """Return True when the step z0 -> z1 is finite and keeps the energy balance as it must.
+
+        Unforced: T is kept (K = 0) or does not rise (K != 0) to ENERGY_JUMP.  Under a
+        command the change of T must also match the work of the step, h (omega.u)
+        averaged over its ends, within half that work: a step that has left the
+        solution changes T by far more.
+        """
         if not all(map(math.isfinite, z1)):
             return False
-        e0, e1 = self._energies(z0, z1)
-        if not e0 > 0.0:
+        e0, e1, scale = self._energies(z0, z1)
+        work = 0.0
+        if self._held is not None:
+            # on the scale of the energies: omega.u is linear in omega, so it takes 1/scale^2
+            work = 0.5 * h * (self._held.power_at(z0) + self._held.power_at(z1)) / scale ** 2
+        if not e0 > 0.0 and work == 0.0:
             return True                 # at rest: nothing to keep
         if not math.isfinite(e1):
             return False
+        excess, tolerance = e1 - e0 - work, ENERGY_JUMP * e0 + 0.5 * abs(work)
         if self.system.conservative:
-            return abs(e1 - e0) <= ENERGY_JUMP * e0
-        return e1 <= e0 * (1.0 + ENERGY_JUMP)
+            return abs(excess) <= tolerance
+        return excess <= tolerance
 
     def _commit(self, steps, deadline=None):
         """Take ``steps`` grid steps, or fewer if time.monotonic() passes ``deadline``.
@@ -361,6 +422,9 @@ class Simulation:
                 self._z_grid, self._f_grid, self._next = z1, f1, None
                 self._k += 1
                 done += 1
+                if self._held is not None:
+                    # the drift measures the integrator, not the work of a command
+                    self.energy_reference = self.system.energy_tuple(z1)[0]
                 if deadline is not None and time.monotonic() >= deadline:
                     break
         except ModelError:
@@ -405,7 +469,7 @@ class Simulation:
             (z0, f0), (z1, f1), pose, h, theta = self._within(theta, z1, f1, pose_steps,
                                                               substates)
             z = hermite(z0, z1, f0, f1, h, theta)
-            if self.system.conservative:
+            if self.system.conservative and self._held is None:
                 z = self._on_energy_level(z)
         except ModelError:
             raise                       # it says why (no substep could take the state)
@@ -435,7 +499,7 @@ class Simulation:
 
     def _on_energy_level(self, z):
         """Return z rescaled onto the grid's energy level (K = 0), without underflow."""
-        e_grid, e_z = self._energies(self._z_grid, z)
+        e_grid, e_z, _ = self._energies(self._z_grid, z)
         if not e_z > 0.0:
             return z
         scale = math.sqrt(e_grid / e_z)
@@ -514,6 +578,9 @@ class Trajectory:
         (E(2), [m, m, rad]) or the matrix entries ``g11 ..``.
     labels : tuple of str
         The names of the omega components.
+    effort : numpy.ndarray
+        The generalized force u acting from each sample time on (zero-order hold),
+        shape (N, n); zeros without a command.
     description : dict
         The system's description at the start (the document of
         ``eps-ros analyze --json``): its steady motions, for
@@ -528,10 +595,12 @@ class Trajectory:
     pose: np.ndarray
     pose_columns: tuple
     labels: tuple
+    effort: np.ndarray
     description: dict = field(repr=False)
 
 
-def trajectory(model, duration, initial_omega=None, method="gauss4", dt=0.01, every=1):
+def trajectory(model, duration, initial_omega=None, method="gauss4", dt=0.01, every=1,
+               effort=None):
     """Integrate one model for ``duration`` seconds and sample it every ``every`` steps.
 
     The reduced equations (4.1) on a fixed grid with the chosen method, the pose
@@ -554,31 +623,42 @@ def trajectory(model, duration, initial_omega=None, method="gauss4", dt=0.01, ev
         Step [s].
     every : int
         Keep every ``every``-th step (1: all of them).
+    effort : array_like or callable, optional
+        A generalized force u on the right of the momentum equation (1.3): n
+        values held throughout, or a feedback ``effort(t, omega) -> u`` called at
+        every step and held over it (zero-order hold, :class:`Effort`).
 
     Returns
     -------
     Trajectory
-        Times, omega, reaction, energy and pose at the kept steps, the first at t = 0.
+        Times, omega, reaction, energy, pose and effort at the kept steps, the
+        first at t = 0.
 
     """
     from .description import describe
     sim = Simulation(model, method=method, dt=dt, initial_omega=initial_omega)
     steps, every = int(round(duration / dt)), max(1, int(every))
+    feedback = effort if callable(effort) else None
+    if effort is not None and feedback is None:
+        sim.command(effort)
     rows = []
     for k in range(steps + 1):
+        if feedback is not None:
+            sim.command(feedback(sim.t, sim.omega))
         if k % every == 0:
             pose = sim.pose.values() if sim.pose is not None else ()
-            rows.append((sim.t, sim.omega, sim.reaction, sim.energy, pose))
+            u = sim.effort.u if sim.effort is not None else np.zeros(sim.system.n)
+            rows.append((sim.t, sim.omega, sim.reaction_under(u), sim.energy, pose, u))
         if k < steps:
             sim.step()
-    t, omega, reaction, energy, pose = zip(*rows)
+    t, omega, reaction, energy, pose, u = zip(*rows)
     columns = tuple(sim.pose.columns) if sim.pose is not None else ()
     return Trajectory(np.array(t), np.array(omega), np.array(reaction), np.array(energy),
                       np.array(pose, dtype=float).reshape(len(rows), len(columns)), columns,
-                      tuple(model.system.labels), describe(sim))
+                      tuple(model.system.labels), np.array(u, dtype=float), describe(sim))
 
 
-def ensemble(system, initial_omegas, duration, method="gauss4", dt=0.01, every=1):
+def ensemble(system, initial_omegas, duration, method="gauss4", dt=0.01, every=1, effort=None):
     """Integrate many initial conditions of one system at once (vectorised over the batch).
 
     The reduced equations (4.1) only, no pose: a pose needs one :func:`trajectory`
@@ -598,6 +678,8 @@ def ensemble(system, initial_omegas, duration, method="gauss4", dt=0.01, every=1
         Step [s].
     every : int
         Keep every ``every``-th step.
+    effort : array_like, optional
+        A generalized force u (n values) held on every member throughout (1.3).
 
     Returns
     -------
@@ -608,6 +690,8 @@ def ensemble(system, initial_omegas, duration, method="gauss4", dt=0.01, every=1
 
     """
     stepper = make_method(method, system)
+    if effort is not None:
+        stepper.force(Effort.on(system, effort).reduced)
     z = system.reduce_omega(np.atleast_2d(np.asarray(initial_omegas, dtype=float)))
     steps, every = int(round(duration / dt)), max(1, int(every))
     times, omegas = [0.0], [system.full_omega(z)]

@@ -48,6 +48,13 @@ NODE_PARAMETERS = (
     Parameter("seed", 0, "integer",
               "seed of the eps/kick random directions (reseeded on eps/reset), >= 0",
               0, 2**31 - 1),
+    Parameter("effort.timeout", 0.5, "double",
+              "an eps/effort command acts for this many sim seconds unless a newer one comes, "
+              "then u = 0 (the cmd_vel watchdog); 0 = until the next command; in [0, 3600]; "
+              "a change applies to the next command", 0.0, 3600.0),
+    Parameter("effort.max", 1000.0, "double",
+              "largest |u_i| an eps/effort command may have (refused above it), in (0, 1e12]",
+              0.0, 1e12, True),
 )
 
 MONITOR_PARAMETERS = (

@@ -7,7 +7,7 @@ system, the revision, the running parameters and the real-time pacing.  The
 calls :meth:`SimulationHost.check` (validation, no effect), its post-set
 callback :meth:`SimulationHost.apply`, every tick :meth:`SimulationHost.advance`,
 the services :meth:`reset`, :meth:`reverse`, :meth:`kick`, :meth:`pause` and
-the subscription :meth:`perturb`.
+the subscriptions :meth:`perturb` and :meth:`effort`.
 
 Every change of what eps/description says goes through one place,
 ``_announce``: it bumps the revision and hands the new document to the node,
@@ -41,6 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..dynamics.description import describe
+from ..dynamics.effort import labelled_effort
 from ..dynamics.errors import ModelError
 from ..dynamics.simulation import Simulation
 from ..dynamics.steady_motions import SteadySet
@@ -133,6 +134,7 @@ class SimulationHost:
         self.halted = None      # why integration stopped on its own, or None
         self.building = None    # an Accepted switch waiting for its steady motions
         self._superseded = []   # cancelled searches of earlier switches, until they end
+        self._lapsed = None         # the command whose watchdog lapse was logged
         self.published_t = None     # sim time of the last state published
         self.state_changed = False  # by a user since then (shown even while paused)
         self.pacer = Pacer(self.params["real_time_factor"], self.period)
@@ -283,6 +285,8 @@ class SimulationHost:
             sim.reset(t=old.t)
         else:
             sim.continue_from(old)
+        if not accepted.change.touches("system") and sim.system.n == old.system.n:
+            sim.take_effort(old)        # a system switch clears u, other rebuilds keep it
         self.sim, self.halted = sim, None
         self.log("INFO", f"{sim.model.name}: " + (
             "restarted from its initial condition" if accepted.restart
@@ -366,8 +370,22 @@ class SimulationHost:
             return self._halt(str(exc))
         if not self.sim.is_finite():
             return self._halt(f"the state became non-finite near t = {self.sim.t:.6g} s")
+        self._watch_effort()
         # a stamp is never published twice by the clock
         return self._published_if(self.published_t is None or self.sim.t > self.published_t)
+
+    def _watch_effort(self):
+        """Log once when the last command's time ran out (it no longer acts: u = 0)."""
+        effort = self.sim.effort
+        if effort is None or effort is self._lapsed or self.sim.applied_effort is not None:
+            return
+        if self.sim.t >= effort.expires:
+            self._lapsed = effort
+            text = (f"eps/effort: no command for effort.timeout = "
+                    f"{effort.expires - effort.received:g} s; u = 0 from t = "
+                    f"{effort.expires:.6g} s")
+            self.log("INFO", text)
+            self.note(text)
 
     def _published_if(self, new):
         if new:
@@ -420,7 +438,19 @@ class SimulationHost:
             "substeps": self.sim.substeps,
             "refused_inputs": self.refusals.total,
         }
+        values.update(self._effort_values())
         return level, message, values
+
+    def _effort_values(self):
+        """Return the /diagnostics values of the command input: u applied, its age, its power."""
+        sim = self.sim
+        applied = sim.applied_effort
+        u = applied.u if applied is not None else (0.0,) * sim.system.n
+        return {
+            "effort": _fmt(u),
+            "effort_age": sim.t - sim.effort.received if sim.effort is not None else math.nan,
+            "effort_power": applied.power_at(sim.z) if applied is not None else 0.0,
+        }
 
     # -- services and input ---------------------------------------------------
     def reset(self):
@@ -467,6 +497,22 @@ class SimulationHost:
         if not paused:
             self.pacer.anchor(self.clock(), self.sim.t)
         return Answer(True, ("paused" if paused else "resumed") + f" at t = {self.sim.t:.6g}")
+
+    def effort(self, names, values):
+        """Take a command (labelled generalized force); return False when refused.
+
+        It acts from the next step boundary for effort.timeout sim seconds (0: until
+        the next command); while paused it is kept and acts once running again.
+        """
+        try:
+            u = labelled_effort(self.sim.system, names, values, self.params["effort.max"],
+                                bound="effort.max")
+            self.sim.command(u, self.params["effort.timeout"])
+        except ModelError as exc:
+            self.refused(f"eps/effort: {exc}",
+                         f"eps/effort refused: {exc}; the previous command stays")
+            return False
+        return True
 
     def perturb(self, delta_omega):
         """Add delta-omega (projected onto the constraints); return False when refused."""

@@ -56,6 +56,7 @@ def default_blueprint(views: Views):
                                   "O, its centre of mass (yellow) and its path",
             overrides=_trails(CONTACT_TRAIL, MASS_TRAIL)))
     plots = [_series("/plots/omega", "quasi-velocities omega"),
+             _series("/plots/effort", "command u on eps/effort (generalized force)"),
              _series("/plots/angle", "angle to the nearest steady half-line [rad], events")]
     if views.constrained:
         plots.append(_series("/plots/reaction", "constraint reaction A^T lambda"))

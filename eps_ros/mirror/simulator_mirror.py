@@ -71,13 +71,14 @@ class SimulatorMirror:
         if self.recording.live:
             self._draw(nanoseconds(doc["sim_time"]))
 
-    def state(self, t, omega, reaction, pose=None):
+    def state(self, t, omega, reaction, pose=None, effort=None):
         """Keep one published state (sim time [s], omega, A^T lambda, pose values or None).
 
-        The vectors are kept as given, not copied: the node hands over the arrays it
-        has just published and makes new ones for the next message.
+        ``effort`` is the command u acting on it (None: u = 0).  The vectors are kept
+        as given, not copied: the node hands over the arrays it has just published
+        and makes new ones for the next message.
         """
-        self.rows.append((nanoseconds(t), omega, reaction, pose))
+        self.rows.append((nanoseconds(t), omega, reaction, pose, effort))
         now = time.monotonic()
         if now - self._last_flush >= self.recording.batch_period:
             self.flush(now=now)
@@ -111,6 +112,9 @@ class SimulatorMirror:
         send = self.stream.send_columns
         # one entity of n series per quantity: a chunk per batch costs ~1.4 kB on disk
         send("plots/omega", times, rr.Scalars.columns(scalars=omega))
+        zero = (0.0,) * omega.shape[1]
+        send("plots/effort", times, rr.Scalars.columns(
+            scalars=np.array([zero if r[4] is None else r[4] for r in rows], dtype=float)))
         if self.views.constrained:
             send("plots/reaction", times, rr.Scalars.columns(
                 scalars=np.array([r[2] for r in rows], dtype=float)))
@@ -163,6 +167,7 @@ class SimulatorMirror:
         colors = [SERIES_COLORS[k % len(SERIES_COLORS)] for k in range(len(names))]
         stream.log("plots/omega", rr.SeriesLines(names=names, colors=colors))
         stream.log("plots/reaction", rr.SeriesLines(names=names, colors=colors))
+        stream.log("plots/effort", rr.SeriesLines(names=names, colors=colors))
         stream.log("plots/energy", rr.SeriesLines(names="T"), static=True)
         stream.log("phase", rr.Clear(recursive=True))
         if space is not None:

@@ -3,7 +3,9 @@
 Interface (README, "Topics and services"): publishes ``eps/state``, ``eps/odom``,
 ``eps/description`` (transient_local), ``/diagnostics`` and optionally ``/clock``; serves
 ``eps/reset``, ``eps/reverse``, ``eps/kick``, ``eps/pause``; listens on
-``eps/perturb``.  The running system, its changes and its revisions are
+``eps/perturb`` and ``eps/effort`` (the command input: a labelled generalized
+force, sensor_msgs/JointState ``name`` + ``effort``).  The running system, its
+changes and its revisions are
 :class:`eps_ros.host.simulation_host.SimulationHost`; this node holds the ROS
 entities and maps them onto it, as turtlesim's frame holds its turtle.
 """
@@ -93,6 +95,8 @@ class SimulatorNode(Node):
             self.create_service(kind, name, self._served(name, call), qos_profile=SERVICE_QOS)
         self.create_subscription(Float64MultiArray, "eps/perturb",
                                  lambda msg: host.perturb(msg.data), 10)
+        self.create_subscription(JointState, "eps/effort",
+                                 lambda msg: host.effort(msg.name, msg.effort), 10)
         self.add_on_set_parameters_callback(self._check_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
 
@@ -156,8 +160,10 @@ class SimulatorNode(Node):
         if self.pub_clock is not None:
             self.sender.send(self.pub_clock, msgs.clock)
         if self.mirror is not None:
+            applied = sim.applied_effort
             self.mirror.state(sim.t, msgs.state.velocity, msgs.state.effort,
-                              sim.pose.values() if msgs.odom is not None else None)
+                              sim.pose.values() if msgs.odom is not None else None,
+                              applied.u if applied is not None else None)
 
     def _publish_description(self, doc):
         """Publish a new revision (the host's one announce path); messages follow the system."""

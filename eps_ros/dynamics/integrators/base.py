@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from functools import partial
+
 import numpy as np
 
 
@@ -12,7 +14,9 @@ class FixedStepMethod:
     implement :meth:`step_batch`, one step of a batch (B, p) of numpy states, and
     :meth:`step_tuple`, the same step for one state held as a tuple of floats on
     code generated beside it (the node's and the single trajectory's path: no
-    numpy call per step).  :meth:`step` takes either.
+    numpy call per step).  :meth:`step` takes either.  :meth:`force` holds a
+    generalized force over the steps that follow (zero-order hold): both paths
+    then integrate dz/dt = v(z) + b, with b constant over a step.
     """
 
     name = ""
@@ -22,7 +26,21 @@ class FixedStepMethod:
 
     def __init__(self, system):
         self.system = system
-        self.field_tuple = system.field_tuple
+        self.force(None)
+
+    def force(self, reduced):
+        """Hold the reduced force (p values, :meth:`EPSSystem.reduced_force`), or None.
+
+        Unforced, the steps call the system's own field: a zero force costs nothing.
+        """
+        system = self.system
+        if reduced is None:
+            self.forcing = None
+            self.field_tuple, self.field = system.field_tuple, system.field
+        else:
+            self.forcing = tuple(float(x) for x in reduced)
+            self.field_tuple = partial(system.forced_field_tuple, b=self.forcing)
+            self.field = partial(system.field, b=np.array(self.forcing))
 
     def step(self, z, h):
         """Return the state one step of size h after z (one state (p,) or a batch (B, p))."""

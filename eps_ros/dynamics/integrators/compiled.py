@@ -32,12 +32,12 @@ def available():
     return importlib.util.find_spec("numba") is not None
 
 
-def ensemble_source(A, b, Q_pairs, pairs, D):
+def ensemble_source(A, b, Q_pairs, pairs, D, forcing=None):
     """Return the source of ``ensemble(Z, h, steps)``: ``steps`` steps of the tableau (A, b).
 
-    The field is out_a = sum_t Q_pairs[a, t] y_i(t) y_j(t) - sum_c D[a, c] y_c with
-    (i(t), j(t)) the pairs i <= j, as in :class:`EPSSystem`.  Constants are written
-    with ``repr``, so they are exact.
+    The field is out_a = sum_t Q_pairs[a, t] y_i(t) y_j(t) - sum_c D[a, c] y_c (+ f_a,
+    a held force ``forcing``) with (i(t), j(t)) the pairs i <= j, as in
+    :class:`EPSSystem`.  Constants are written with ``repr``, so they are exact.
     """
     p, s = Q_pairs.shape[0], len(b)
     first, second = pairs
@@ -55,6 +55,8 @@ def ensemble_source(A, b, Q_pairs, pairs, D):
             terms = [f"{float(Q_pairs[a, t])!r} * y{first[t]} * y{second[t]}"
                      for t in range(len(first)) if Q_pairs[a, t] != 0.0]
             terms += [f"{-float(D[a, c])!r} * y{c}" for c in range(p) if D[a, c] != 0.0]
+            if forcing is not None and forcing[a] != 0.0:
+                terms.append(f"{float(forcing[a])!r}")
             lines.append(f"            k{i}_{a} = " + (" + ".join(terms) or "0.0"))
     for q in range(p):
         terms = " + ".join(f"{float(b[j])!r} * k{j}_{q}" for j in range(s) if b[j] != 0.0)
@@ -84,7 +86,8 @@ def ensemble_kernel(method):
         return None
     source = ("import numba\nimport numpy as np\n\n\n"
               "@numba.njit(parallel=True, cache=True)\n"
-              + ensemble_source(method.A, method.b, system.Q_pairs, system.pairs, system.D))
+              + ensemble_source(method.A, method.b, system.Q_pairs, system.pairs, system.D,
+                              method.forcing))
     key = hashlib.sha256(source.encode()).hexdigest()[:20]
     if key not in _kernels:
         folder = cache_dir()

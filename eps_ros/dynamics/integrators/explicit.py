@@ -35,7 +35,11 @@ class ExplicitRungeKutta(FixedStepMethod):
     def __init__(self, system):
         super().__init__(system)
         self._step = compile_kernel(explicit_step_source(self.A, self.b, system.p), "step")
-        self._ensemble = None       # the compiled batch loop, made on first large use
+
+    def force(self, reduced):
+        """Hold the reduced force (or None); the compiled batch loop is made for it anew."""
+        super().force(reduced)
+        self._ensemble = None
 
     def step_tuple(self, z, h):
         """Return the tuple state one step of size h after the tuple z."""
@@ -57,7 +61,7 @@ class ExplicitRungeKutta(FixedStepMethod):
 
     def step_batch(self, Z, h):
         """Return the batch (B, p) one step of size h after Z."""
-        f, s = self.system.field, len(self.b)
+        f, s = self.field, len(self.b)
         K = np.empty((s,) + Z.shape)
         K[0] = f(Z)
         flat = K.reshape(s, -1)

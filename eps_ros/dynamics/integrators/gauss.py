@@ -99,7 +99,7 @@ class GaussLegendre(FixedStepMethod):
 
     def _stage_field(self, Y):
         B, s, p = Y.shape
-        return self.system.field(Y.reshape(B * s, p)).reshape(B, s, p)
+        return self.field(Y.reshape(B * s, p)).reshape(B, s, p)
 
     def _sweep(self, zb, h):
         """Fixed-point iteration on the stage derivatives: cheap, contracts when h L is small.
@@ -109,7 +109,7 @@ class GaussLegendre(FixedStepMethod):
         it does not contract; Newton then takes over.
         """
         B, p = zb.shape
-        s, field = self.stages, self.system.field
+        s, field = self.stages, self.field
         hA, hb = h * self.A, h * self.b
         K = np.broadcast_to(field(zb), (s, B, p))
         tol = 2.0 * _EPS * (1.0 + np.abs(zb).max()) / abs(h)
