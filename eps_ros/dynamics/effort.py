@@ -47,7 +47,9 @@ def check_effort(system, u, maximum=MAX_EFFORT, what="effort", bound="the larges
         raise ModelError(f"{what} must have n = {system.n} values ({', '.join(system.labels)}); "
                          f"got {u.size}")
     if not np.all(np.isfinite(u)):
-        raise ModelError(f"{what} must be finite; it contains NaN or inf")
+        bad = ", ".join(f"{label} = {x!r}" for label, x in zip(system.labels, u.tolist())
+                        if not math.isfinite(x))
+        raise ModelError(f"{what} must be finite; got {bad}")
     big = float(np.abs(u).max(initial=0.0))
     if big > min(maximum, MAX_EFFORT):
         raise ModelError(f"{what} must have every |u_i| <= {min(maximum, MAX_EFFORT):g} "

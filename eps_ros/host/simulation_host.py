@@ -135,6 +135,7 @@ class SimulationHost:
         self.building = None    # an Accepted switch waiting for its steady motions
         self._superseded = []   # cancelled searches of earlier switches, until they end
         self._lapsed = None         # the command whose watchdog lapse was logged
+        self.commands = 0           # eps/effort commands taken
         self.published_t = None     # sim time of the last state published
         self.state_changed = False  # by a user since then (shown even while paused)
         self.pacer = Pacer(self.params["real_time_factor"], self.period)
@@ -450,6 +451,7 @@ class SimulationHost:
             "effort": _fmt(u),
             "effort_age": sim.t - sim.effort.received if sim.effort is not None else math.nan,
             "effort_power": applied.power_at(sim.z) if applied is not None else 0.0,
+            "effort_commands": self.commands,
         }
 
     # -- services and input ---------------------------------------------------
@@ -508,6 +510,7 @@ class SimulationHost:
             u = labelled_effort(self.sim.system, names, values, self.params["effort.max"],
                                 bound="effort.max")
             self.sim.command(u, self.params["effort.timeout"])
+            self.commands += 1
         except ModelError as exc:
             self.refused(f"eps/effort: {exc}",
                          f"eps/effort refused: {exc}; the previous command stays")
