@@ -7,14 +7,16 @@ stamps vs wall time at the subscriber), and the publisher's CPU (utime + stime
 from /proc over the window).  Writes bench/results/node.json.
 
 Every catalog system runs (``--systems`` picks some), each beside the same bare
-publisher measured once per rate in the same command.
+publisher measured once per rate in the same command; the row "suslov + eps/effort"
+is the Suslov top under a stream of commands at 1 kHz from a fourth process, with
+the overruns the simulator's /diagnostics report over the window.
 
 Each publisher runs --repeats times, interleaved; the run with the median p99 is
 reported (with every run's p99 in the JSON).
 
 Usage: python bench/node.py [--seconds 10] [--repeats 3] [--rates 100 1000]
        [--systems suslov ...]
-       (roles used internally: --bare RATE, --subscribe TOPIC SECONDS)
+       (roles used internally: --bare RATE, --subscribe TOPIC SECONDS, --command RATE)
 """
 
 import argparse
@@ -69,31 +71,73 @@ def bare(rate):
     rclpy.try_shutdown()
 
 
+def command(rate):
+    """Publish a small command on eps/effort at ``rate`` (the simulator's input under load)."""
+    import math
+
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+    from rclpy.signals import SignalHandlerOptions
+    from sensor_msgs.msg import JointState
+
+    from eps_ros.host.pacing import spin_at_rate
+
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    stop = []
+    signal.signal(signal.SIGINT, lambda *_: stop.append(1))
+    node = rclpy.create_node("bench_commander")
+    pub = node.create_publisher(JointState, "eps/effort", 10)
+    msg = JointState(name=["wx", "wy"])
+
+    def tick(wall):
+        msg.effort = [1e-3 * math.sin(wall), 1e-3 * math.cos(wall)]
+        pub.publish(msg)
+
+    executor = EventsExecutor()
+    executor.add_node(node)
+    spin_at_rate(lambda timeout: executor.spin_once(timeout_sec=timeout), tick,
+                 lambda: 1.0 / rate, lambda: bool(stop))
+    node.destroy_node()
+    rclpy.try_shutdown()
+
+
 def subscribe(topic, seconds):
     """Record (arrival, stamp, arrival in system time) of JointState on ``topic``; print JSON.
 
     The bare publisher stamps with the system clock, so for it the last column
-    minus the stamp is the delivery latency (one machine, one clock).
+    minus the stamp is the delivery latency (one machine, one clock).  Also
+    printed: the simulator's overruns and commands taken over the window, from
+    its /diagnostics (None for the bare publisher).
     """
     import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.experimental import EventsExecutor
     from sensor_msgs.msg import JointState
 
     rclpy.init()
     node = rclpy.create_node("bench_subscriber")
-    rows = []
+    rows, health = [], []
     node.create_subscription(
         JointState, topic,
         lambda m: rows.append((time.monotonic(), m.header.stamp.sec
                                + 1e-9 * m.header.stamp.nanosec, time.time())), 100)
+    node.create_subscription(DiagnosticArray, "/diagnostics", lambda m: health.extend(
+        {kv.key: kv.value for kv in s.values} for s in m.status
+        if s.name.endswith("eps_simulator: simulation")), 10)
     executor = EventsExecutor()
     executor.add_node(node)
     while not rows:
         executor.spin_once(timeout_sec=0.1)
+    first = len(health)
     end = time.monotonic() + seconds
     while time.monotonic() < end:
         executor.spin_once(timeout_sec=0.05)
-    json.dump(rows, sys.stdout)
+    window = health[max(first - 1, 0):]
+    counts = None
+    if len(window) >= 2:
+        counts = {key: int(window[-1][key]) - int(window[0][key])
+                  for key in ("overruns", "effort_commands") if key in window[-1]}
+    json.dump({"rows": rows, "counts": counts}, sys.stdout)
     node.destroy_node()
     rclpy.try_shutdown()
 
@@ -121,9 +165,12 @@ def write_results(name, doc):
         json.dump({"machine": machine(), **doc}, fh, indent=2)
 
 
-def measure(cmd, rate, seconds, warmup=4.0):
+def measure(cmd, rate, seconds, warmup=4.0, side=None):
+    """Measure the publisher ``cmd`` at ``rate`` (with the process ``side`` beside it)."""
     env = dict(os.environ)
     pub = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    beside = side and subprocess.Popen(side, env=env, stdout=subprocess.DEVNULL,
+                                       stderr=subprocess.DEVNULL)
     try:
         time.sleep(warmup)
         sub = subprocess.Popen([sys.executable, __file__, "--subscribe", "eps/state",
@@ -132,9 +179,12 @@ def measure(cmd, rate, seconds, warmup=4.0):
         time.sleep(1.0)
         (out, _), cpu = cpu_while([pub], lambda: sub.communicate(timeout=seconds + 60))
     finally:
-        pub.send_signal(signal.SIGINT)
-        pub.wait(10)
-    rows = np.array(json.loads(out))
+        for proc in (beside, pub):
+            if proc:
+                proc.send_signal(signal.SIGINT)
+                proc.wait(10)
+    out = json.loads(out)
+    rows = np.array(out["rows"])
     arrival, stamps = rows[:, 0], rows[:, 1]
     span = arrival[-1] - arrival[0]
     # latency only adds to (arrival - stamp): its minimum over the first and last
@@ -152,6 +202,7 @@ def measure(cmd, rate, seconds, warmup=4.0):
                    "max": float(gaps.max())},
         "real_time_factor_error": float(-drift / span),
         "cpu_percent": cpu[pub.pid],
+        "counts": out["counts"],
     }
 
 
@@ -166,7 +217,10 @@ SYSTEMS = {
     "custom (heisenberg_sleigh)": [
         "system:=custom",
         "custom.file:=" + os.path.join(HERE, "..", "config", "systems", "heisenberg_sleigh.yaml")],
+    "suslov + eps/effort at 1 kHz": [],
 }
+#: Rows run with a command stream beside them: name -> its rate [Hz].
+COMMANDED = {"suslov + eps/effort at 1 kHz": 1000.0}
 
 
 def main():
@@ -178,9 +232,12 @@ def main():
                         help=f"any of {list(SYSTEMS)}")
     parser.add_argument("--bare", type=float)
     parser.add_argument("--subscribe", nargs=2)
+    parser.add_argument("--command", type=float)
     args = parser.parse_args()
     if args.bare:
         return bare(args.bare)
+    if args.command:
+        return command(args.command)
     if args.subscribe:
         return subscribe(args.subscribe[0], float(args.subscribe[1]))
     simulator = os.path.join(os.path.dirname(sys.executable), "simulator")
@@ -194,8 +251,10 @@ def main():
         # p99 of a window; each publisher's run with the median p99 is reported
         runs = {who: [] for who in commands}
         for _ in range(args.repeats):
-            for who, command in commands.items():
-                runs[who].append(measure(command, rate, args.seconds))
+            for who, cmd in commands.items():
+                side = COMMANDED.get(who)
+                runs[who].append(measure(cmd, rate, args.seconds, side=side and [
+                    sys.executable, __file__, "--command", str(side)]))
         median = {who: sorted(ms, key=lambda m: m["gap_ms"]["p99"])[len(ms) // 2]
                   for who, ms in runs.items()}
         base = median["bare"]
@@ -210,8 +269,8 @@ def main():
     write_results("node", {"seconds": args.seconds, "repeats": args.repeats,
                            "results": results})
     print("| rate | system | achieved Hz (held) | gap p50 / p99 / max [ms] | RTF error "
-          "| CPU | p99 / CPU vs bare |")
-    print("|---|---|---|---|---|---|---|")
+          "| CPU | p99 / CPU vs bare | over the window |")
+    print("|---|---|---|---|---|---|---|---|")
     shown = set()
     for r in results:
         if r["rate_hz"] not in shown:
@@ -220,13 +279,13 @@ def main():
             print(f"| {r['rate_hz']:g} Hz | bare publisher | {m['achieved_hz']:.1f} "
                   f"({100 * m['held_fraction']:.2f}%) | {m['gap_ms']['p50']:.3f} / "
                   f"{m['gap_ms']['p99']:.3f} / {m['gap_ms']['max']:.2f} | — "
-                  f"| {m['cpu_percent']:.1f}% | |")
+                  f"| {m['cpu_percent']:.1f}% | | |")
         m = r["simulator"]
         print(f"| {r['rate_hz']:g} Hz | {r['system']} | {m['achieved_hz']:.1f} "
               f"({100 * m['held_fraction']:.2f}%) | {m['gap_ms']['p50']:.3f} / "
               f"{m['gap_ms']['p99']:.3f} / {m['gap_ms']['max']:.2f} | "
               f"{m['real_time_factor_error']:+.2e} | {m['cpu_percent']:.1f}% "
-              f"| {r['p99_ratio']:.2f}× / {r['cpu_ratio']:.2f}× |")
+              f"| {r['p99_ratio']:.2f}× / {r['cpu_ratio']:.2f}× | {m['counts']} |")
     for r in results:
         print(f"{r['rate_hz']:g} Hz {r['system']}: p99 of every run "
               f"{[round(x, 3) for x in r['p99_ms_of_every_run']]} ms, bare "

@@ -8,7 +8,11 @@ Run it beside the simulator and the monitor (``make run`` starts both)::
 It pauses the simulator, resets it to its default start (just off the unstable
 half of a straight line of steady motions), and holds it there with linear
 state feedback; with ``--hold`` it lets go after that many sim seconds, and the
-reversal follows.  Everything it needs comes from ``eps/description``: the
+reversal follows.  Held long enough, the top sits on the half-line to the last
+bit, where a step's increment is below the resolution of the floats and nothing
+grows; letting go therefore gives it a nudge of ``--nudge`` rad along the
+unstable direction (on eps/perturb), the kind of disturbance a real top
+always has.  Everything it needs comes from ``eps/description``: the
 structure constants, inertia and constraints give the reduced field (4.1) and
 its Jacobian (4.6) on the half-line, whose direction the description lists
 with its stability (Kozlov, *The phenomenon of reversal in the
@@ -35,7 +39,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
-from std_msgs.msg import String
+from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import SetBool, Trigger
 
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
@@ -92,16 +96,27 @@ def feedback(system, d, z, k):
     return system.inertia @ system.N @ b.real
 
 
+def nudge(system, d, z, size):
+    """Return delta omega (n values) of ``size`` rad along the unstable eigenvector at z."""
+    r = np.sqrt(system.energy(z)) * d
+    lam, right = np.linalg.eig(system.jacobian(r))
+    v = right[:, int(np.argmax(lam.real))].real
+    v -= (v @ system.M @ r) / (r @ system.M @ r) * r      # across the line, not along it
+    return system.N @ (size * np.linalg.norm(r) * v / np.linalg.norm(v))
+
+
 class Holder(Node):
     """Pause, reset, then answer every eps/state with a command on eps/effort."""
 
-    def __init__(self, gain, hold):
+    def __init__(self, gain, hold, nudge):
         super().__init__("eps_hold_unstable")
-        self.gain, self.hold = gain, hold
+        self.gain, self.hold, self.nudge = gain, hold, nudge
         self.doc = self.system = self.direction = None
         self.start = None         # sim time the hold began
         self.released = False
+        self.let_go = False       # the released top has moved off the line (or no nudge)
         self.effort = self.create_publisher(JointState, "eps/effort", 10)
+        self.perturb = self.create_publisher(Float64MultiArray, "eps/perturb", 10)
         self.create_subscription(String, "eps/description", self.on_description, LATCHED)
         self.create_subscription(JointState, "eps/state", self.on_state, 10)
         self.create_subscription(DiagnosticArray, "/diagnostics", self.on_diagnostics, 10)
@@ -133,17 +148,32 @@ class Holder(Node):
                                        effort=u.tolist()))
         return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
 
+    def angle(self, msg):
+        """Return the kinetic-energy angle of the state ``msg`` to the held half-line [rad]."""
+        z = self.system.reduce(np.array(msg.velocity, dtype=float))
+        d, M = self.direction, self.system.M
+        return float(np.arccos(np.clip(z @ M @ d / np.sqrt((z @ M @ z) * (d @ M @ d)), -1, 1)))
+
     def on_state(self, msg):
         """Hold: one command per state, until ``hold`` sim seconds have passed."""
-        if self.start is None or self.released or self.system is None:
+        if self.start is None or self.system is None:
             return
         if len(msg.velocity) != self.system.inertia.shape[0]:
+            return
+        if self.released:
+            self.let_go = self.let_go or self.angle(msg) >= 0.5 * self.nudge
             return
         t = self.command(msg)
         if self.hold and t - self.start >= self.hold:
             self.released = True
+            if self.nudge:
+                z = self.system.reduce(np.array(msg.velocity, dtype=float))
+                delta = nudge(self.system, self.direction, z, self.nudge)
+                self.perturb.publish(Float64MultiArray(data=delta.tolist()))
+            else:
+                self.let_go = True
             self.get_logger().info(f"released at t = {t:.3f} s after {t - self.start:.3f} "
-                                   "sim seconds held")
+                                   f"sim seconds held, nudged by {self.nudge:g} rad")
 
 
 def call(node, client, request, stop):
@@ -189,7 +219,7 @@ def begin(node, stop):
         return False
     call(node, node.pause, SetBool.Request(data=False), stop)
     node.get_logger().info(f"holding {node.doc['system']} on its unstable half-line from "
-                           f"t = {node.start:.3f} s, closed-loop rate -{node.gain:g} 1/s")
+                           f"t = {node.start:.9f} s, closed-loop rate -{node.gain:g} 1/s")
     return True
 
 
@@ -204,15 +234,18 @@ def main(argv=None):
                         help="closed-loop rate k the unstable eigenvalue is moved to, -k [1/s]")
     parser.add_argument("--hold", type=float, default=0.0,
                         help="sim seconds to hold, then let go and exit (0: until Ctrl-C)")
+    parser.add_argument("--nudge", type=float, default=1e-3,
+                        help="angle [rad] of the nudge along the unstable direction at the "
+                             "release (0: none)")
     args, ros_args = parser.parse_known_args(argv)
     rclpy.init(args=[sys.argv[0]] + ros_args, signal_handler_options=SignalHandlerOptions.NO)
     stop = []
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda number, _frame: stop.append(number))
-    node = Holder(args.gain, args.hold)
+    node = Holder(args.gain, args.hold, args.nudge)
     try:
         began = begin(node, stop)
-        while began and not stop and not node.released:
+        while began and not stop and not node.let_go:
             rclpy.spin_once(node, timeout_sec=0.1)
     finally:
         node.destroy_node()

@@ -1,4 +1,4 @@
-"""What a newcomer runs first: ``make run`` (both nodes, one Ctrl-C) and examples/listener.py."""
+"""What a newcomer runs first: ``make run`` (both nodes, one Ctrl-C) and the examples."""
 
 import os
 import select
@@ -9,7 +9,11 @@ import threading
 import time
 from pathlib import Path
 
+import numpy as np
+import pytest
 from recordings import Recording, verify
+
+from eps_ros.host.stamps import sim_time
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -131,3 +135,59 @@ def test_example_listener_prints_energy_and_events(probe, start_simulator, start
     assert energies and all(abs(e - 1.0) < 1e-9 for e in energies), out.text   # T = 1
     assert "event unstable_steady" in out.text[after_reset:]
     assert "event departure" in out.text[after_reset:]
+
+
+@pytest.mark.realtime
+def test_example_hold_unstable_holds_the_top_then_lets_it_reverse(probe, start_simulator,
+                                                                   start_monitor):
+    """examples/hold_unstable.py --hold 60 at rtf 10: within 0.01 rad of the unstable half.
+
+    Held, the monitor reports no departure; released, it reports the departure
+    and the reversal with the numbers of a free run (eps.reversal_events of the
+    default start: 15.13 s from departure to arrival, the axis turned 2.836 rad).
+    Realtime: the loop runs through DDS at 10 x real time, and its delay counts.
+    """
+    from monitor_graph import Watch, events_of, kinetic_angle
+
+    from eps_ros import dynamics as eps
+    sim = start_simulator(params={"real_time_factor": 10.0})
+    mon = start_monitor(namespace=sim.namespace)
+    watch = Watch(probe, sim.namespace)
+    watch.wait_tracking(mon)
+    proc = subprocess.Popen([sys.executable, str(REPO / "examples" / "hold_unstable.py"),
+                             "--hold", "60", "--ros-args", "-r", f"__ns:={sim.namespace}"],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            start_new_session=True)
+    out = Output(proc)
+    try:
+        probe.spin_until(lambda: "released at t = " in out.text, timeout=120,
+                         what=f"the release ({out.text})")
+        assert proc.wait(10) == 0, out.text
+    finally:
+        if proc.poll() is None:
+            ctrl_c(proc)
+    start = float(out.text.split("from t = ", 1)[1].split()[0])
+    release = float(out.text.split("released at t = ", 1)[1].split()[0])
+    assert release - start >= 60.0
+    watch.wait_monitored(mon, release)
+    doc = watch.description()
+    inertia = np.array(doc["inertia"])
+    line = doc["steady_motions"][0]
+    unstable = -np.array(line["direction"]) if line["stability"][1] == "unstable" else \
+        np.array(line["direction"])
+    held = [m for m in watch.state.messages() if start - 1e-10 <= sim_time(m) <= release]
+    assert len(held) > 500
+    angles = [kinetic_angle(m.velocity, unstable, inertia) for m in held]
+    assert max(angles) < 0.01, max(angles)
+    during = [e for e in events_of(watch.events) if start <= e.stamp <= release]
+    assert "departure" not in [e.kind for e in during], during
+    probe.spin_until(lambda: "reversal" in [e.kind for e in events_of(watch.events)
+                                            if e.stamp > release],
+                     timeout=60, what=f"the reversal after the release ({mon.log()})")
+    after = [e for e in events_of(watch.events) if e.stamp > release]
+    assert [e.kind for e in after][:2] == ["departure", "reversal"]
+    free = {e.kind: e for e in eps.reversal_events(
+        eps.trajectory(eps.catalog_model("suslov"), 25.0))}["reversal"]
+    reversal = after[1]
+    assert abs(reversal.f("duration") - free.values["duration"]) <= 0.25
+    assert abs(reversal.f("axis_turn") - free.values["axis_turn"]) <= 0.05

@@ -393,3 +393,68 @@ def test_a_perturbation_no_substep_can_take_is_refused_once_in_one_sentence():
     assert text.startswith("eps/perturb refused: the state cannot be integrated at "
                            "integration.dt = 0.1 s: even 4096 substeps fail"), text
     assert np.array_equal(host.sim.omega, omega) and host.halted is None
+
+
+def test_a_command_while_paused_is_kept_and_acts_once_running():
+    """Paused: the command is taken (counted) but nothing moves; resumed, it does work."""
+    host, out, wall = host_of(system="euler_top", **{"effort.timeout": 0.0})
+    run_for(host, wall, 0.2)
+    host.pause(True)
+    energy, t = host.sim.energy, host.sim.t
+    assert host.effort(["wx"], [0.5])
+    assert host.commands == 1 and host.health()[2]["effort_commands"] == 1
+    run_for(host, wall, 0.5)
+    assert (host.sim.energy, host.sim.t) == (energy, t)
+    assert host.health()[2]["effort"] == "[0, 0, 0]"        # not applied yet
+    host.pause(False)
+    run_for(host, wall, 0.5)
+    values = host.health()[2]
+    assert values["effort"] == "[0.5, 0, 0]"
+    assert values["effort_power"] == pytest.approx(0.5 * host.sim.omega[0], rel=1e-12)
+    assert values["effort_age"] == pytest.approx(host.sim.t - t)
+    assert abs(host.sim.energy - energy) > 1e-3
+
+
+def test_a_system_switch_clears_the_command_and_other_rebuilds_keep_it():
+    host, out, wall = host_of(**{"effort.timeout": 0.0})
+    run_for(host, wall, 0.1)
+    assert host.effort(["wx", "wy"], [0.1, -0.2])
+    run_for(host, wall, 0.1)
+    change(host, suslov__inertia=[3.0, 0.0, 1.0, 0.0, 3.0, 0.8, 1.0, 0.8, 4.0])
+    settle(host, wall)
+    change(host, integration__method="rk8")
+    run_for(host, wall, 0.1)
+    assert host.sim.applied_effort.u == (0.1, -0.2, 0.0)
+    np.testing.assert_allclose(host.sim.applied_effort.reduced,
+                               host.sim.system.reduced_force([0.1, -0.2, 0.0]))
+    change(host, system="euler_top")
+    settle(host, wall)
+    run_for(host, wall, 0.1)
+    assert host.sim.effort is None and host.sim.applied_effort is None
+    assert math.isnan(host.health()[2]["effort_age"])
+
+
+def test_the_watchdog_lapse_is_logged_and_noted_once():
+    host, out, wall = host_of(system="euler_top", **{"effort.timeout": 0.2})
+    assert host.effort([], [0.1, 0.2, 0.3])
+    run_for(host, wall, 1.0)
+    lapses = [text for level, text in out.lines if "no command for effort.timeout" in text]
+    assert lapses == ["eps/effort: no command for effort.timeout = 0.2 s; u = 0 from t = "
+                      "0.2 s"]
+    assert [n for n in out.notes if n[1] == lapses[0]]
+    assert host.sim.applied_effort is None
+    assert host.effort([], [0.1, 0.2, 0.3])
+    run_for(host, wall, 1.0)
+    assert sum("no command for effort.timeout" in text for _, text in out.lines) == 2
+
+
+def test_a_refused_command_keeps_the_previous_one_and_is_counted():
+    host, out, wall = host_of(**{"effort.timeout": 0.0, "effort.max": 1.0})
+    assert host.effort(["wz"], [0.5])
+    assert not host.effort(["wz"], [1.5])
+    assert not host.effort(["spin"], [0.1])
+    run_for(host, wall, 0.1)
+    assert host.sim.applied_effort.u == (0.0, 0.0, 0.5)
+    assert host.refusals.total == 2 and host.commands == 1
+    assert any("eps/effort refused: effort must have every |u_i| <= 1 (effort.max); got 1.5; "
+               "the previous command stays" in text for _, text in out.lines)

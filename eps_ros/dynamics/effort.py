@@ -122,9 +122,10 @@ class Effort:
         """Return the command u on ``system``, given at ``received`` and held ``hold`` seconds."""
         u = check_effort(system, u)
         hold = math.inf if hold is None or hold <= 0.0 else float(hold)
-        return cls(tuple(u.tolist()), tuple(system.reduced_force(u).tolist()),
-                   tuple((system.N.T @ u).tolist()), tuple(system.effort_reaction(u).tolist()),
-                   float(received), float(received) + hold)
+        p = system.p
+        parts = (system.effort_map @ u).tolist()
+        return cls(tuple(u.tolist()), tuple(parts[:p]), tuple(parts[p:2 * p]),
+                   tuple(parts[2 * p:]), float(received), float(received) + hold)
 
     def moved_to(self, system):
         """Return the same command on another system of the same dimension n."""

@@ -256,6 +256,15 @@ class EPSSystem:
         u = np.asarray(u, dtype=float)
         return self.inertia @ self.N @ self.reduced_force(u) - u
 
+    @cached_property
+    def effort_map(self) -> np.ndarray:
+        """Return the (2p + n, n) matrix that gives, from u, b, N^T u and the reaction's share.
+
+        One product per command instead of three (a 1 kHz command stream).
+        """
+        reduced = np.linalg.solve(self.M, self.N.T)
+        return np.vstack([reduced, self.N.T, self.inertia @ self.N @ reduced - np.eye(self.n)])
+
     def multipliers(self, z) -> np.ndarray:
         """Return lambda (one per constraint) with A^T lambda = reaction(z)."""
         if self.n_constraints == 0:
