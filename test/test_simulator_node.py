@@ -9,6 +9,7 @@ import json
 import math
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -166,10 +167,14 @@ def test_reset_reverse_kick_and_pause(probe, node):
     count, frozen = len(inbox), inbox.last()
     reports_while_paused(probe, node)
     assert len(inbox) == count
+    asked = time.monotonic()
     response = probe.call(SetBool, node.topic("eps/pause"), SetBool.Request(data=False))
     assert response.success and response.message.startswith("resumed")
     resumed = changed_state(probe, inbox, count)
-    assert 0.0 < sim_time(resumed) - sim_time(frozen) < 0.1
+    # sim time goes on from the frozen state: no more than the wall time since the resume
+    # was asked (real_time_factor 1) and a tick, however slow the machine is meanwhile
+    arrived = inbox.items[count][0]
+    assert 0.0 < sim_time(resumed) - sim_time(frozen) <= arrived - asked + 0.011
     stamps = [sim_time(m) for m in inbox.messages()]
     assert all(b > a for a, b in zip(stamps, stamps[1:]))
 

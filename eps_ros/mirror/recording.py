@@ -6,12 +6,18 @@ recording (``rerun sim.rrd mon.rrd``).  Rerun's gRPC sink gives up on a viewer
 that is not there when it connects (measured with rerun-sdk 0.41: it waits
 5 s, then drops what it was sent), so ``connect`` and ``spawn`` look for the
 viewer's port first, and again every few seconds, and connect once it listens.
+``spawn`` starts the viewer itself rather than with ``rr.spawn``, whose viewer
+listens on every interface (0.0.0.0): this one listens on 127.0.0.1 only.
 """
 
 from __future__ import annotations
 
 import os
+import shutil
 import socket
+import subprocess
+import sys
+import tempfile
 import threading
 import time
 
@@ -30,6 +36,9 @@ LEVELS = {"INFO": rr.TextLogLevel.INFO, "WARN": rr.TextLogLevel.WARN,
 RETRY = 2.0
 #: Seconds a file or viewer gets to take the last rows when a node stops.
 CLOSE_TIMEOUT = 3.0
+#: Seconds a spawned viewer must stay up before it counts: without a display it opens its
+#: port, then exits (~0.3 s here), and a mirror that connected meanwhile mirrors nothing.
+SPAWN_SETTLE = 3.0
 
 
 def time_column(ns):
@@ -68,6 +77,7 @@ class Recording:
         self._looking = None
         self._next_look = 0.0
         self._warned = False
+        self._spawned = threading.Event()     # the spawned viewer stayed up, or did not
         if mode == "save":
             folder = os.path.dirname(os.path.abspath(path))
             os.makedirs(folder, exist_ok=True)
@@ -81,10 +91,28 @@ class Recording:
         self.poll()
 
     def _spawn(self):
+        """Start a viewer on 127.0.0.1 at rerun.url's port; see whether it stays up."""
+        exe = os.path.join(os.path.dirname(sys.executable), "rerun")
+        exe = exe if os.access(exe, os.X_OK) else shutil.which("rerun")
+        command = [exe or "rerun", "--bind", "127.0.0.1", "--port", str(self.address[1]),
+                   "--hide-welcome-screen"]
         try:
-            self.stream.spawn(port=self.address[1], connect=False, hide_welcome_screen=True)
-        except Exception as exc:  # rerun raises plain RuntimeError/OSError here
-            self.log("WARN", f"could not start a Rerun viewer: {exc}")
+            with tempfile.TemporaryFile("w+") as errors:
+                try:
+                    viewer = subprocess.Popen(command, stdin=subprocess.DEVNULL,
+                                              stdout=subprocess.DEVNULL, stderr=errors,
+                                              start_new_session=True)   # outlives the node
+                    status = viewer.wait(SPAWN_SETTLE)
+                except subprocess.TimeoutExpired:
+                    return                  # it stays up: the looks connect to it
+                errors.seek(0)
+                lines = [line.strip() for line in errors if line.strip()]
+            self.log("WARN", f"the Rerun viewer started here exited (status {status}): "
+                             f"{lines[-1] if lines else 'no message'}")
+        except OSError as exc:
+            self.log("WARN", f"could not start a Rerun viewer ({' '.join(command)}): {exc}")
+        finally:
+            self._spawned.set()
 
     def _look(self):
         try:
@@ -97,6 +125,8 @@ class Recording:
         """Connect to an awaited viewer that now listens; return True when that happened."""
         if self.live or self.mode == "save":
             return False
+        if self.mode == "spawn" and not self._spawned.is_set():
+            return False            # its port may open and close again: wait for the verdict
         if self._found.is_set():
             self.stream.connect_grpc(self.url, default_blueprint=self.blueprint)
             self.live = True
