@@ -29,6 +29,7 @@ where they are; u = I N b gives exactly that b.
 
 import argparse
 import json
+import math
 import signal
 import sys
 
@@ -208,9 +209,10 @@ def begin(node, stop):
     if reset is None or not reset.success:
         return False
     node.get_logger().info(reset.message)
-    # the reset is a new trajectory_start, and the state published at it while paused
+    # the reset is a new trajectory_start; while paused its state is published one
+    # nanosecond later (the state before it keeps the trajectory_start stamp)
     if not wait(lambda: node.doc["trajectory_start"] > started and states and
-                _t(states[-1]) >= node.doc["trajectory_start"]):
+                _ns(states[-1]) > _stamp_ns(node.doc["trajectory_start"])):
         return False
     node.destroy_subscription(listen)
     taken = node.commands
@@ -223,8 +225,15 @@ def begin(node, stop):
     return True
 
 
-def _t(msg):
-    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+def _ns(msg):
+    """Return a message's stamp in integer nanoseconds."""
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+def _stamp_ns(t):
+    """Return sim time t [s] in integer nanoseconds, rounded as the simulator stamps it."""
+    sec = math.floor(t)
+    return sec * 1_000_000_000 + round((t - sec) * 1e9)
 
 
 def main(argv=None):
