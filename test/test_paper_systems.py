@@ -167,3 +167,21 @@ def test_n_dimensional_suslov_reversal(n):
     scale = np.sqrt(sim.energy)
     np.testing.assert_allclose(sim.omega, scale * line.omega, atol=1e-6)
     assert sim.pose.drift() < 1e-12
+
+
+def test_the_euler_tops_default_start_is_off_the_separatrix_and_keeps_flipping():
+    """|m|^2 / 2T differs from I_2 (the separatrix), and the top flips again and again.
+
+    On the separatrix the motion would approach the opposite middle-axis rotation and
+    stay there but for rounding; near it the orbit is periodic: a flip every half period.
+    """
+    from eps_ros import dynamics as eps
+    model = eps.catalog_model("euler_top")
+    inertia = model.system.inertia
+    path = eps.trajectory(model, 120.0)
+    w = path.omega[0]
+    ratio = (w @ inertia @ inertia @ w) / (w @ inertia @ w)
+    assert abs(ratio - 2.0) > 1e-5
+    flips = [e for e in eps.reversal_events(path) if e.kind == "flip"]
+    assert len(flips) >= 5
+    assert all(e.half.stability == "unstable" for e in flips)

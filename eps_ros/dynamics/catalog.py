@@ -62,7 +62,8 @@ PARAMETERS = (
     Parameter("custom.file", "", "string", "YAML file of a custom system (see docs/custom.md)"),
     Parameter("initial.omega", [], "double_array",
               "initial full omega (n values), projected onto the constraints; empty = just off "
-              "the unstable half-line of the first steady motion"),
+              "the unstable half-line of the first steady motion (the Euler top: off its "
+              "middle axis towards the minor one, so it keeps flipping)"),
     Parameter("integration.method", "gauss4", "string",
               "integrator: gauss4, gauss6 (implicit, energy-conserving), rk4, rk8 (explicit)"),
     Parameter("integration.dt", 1e-2, "double",
@@ -79,7 +80,7 @@ def defaults():
             for p in PARAMETERS}
 
 
-@dataclass
+@dataclass(eq=False)
 class Model:
     """A system ready to run: its name, the EPSSystem and how its pose is reconstructed.
 
@@ -92,12 +93,16 @@ class Model:
     pose : type or None
         The pose class: a unit quaternion on SO(3), (x, y, yaw) on E(2) (eq.
         2.5_12), a matrix for other matrix groups, None without a group.
+    default_start : numpy.ndarray or None
+        The full omega a run starts from when ``initial.omega`` is empty (scaled
+        to T = 1); None: just off the unstable half-line of the first SLSM.
 
     """
 
     name: str
     system: EPSSystem
     pose: type[Pose] | None     # how the pose is reconstructed (None: no group to move on)
+    default_start: np.ndarray | None = None
 
     @property
     def group(self) -> str:
@@ -201,6 +206,25 @@ def suslov_son_system(n, J):
             row[k] = 1.0
             rows.append(row)
     return EPSSystem(alg, inertia, rows or None, name="suslov_son")
+
+
+#: How far the Euler top's default start is off its middle axis, towards the minor one.
+EULER_OFFSET = 1e-2
+
+
+def euler_top_start(inertia):
+    """Return the Euler top's default start: near the middle axis, off the separatrix.
+
+    The general default start (along the unstable eigenvector of (4.6)) lies on
+    the unstable manifold, which for the free top is the separatrix itself:
+    |m|^2 = 2 T I_2, a pair of planes through the middle axis.  A motion on it
+    creeps towards the opposite axis and stays there but for rounding: one flip.
+    A start tilted by EULER_OFFSET towards the axis of least inertia is on a
+    periodic orbit close to the separatrix: it flips back and forth (every ~21 s
+    for diag(1, 2, 3)).
+    """
+    _, axes = np.linalg.eigh(inertia)
+    return axes[:, 1] + EULER_OFFSET * axes[:, 0]
 
 
 def build(params) -> Model:
@@ -307,7 +331,8 @@ def _build(params) -> Model:
         return Model(name, EPSSystem(LieAlgebra.so(3), inertia, [a], name=name), Attitude)
     if name == "euler_top":
         inertia = _vector(full, "euler_top.inertia", 9).reshape(3, 3)
-        return Model(name, EPSSystem(LieAlgebra.so(3), inertia, None, name=name), Attitude)
+        system = EPSSystem(LieAlgebra.so(3), inertia, None, name=name)
+        return Model(name, system, Attitude, euler_top_start(system.inertia))
     if name in ("chaplygin_sleigh", "caratheodory_sleigh"):
         m = _scalar(full, "sleigh.mass")
         J0 = _scalar(full, "sleigh.inertia")
