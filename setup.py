@@ -22,13 +22,19 @@ setup(
         ("share/" + package_name + "/config", glob("config/*.yaml")),
         ("share/" + package_name + "/config/systems", glob("config/systems/*.yaml")),
         ("share/" + package_name + "/launch", glob("launch/*.launch.xml")),
+        ("share/" + package_name + "/rosdep", ["rosdep/eps_ros.yaml"]),
     ],
-    install_requires=["setuptools", "numpy", "scipy", "pyyaml", "rerun-sdk", "threadpoolctl", "tqdm"],
+    # upper bounds at what the suite passed on (2026-12: numpy 2.4, scipy 1.17, rerun-sdk
+    # 0.46.1, whose API and file format change with each minor release)
+    install_requires=["setuptools", "numpy>=1.26,<3", "scipy>=1.11,<2", "pyyaml>=6,<7",
+                      "rerun-sdk>=0.46.1,<0.47", "threadpoolctl>=3.1,<4", "tqdm>=4.60,<5"],
     extras_require={
         # a real ROS 2 install already provides these: never install them twice
         "ros": ROS_WHEELS,
-        "test": ["pytest", "pytest-xdist", "hypothesis", "ruff", "colcon-core", "colcon-ros",
-                 "colcon-python-setup-py", "matplotlib", "numba", "sphinx>=9.0.4,<10"],
+        "test": ["pytest>=9,<10", "pytest-xdist>=3.9,<4", "hypothesis>=6.100,<7",
+                 "ruff>=0.17,<0.18", "colcon-core>=0.21,<0.22", "colcon-ros<0.6",
+                 "colcon-python-setup-py<0.3", "matplotlib>=3.8,<4", "numba>=0.60,<0.69",
+                 "sphinx>=9.0.4,<10", "rosdep>=0.27,<0.28"],
         # make docs: the library's reference (Sphinx autodoc + napoleon)
         "docs": ["sphinx>=9.0.4,<10"],
         # ensembles of the explicit methods as one compiled loop (integrators/compiled.py)
