@@ -54,7 +54,8 @@ def test_simulator_and_monitor_files_are_one_recording_of_what_was_published(
     verify(sim_file, mon_file)
     recorded, monitored = Recording(sim_file), Recording(mon_file)
     assert recorded.stores == monitored.stores == [("eps_ros", doc["recording_id"])]
-    assert recorded.blueprints >= 1
+    # Rerun's viewer takes the layout from the first file it opens: both carry it
+    assert recorded.blueprints >= 1 and monitored.blueprints >= 1
 
     # every state the probe received, in the recording with the same stamp and values
     received = [(ns(m.header.stamp), list(m.velocity), list(m.effort))

@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 import rerun.blueprint as rrb
 
+from ..host.stamps import nanoseconds
+
 #: Entities drawn as trails: every segment up to the time cursor stays visible.
 PHASE_TRAIL = "/phase/trajectory"
 AXIS_TRAIL = "/world/axis_trace"
@@ -21,13 +23,31 @@ class Views:
     phase: bool           # the reduced phase space fits in 3D
     constrained: bool     # A is not empty: the reaction is worth a plot
     energy: float         # of the initial condition: the energy axis spans [0, 1.25 T]
+    trajectory_start: float = 0.0   # sim time the trails begin at [s]
 
 
-def _trails(*paths):
-    everything = rrb.VisibleTimeRanges(
-        timeline="sim_time", start=rrb.TimeRangeBoundary.infinite(),
-        end=rrb.TimeRangeBoundary.cursor_relative())
-    return {path: everything for path in paths}
+def views_of(doc, lines, space):
+    """Return the Views of a description: both nodes' files carry the same layout for it.
+
+    ``lines`` is read_description(doc), ``space`` its phase space (or None).
+    """
+    return Views(str(doc.get("group", "none")), space is not None,
+                 lines.system.n_constraints > 0, float(doc["energy"]),
+                 float(doc.get("trajectory_start", 0.0)))
+
+
+def _trails(start, *paths):
+    """Return overrides that draw ``paths`` from sim time ``start`` up to the time cursor.
+
+    A trail begins where the trajectory does: after an eps/reset the new one is
+    drawn on its own.  (Rerun's Clear does not reach the range queries of a visible
+    time range, so the layout, not the data, ends the old trail.)
+    """
+    begin = rrb.TimeRangeBoundary.absolute(nanos=nanoseconds(start)) if start > 0.0 else \
+        rrb.TimeRangeBoundary.infinite()
+    trail = rrb.VisibleTimeRanges(timeline="sim_time", start=begin,
+                                  end=rrb.TimeRangeBoundary.cursor_relative())
+    return {path: trail for path in paths}
 
 
 def _series(origin, name, axis_y=None):
@@ -45,16 +65,16 @@ def default_blueprint(views: Views):
             origin="/phase", name="phase space: energy level (white on the constraint), "
                                   "steady lines (green asymptotically stable, blue stable, red "
                                   "unstable), trajectory (yellow)",
-            overrides=_trails(PHASE_TRAIL)))
+            overrides=_trails(views.trajectory_start, PHASE_TRAIL)))
     if views.group == "so3":
         top.append(rrb.Spatial3DView(
             origin="/world", name="the body and the trace of its rotation axis in space",
-            overrides=_trails(AXIS_TRAIL)))
+            overrides=_trails(views.trajectory_start, AXIS_TRAIL)))
     elif views.group == "se2":
         top.append(rrb.Spatial2DView(
             origin="/plane", name="the sleigh from above: its blade at O (blue) and the path of "
                                   "O, its centre of mass (yellow) and its path",
-            overrides=_trails(CONTACT_TRAIL, MASS_TRAIL)))
+            overrides=_trails(views.trajectory_start, CONTACT_TRAIL, MASS_TRAIL)))
     plots = [_series("/plots/omega", "quasi-velocities omega"),
              _series("/plots/effort", "command u on eps/effort (generalized force)"),
              _series("/plots/angle", "angle to the nearest steady half-line [rad], events")]

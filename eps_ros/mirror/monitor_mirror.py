@@ -2,7 +2,9 @@
 
 It joins the simulator's recording (same application and recording id, taken
 from eps/description), so the two files merge into one; a new simulator run
-(another recording id) starts a new file.
+(another recording id) starts a new file.  Its file carries the same default
+layout as the simulator's: Rerun's viewer takes the layout from the first file
+it opens, whichever that is.
 """
 
 from __future__ import annotations
@@ -14,7 +16,9 @@ import numpy as np
 import rerun as rr
 
 from ..host.stamps import nanoseconds
+from .blueprint import default_blueprint, views_of
 from .recording import LEVELS, Recording, set_time, time_column
+from .scene import phase_space
 from .settings import default_path
 
 #: Marker shape of each event kind on the angle plot.
@@ -34,15 +38,26 @@ class MonitorMirror:
         self.mode, self.path, self.url, self.node, self.log = mode, path, url, node, log
         self.recording = None
         self.recording_id = None
+        self.views = None
         self.files = []         # every file written, in order
         self.rows = []          # (t_ns, angle)
         self._last_flush = time.monotonic()
 
-    def describe(self, system, recording_id, sim_time):
-        """Follow a description: a new simulator run (recording id) opens a new recording."""
+    def describe(self, doc, lines):
+        """Follow a description (``lines``: read_description(doc)).
+
+        A new simulator run (recording id) opens a new recording; a system of
+        another kind changes the layout, as the simulator's file does.
+        """
+        system, recording_id, sim_time = lines.name, lines.recording_id, doc.get("sim_time", 0.0)
+        views = views_of(doc, lines, phase_space(lines))
         if recording_id == self.recording_id:
+            if views != self.views:
+                self.views = views
+                self.recording.send_blueprint(default_blueprint(views))
             return
         self.close()
+        self.views = views
         self.recording_id = recording_id
         path = ""
         if self.mode == "save":
@@ -53,6 +68,7 @@ class MonitorMirror:
             self.files.append(path)
         self.recording = Recording(self.mode, recording_id, path=path, url=self.url,
                                    log=self.log)
+        self.recording.send_blueprint(default_blueprint(views))
         if self.recording.live:
             self.recording.stream.log("plots/angle", rr.SeriesLines(names="angle"), static=True)
         self.note(sim_time, f"{self.node} follows {system} (recording {recording_id})")

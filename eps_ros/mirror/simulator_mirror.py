@@ -19,7 +19,14 @@ from ..dynamics.description import read_description
 from ..dynamics.group import quat_to_matrix
 from ..host.stamps import nanoseconds
 from . import scene
-from .blueprint import AXIS_TRAIL, CONTACT_TRAIL, MASS_TRAIL, PHASE_TRAIL, Views, default_blueprint
+from .blueprint import (
+    AXIS_TRAIL,
+    CONTACT_TRAIL,
+    MASS_TRAIL,
+    PHASE_TRAIL,
+    default_blueprint,
+    views_of,
+)
 from .document import markdown
 from .recording import LEVELS, Recording, set_time, time_column
 from .settings import default_path
@@ -62,8 +69,7 @@ class SimulatorMirror:
         self.flush(force=True)
         lines = read_description(doc)
         space = scene.phase_space(lines)
-        views = Views(str(doc.get("group", "none")), space is not None,
-                      lines.system.n_constraints > 0, float(doc["energy"]))
+        views = views_of(doc, lines, space)
         self.doc, self.lines, self.space = doc, lines, space
         if views != self.views:
             self.views = views

@@ -220,7 +220,7 @@ class MonitorNode(Node):
         """Join the simulator's recording; a file that cannot be written stops the mirror."""
         sim_time = doc.get("sim_time", 0.0)
         try:
-            self.mirror.describe(lines.name, lines.recording_id, sim_time)
+            self.mirror.describe(doc, lines)
         except (OSError, RuntimeError, ValueError) as exc:
             self.get_logger().error(f"cannot mirror into Rerun: {exc}; the monitor goes on "
                                     "without a recording")
