@@ -7,11 +7,11 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from eps_ros import scene
 from eps_ros.dynamics import catalog
 from eps_ros.dynamics.description import describe, read_description
 from eps_ros.dynamics.simulation import Simulation
 from eps_ros.host.stamps import nanoseconds
-from eps_ros.mirror import scene
 from eps_ros.mirror.document import markdown
 from eps_ros.mirror.settings import viewer_address
 from eps_ros.nodes.messages import stamp

@@ -41,6 +41,9 @@ NODE_PARAMETERS = (
     Parameter("publish_clock", True, "bool",
               "publish sim time on /clock, so consumers can run with use_sim_time "
               "(read-only: set it at start)"),
+    Parameter("publish_tf", True, "bool",
+              "broadcast odom -> base_link on /tf for SO(3) and E(2) systems (where tf2_msgs "
+              "is importable; read-only: set it at start)"),
     Parameter("frame_id", "odom", "string", "eps/odom header frame"),
     Parameter("child_frame_id", "base_link", "string", "eps/odom child frame (the body)"),
     Parameter("perturbation.magnitude", 0.05, "double",
@@ -81,7 +84,7 @@ RERUN_PARAMETERS = (
 SIMULATOR_PARAMETERS = catalog.PARAMETERS + NODE_PARAMETERS + RERUN_PARAMETERS
 MONITOR_PARAMETERS = MONITOR_PARAMETERS + RERUN_PARAMETERS
 BY_NAME = {p.name: p for p in SIMULATOR_PARAMETERS + MONITOR_PARAMETERS}
-READ_ONLY = frozenset({"publish_clock"} | {p.name for p in RERUN_PARAMETERS})
+READ_ONLY = frozenset({"publish_clock", "publish_tf"} | {p.name for p in RERUN_PARAMETERS})
 #: Parameters that define the model: a change rebuilds the system.
 PHYSICS = frozenset(p.name for p in catalog.PARAMETERS) - {
     "initial.omega", "integration.method", "integration.dt"}

@@ -16,9 +16,9 @@ import numpy as np
 import rerun as rr
 
 from ..host.stamps import nanoseconds
+from ..scene import phase_space
 from .blueprint import default_blueprint, views_of
 from .recording import LEVELS, Recording, set_time, time_column
-from .scene import phase_space
 from .settings import default_path
 
 #: Marker shape of each event kind on the angle plot.

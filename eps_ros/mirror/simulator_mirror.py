@@ -15,10 +15,10 @@ import time
 import numpy as np
 import rerun as rr
 
+from .. import scene
 from ..dynamics.description import read_description
 from ..dynamics.group import quat_to_matrix
 from ..host.stamps import nanoseconds
-from . import scene
 from .blueprint import (
     AXIS_TRAIL,
     CONTACT_TRAIL,

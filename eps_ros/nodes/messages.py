@@ -1,4 +1,4 @@
-"""Conversions from a Simulation to ROS messages (eps/state, eps/odom, /clock, /diagnostics).
+"""Conversions from a Simulation to ROS messages (eps/state, eps/odom, /tf, /clock, /diagnostics).
 
 The messages are allocated once per system and refilled every tick: at 1 kHz
 building fresh messages costs more than integrating.
@@ -12,12 +12,18 @@ from array import array
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import TransformStamped
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from ..dynamics.group import Attitude, PlanarPose
 from ..host.stamps import split
+
+try:    # a ROS install has tf2_msgs; `make venv` builds it (there is no wheel)
+    from tf2_msgs.msg import TFMessage
+except ImportError:
+    TFMessage = None
 
 
 def stamp(t):
@@ -27,7 +33,11 @@ def stamp(t):
 
 
 class StateMessages:
-    """JointState, Odometry and Clock for one system, refilled from a Simulation."""
+    """JointState, Odometry, TFMessage and Clock for one system, refilled from a Simulation.
+
+    ``tf`` (odom -> base_link, the pose of eps/odom at its stamp, REP-105) is None
+    without a pose or without tf2_msgs.
+    """
 
     def __init__(self, simulation, frame_id, child_frame_id):
         self.system = simulation.system
@@ -35,15 +45,23 @@ class StateMessages:
         self.state.name = list(simulation.system.labels)
         pose = simulation.pose
         self.odom = Odometry() if isinstance(pose, (Attitude, PlanarPose)) else None
+        self.tf = None
+        if self.odom is not None and TFMessage is not None:
+            self.tf = TFMessage(transforms=[TransformStamped()])
+            # the transform shares the odometry's header and pose objects' values
+            self._transform = self.tf.transforms[0]
         self._attitude = isinstance(pose, Attitude)
         self.set_frames(frame_id, child_frame_id)
         self.clock = Clock()
 
     def set_frames(self, frame_id, child_frame_id):
-        """Set the odometry frames."""
+        """Set the odometry (and transform) frames."""
         if self.odom is not None:
             self.odom.header.frame_id = frame_id
             self.odom.child_frame_id = child_frame_id
+        if self.tf is not None:
+            self._transform.header.frame_id = frame_id
+            self._transform.child_frame_id = child_frame_id
 
     def fill(self, sim):
         """Refill every message from ``sim`` (stamp = sim time)."""
@@ -70,6 +88,12 @@ class StateMessages:
             q.z, q.w = math.sin(0.5 * yaw), math.cos(0.5 * yaw)
             # se(2) coordinates (u, v, omega): body-frame linear and angular velocity
             twist.linear.x, twist.linear.y, twist.angular.z = omega
+        if self.tf is not None:
+            transform = self._transform
+            transform.header.stamp = t
+            p, r = transform.transform.translation, transform.transform.rotation
+            p.x, p.y = pose.position.x, pose.position.y
+            r.x, r.y, r.z, r.w = q.x, q.y, q.z, q.w
 
 
 def serialized_stamp(data):

@@ -1,7 +1,8 @@
 """The ``eps_simulator`` node: one EPS system integrated in real time on the ROS graph.
 
 Interface (README, "Topics and services"): publishes ``eps/state``, ``eps/odom``,
-``eps/description`` (transient_local), ``/diagnostics`` and optionally ``/clock``; serves
+``eps/description`` (transient_local), ``eps/markers`` (transient_local),
+``/diagnostics``, ``/tf`` and ``/clock`` (both optional); serves
 ``eps/reset``, ``eps/reverse``, ``eps/kick``, ``eps/pause``; listens on
 ``eps/perturb`` and ``eps/effort`` (the command input: a labelled generalized
 force, sensor_msgs/JointState ``name`` + ``effort``).  The running system, its
@@ -26,12 +27,14 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import SetBool, Trigger
+from visualization_msgs.msg import MarkerArray
 
 from ..host.pacing import spin_at_rate
 from ..host.parameter_policy import SIMULATOR_PARAMETERS, ParameterPolicy, ParameterRefused
 from ..host.simulation_host import SimulationHost
 from .graph import LATCHED, SERVICE_QOS, Sender, close_mirror, leveled, open_mirror, status_name
-from .messages import StateMessages, diagnostic_status, diagnostics, stamp
+from .markers import MARKER_PERIOD, MarkerScene
+from .messages import StateMessages, TFMessage, diagnostic_status, diagnostics, stamp
 from .parameters import declare_all, parameter_value, ros_parameter, value_of
 from .runner import run_node
 
@@ -45,6 +48,8 @@ NAME_CHECK_SECONDS = 30.0
 #: were tried: rmw_fastrtps then refused publishes to a reader behind a slow link more
 #: often, blocking the tick for its max_blocking_time each time.
 STATE_DEPTH = 10
+#: History of /tf, as tf2's own broadcasters keep it.
+TF_DEPTH = 100
 
 
 def resolve_custom_file(path):
@@ -88,6 +93,15 @@ class SimulatorNode(Node):
         self.pub_diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.pub_clock = (self.create_publisher(ClockMsg, "/clock", 10)
                           if host.params["publish_clock"] else None)
+        self.pub_tf = None
+        if host.params["publish_tf"] and TFMessage is not None:
+            self.pub_tf = self.create_publisher(TFMessage, "/tf", TF_DEPTH)
+        elif host.params["publish_tf"]:
+            log("INFO", "tf2_msgs cannot be imported: no /tf (it comes with a ROS install; "
+                        "`make venv` builds it); eps/odom carries the same pose")
+        self.pub_markers = self.create_publisher(MarkerArray, "eps/markers", LATCHED)
+        self.markers = None
+        self._markers_sent = -float("inf")
         for name, kind, call in (("eps/reset", Trigger, lambda request: host.reset()),
                                  ("eps/reverse", Trigger, lambda request: host.reverse()),
                                  ("eps/kick", Trigger, lambda request: host.kick()),
@@ -157,6 +171,9 @@ class SimulatorNode(Node):
         self.sender.send(self.pub_state, msgs.state)
         if msgs.odom is not None:
             self.sender.send(self.pub_odom, msgs.odom)
+            if self.pub_tf is not None and msgs.tf is not None:
+                self.sender.send(self.pub_tf, msgs.tf)
+            self._mark(sim, msgs.state.velocity)
         if self.pub_clock is not None:
             self.sender.send(self.pub_clock, msgs.clock)
         if self.mirror is not None:
@@ -164,6 +181,26 @@ class SimulatorNode(Node):
             self.mirror.state(sim.t, msgs.state.velocity, msgs.state.effort,
                               sim.pose.values() if msgs.odom is not None else None,
                               applied.u if applied is not None else None)
+
+    def _mark(self, sim, omega):
+        """Add the state to the markers' paths; send them every MARKER_PERIOD wall seconds."""
+        markers = self.markers
+        if markers is None or not markers.drawn:
+            return
+        markers.add(sim.t, sim.pose.values(), omega)
+        now = time.monotonic()
+        if now - self._markers_sent >= MARKER_PERIOD:
+            self._markers_sent = now
+            self.sender.send(self.pub_markers, markers.message())
+
+    def _describe_markers(self, doc, params):
+        """Start new markers for a description that changes them (a new trajectory too)."""
+        frames = (params["frame_id"], params["child_frame_id"])
+        if self.markers is not None and self.markers.key == MarkerScene.key_of(doc, *frames):
+            return
+        self.markers = MarkerScene(doc, *frames)
+        self._markers_sent = time.monotonic()
+        self.sender.send(self.pub_markers, self.markers.message(replace=True))
 
     def _publish_description(self, doc):
         """Publish a new revision (the host's one announce path); messages follow the system."""
@@ -173,6 +210,7 @@ class SimulatorNode(Node):
         else:
             self.msgs.set_frames(params["frame_id"], params["child_frame_id"])
         self.sender.send(self.pub_description, String(data=json.dumps(doc)))
+        self._describe_markers(doc, params)
         if self.mirror is not None:
             self.mirror.describe(doc)
 

@@ -14,7 +14,7 @@ from ..dynamics.eps_system import EPSSystem
 from ..dynamics.integrators import make_method
 from ..dynamics.lie_algebra import LieAlgebra
 from ..dynamics.steady_motions import steady_motions
-from ..mirror.scene import ellipsoid_wireframe
+from ..scene import ellipsoid_wireframe
 from . import plotting
 
 NAME = "euler_top_lines"

@@ -10,7 +10,7 @@ import os
 
 import numpy as np
 
-from ..mirror.scene import ellipsoid_wireframe
+from ..scene import ellipsoid_wireframe
 
 #: Colours of a half-line's stability, as in the Rerun recordings.
 STABILITY_COLORS = {"asymptotically_stable": "#3cc86e", "stable": "#5096ff",

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..dynamics import catalog
-from ..mirror.scene import planar, sleigh_outline
+from ..scene import planar, sleigh_outline
 from . import plotting
 
 NAME = "fig2_sleigh_geometry"

@@ -16,7 +16,7 @@ import numpy as np
 from ..dynamics import catalog
 from ..dynamics.integrators import make_method
 from ..dynamics.steady_motions import steady_motions
-from ..mirror.scene import ellipse, ellipsoid_wireframe
+from ..scene import ellipse, ellipsoid_wireframe
 from . import plotting
 
 NAME = "fig1_suslov_portrait"

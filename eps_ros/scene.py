@@ -1,4 +1,6 @@
-"""The geometry a recording draws, from a description document (numpy only).
+"""The geometry the pictures draw, from a description document (numpy only).
+
+Shared by the Rerun mirror, the RViz markers of eps/markers and the paper's figures.
 
 The reduced phase space is drawn where it fits in 3D: in omega itself when
 n = 3 (the Suslov top, the sleighs, the Euler top), in the coordinates
@@ -14,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..dynamics.description import SteadyLines
+from .dynamics.description import SteadyLines
 
 #: RGB of each half-line stability (description "stability").
 STABILITY_COLORS = {
