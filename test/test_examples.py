@@ -168,7 +168,7 @@ def test_example_hold_unstable_holds_the_top_then_lets_it_reverse(probe, start_s
             ctrl_c(proc)
     start = float(out.text.split("from t = ", 1)[1].split()[0])
     release = float(out.text.split("released at t = ", 1)[1].split()[0])
-    assert release - start >= 60.0
+    assert release - start >= 60.0 - 1e-3         # the release is printed to 1 ms
     watch.wait_monitored(mon, release)
     doc = watch.description()
     inertia = np.array(doc["inertia"])
