@@ -33,6 +33,9 @@ INTERFACE_BUILD = [
     "ros-rosidl-typesupport-introspection-c", "ros-rosidl-typesupport-introspection-cpp",
 ]
 
+#: Dask for the steady-motion search on worker processes or a cluster (eps_ros/cluster.py).
+CLUSTER = ["dask[distributed]>=2026.11,<2027"]
+
 setup(
     name=package_name,
     version="0.1.0",
@@ -56,7 +59,9 @@ setup(
         "test": ["pytest>=9,<10", "pytest-xdist>=3.9,<4", "hypothesis>=6.100,<7",
                  "ruff>=0.17,<0.18", "colcon-core>=0.21,<0.22", "colcon-ros<0.6",
                  "colcon-python-setup-py<0.3", "matplotlib>=3.8,<4", "numba>=0.60,<0.69",
-                 "sphinx>=9.0.4,<10", "rosdep>=0.27,<0.28"],
+                 "sphinx>=9.0.4,<10", "rosdep>=0.27,<0.28", *CLUSTER],
+        # the steady-motion search on more than one process (eps_ros/cluster.py)
+        "cluster": CLUSTER,
         # make docs: the library's reference (Sphinx autodoc + napoleon)
         "docs": ["sphinx>=9.0.4,<10"],
         # ensembles of the explicit methods as one compiled loop (integrators/compiled.py)

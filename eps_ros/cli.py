@@ -34,12 +34,18 @@ def simulation_from_args(args):
     params.update(_parameters(args))
     model = catalog.build(params)
     sim = Simulation(model, method=params["integration.method"], dt=params["integration.dt"],
-                     initial_omega=params["initial.omega"], steady=_search(model.system))
+                     initial_omega=params["initial.omega"],
+                     steady=_search(model.system, getattr(args, "workers", 0),
+                                    getattr(args, "scheduler", None)))
     return sim, params
 
 
-def _search(system):
-    """Return the system's SteadySet; a long search reports its progress on stderr."""
+def _search(system, workers=0, scheduler=None):
+    """Return the system's SteadySet; a long search reports its progress on stderr.
+
+    A long one runs on ``workers`` local processes or the cluster at ``scheduler``
+    when asked (:mod:`eps_ros.cluster`); a short one always here.
+    """
     if not runs_in_background(system):
         return find_steady_motions(system)
     paths = search_paths(system)
@@ -49,12 +55,14 @@ def _search(system):
     if not terminal:
         print(f"{system.name}: p = {system.p}, tracking {paths} paths for its steady motions",
               file=sys.stderr, flush=True)
-    with tqdm(total=100, file=sys.stderr, disable=not terminal, unit="%",
-              desc=f"steady motions ({paths} paths)",
-              bar_format="{desc}: {percentage:3.0f}%|{bar}| {elapsed}") as bar:
+    from .cluster import chunk_runner
+    with chunk_runner(workers, scheduler) as runner, \
+            tqdm(total=100, file=sys.stderr, disable=not terminal, unit="%",
+                 desc=f"steady motions ({paths} paths)",
+                 bar_format="{desc}: {percentage:3.0f}%|{bar}| {elapsed}") as bar:
         def progress(fraction):
             bar.update(round(100 * fraction) - bar.n)
-        steady = find_steady_motions(system, progress=progress)
+        steady = find_steady_motions(system, progress=progress, run_chunks=runner)
     if not terminal:
         print(f"{system.name}: {len(steady.lines)} steady lines in "
               f"{time.monotonic() - started:.3g} s", file=sys.stderr, flush=True)
@@ -135,6 +143,12 @@ def build_parser():
         p.add_argument("--params-file", help="ROS 2 parameter YAML (e.g. config/suslov.yaml)")
         p.add_argument("--set", action="append", metavar="NAME=VALUE",
                        help="override a parameter; VALUE is YAML, e.g. suslov.constraint=[0,1,1]")
+        p.add_argument("--workers", type=int, default=0, metavar="N",
+                       help="search the steady motions of a large system (p > 8) on N local "
+                            "worker processes (Dask, on 127.0.0.1); 0 = in this process")
+        p.add_argument("--scheduler", metavar="ADDRESS",
+                       help="search them on the Dask cluster at ADDRESS, e.g. "
+                            "tcp://HOST:8786")
     sub.choices["analyze"].add_argument("--json", action="store_true", help="print JSON")
     sub.choices["run"].set_defaults(json=False)
     sub.choices["run"].add_argument("--recordings", default="recordings", metavar="DIR",
@@ -155,11 +169,17 @@ def build_parser():
 def main(argv=None):
     """Run the command line; errors print one line and exit with status 2."""
     args = build_parser().parse_args(argv)
+    if args.workers < 0:
+        print("eps-ros: error: --workers must be >= 0", file=sys.stderr)
+        return 2
     try:
         return {"analyze": _analyze, "simulate": _simulate, "run": _run}[args.command](args)
     except ModelError as exc:
         print(f"eps-ros: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("eps-ros: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

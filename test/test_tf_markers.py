@@ -121,8 +121,10 @@ def test_markers_draw_the_sleigh_and_the_paths_of_its_blade_and_centre_of_mass(
         last = markers.last().markers if len(markers) else []
         return {m.id: m for m in last if m.id in (10, 11)}
 
-    probe.spin_until(lambda: len(paths()) == 2 and len(paths()[10].points) > 50,
-                     what="both paths")
+    probe.spin_until(lambda: len(odom) > 120, what="eps/odom")
+    seen = len(markers)
+    probe.spin_until(lambda: len(markers) > seen and len(paths()) == 2,
+                     what="both paths after them")
     fixed = {m.id: m for m in markers.last().markers if m.id < 10}
     hull, blade = sleigh_outline(xi, eta)
     assert all(m.header.frame_id == "top" for m in fixed.values())
@@ -137,8 +139,9 @@ def test_markers_draw_the_sleigh_and_the_paths_of_its_blade_and_centre_of_mass(
                          y + math.sin(yaw) * xi + math.cos(yaw) * eta)
     contact, mass = paths()[10], paths()[11]
     assert contact.header.frame_id == mass.header.frame_id == "world"
+    # the paths began before the probe listened: from its first state on, every point is one
     on_odom = [(p.x, p.y) in poses for p in contact.points]
-    assert sum(on_odom) > 40
+    assert sum(on_odom) > 40 and all(on_odom[on_odom.index(True):])
     for p, c in zip(contact.points, mass.points):
         if (p.x, p.y) in poses:
             assert poses[(p.x, p.y)] == pytest.approx((c.x, c.y), abs=1e-12)

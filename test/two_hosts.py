@@ -58,7 +58,7 @@ class Hosts:
         self.names = {"a": f"{PREFIX}{k}a", "b": f"{PREFIX}{k}b"}
         self.links = {"a": f"ev{os.getpid() % 10000}{k}a", "b": f"ev{os.getpid() % 10000}{k}b"}
         self.procs = []
-        subnet = 10 + k % 200
+        subnet = self.subnet = 10 + k % 200
         for host in "ab":
             ip("netns", "add", self.names[host])
         ip("link", "add", self.links["a"], "type", "veth", "peer", "name", self.links["b"])
@@ -70,6 +70,10 @@ class Hosts:
             ip("-n", ns, "link", "set", dev, "multicast", "on")
             ip("-n", ns, "link", "set", dev, "up")
             ip("-n", ns, "route", "add", "224.0.0.0/4", "dev", dev)
+
+    def address(self, host):
+        """Return the address of ``host``'s end of the pair (10.<k>.0.1 for a, .2 for b)."""
+        return f"10.{self.subnet}.0.{1 if host == 'a' else 2}"
 
     def env(self):
         """The environment of a process on either host: discovery over the pair only."""

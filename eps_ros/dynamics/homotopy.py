@@ -32,6 +32,7 @@ compared with.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
@@ -341,17 +342,58 @@ def _meeting(points, tol=1e-8):
 REGULAR, ENDGAME, SINGULAR, FAILED = 0, 1, 2, 3
 
 
-def track_all(P, seed=0, progress=None, stats=None):
+def track_chunk(P, seed, span, max_step=None):
+    """Track the paths ``span`` = (start, stop) of the homotopy of (P, seed), on their own.
+
+    Return (end points, how each ended, Tracking).  A chunk needs nothing but its
+    arguments (the homotopy is rebuilt from the seed), so it can run in another
+    process: the unit of work of :func:`track_all` with ``run_chunks``.
+    """
+    H = TotalDegreeHomotopy(P, np.random.default_rng(seed))
+    y0, c0 = H.starts()
+    start, stop = span
+    stats = Tracking(paths=stop - start)
+    ends, how = _track_paths(H, y0[start:stop], c0[start:stop], max_step or MAX_STEP, stats,
+                             None)
+    return ends, how, stats
+
+
+def chunk_spans(paths, chunk):
+    """Return the (start, stop) of consecutive chunks of ``chunk`` paths covering ``paths``."""
+    return [(start, min(start + chunk, paths)) for start in range(0, paths, chunk)]
+
+
+def _merged(parts, stats):
+    """Return (ends, how) of chunks in order; their step counts go into ``stats``."""
+    for _, _, part in parts:
+        stats.steps += part.steps
+    return (np.concatenate([ends for ends, _, _ in parts]),
+            np.concatenate([how for _, how, _ in parts]))
+
+
+def track_all(P, seed=0, progress=None, stats=None, run_chunks=None):
     """Return the end points (complex, one row per path) of all 2^(q-1) paths.
 
     Rows of failed paths are NaN.  ``progress(fraction)`` is called as the paths
     advance; it may raise :class:`Cancelled` (or anything) to stop the solve.
+    ``run_chunks``, if given, splits the paths (``run_chunks.spans(paths)`` gives
+    the chunks' (start, stop)) and ``run_chunks(task, spans, progress)`` returns
+    ``[task(span) for span in spans]`` by its own means (other processes, a
+    cluster: ``eps_ros.cluster``), reporting progress as chunks finish.  The paths
+    are independent, so the end points are those of one batch (to the tracker's
+    tolerance: a chart change draws another random chart); the few paths that met
+    are tracked again here.
     """
     stats = stats if stats is not None else Tracking()
     H = TotalDegreeHomotopy(P, np.random.default_rng(seed))
     y0, c0 = H.starts()
     stats.paths = len(y0)
-    ends, how = _track_paths(H, y0, c0, MAX_STEP, stats, progress)
+    if run_chunks is None:
+        ends, how = _track_paths(H, y0, c0, MAX_STEP, stats, progress)
+    else:
+        spans = run_chunks.spans(len(y0))
+        parts = run_chunks(partial(track_chunk, P, seed), spans, progress)
+        ends, how = _merged(parts, stats)
     for shrink in (4.0, 16.0):
         regular = np.flatnonzero(how == REGULAR)
         met = regular[_meeting(ends[regular])]
@@ -406,15 +448,18 @@ def _track_paths(H, y0, c0, max_step, stats, progress):
     return ends, how
 
 
-def real_projective_solutions(P, seed=0, tol=1e-9, progress=None, stats=None):
-    """Return the real solutions of P(y, y) = 0 as unit vectors, one per line (sign fixed)."""
+def real_projective_solutions(P, seed=0, tol=1e-9, progress=None, stats=None, run_chunks=None):
+    """Return the real solutions of P(y, y) = 0 as unit vectors, one per line (sign fixed).
+
+    ``run_chunks``: how the paths' chunks run (:func:`track_all`); None: in this process.
+    """
     P = np.asarray(P, dtype=float)
     P = 0.5 * (P + P.transpose(0, 2, 1))
     r, q, _ = P.shape
     scale = max(np.abs(P).max(), 1e-300)
     if q == 1:
         return [np.ones(1)] if np.abs(P).max() <= tol * scale else []
-    ends = track_all(P / scale, seed=seed, progress=progress, stats=stats)
+    ends = track_all(P / scale, seed=seed, progress=progress, stats=stats, run_chunks=run_chunks)
     return real_lines(P / scale, ends, tol)
 
 

@@ -158,7 +158,7 @@ def _reduced_problem(system):
     return W, np.einsum("aij,ib,jc->abc", Q, W, W)
 
 
-def steady_motions(system, seed=0, progress=None, stats=None) -> SteadySet:
+def steady_motions(system, seed=0, progress=None, stats=None, run_chunks=None) -> SteadySet:
     """Return every real SLSM of ``system`` (an :class:`EPSSystem`), ordered deterministically.
 
     The straight lines of steady motions (4.3) are the real solutions of
@@ -178,6 +178,9 @@ def steady_motions(system, seed=0, progress=None, stats=None) -> SteadySet:
         Called with the fraction of paths done.
     stats : object, optional
         A ``homotopy.Tracking`` to fill with path counts.
+    run_chunks : object, optional
+        Runs the homotopy's paths in chunks elsewhere (``eps_ros.cluster``:
+        worker processes, a Dask cluster); None: in this process.
 
     Returns
     -------
@@ -194,7 +197,8 @@ def steady_motions(system, seed=0, progress=None, stats=None) -> SteadySet:
     W, P = problem
     if W.shape[1] == 0:
         return result
-    for y in real_projective_solutions(P, seed=seed, progress=progress, stats=stats):
+    for y in real_projective_solutions(P, seed=seed, progress=progress, stats=stats,
+                                       run_chunks=run_chunks):
         result.lines.append(_describe(system, W @ y))
     _order(result.lines)
     return result

@@ -41,10 +41,11 @@ def runs_in_background(system):
     return search_paths(system) > SYNC_PATHS
 
 
-def find_steady_motions(system, seed=0, progress=None, stats=None) -> SteadySet:
+def find_steady_motions(system, seed=0, progress=None, stats=None, run_chunks=None) -> SteadySet:
     """Return :func:`steady_motions` of ``system``; a numerical failure is a ModelError."""
     try:
-        return steady_motions(system, seed=seed, progress=progress, stats=stats)
+        return steady_motions(system, seed=seed, progress=progress, stats=stats,
+                              run_chunks=run_chunks)
     except (np.linalg.LinAlgError, ValueError, FloatingPointError) as exc:
         raise ModelError(f"the steady motions of {system.name} cannot be computed from "
                          f"these values: {exc}") from None
@@ -55,11 +56,15 @@ class SteadySearch:
 
     ``fraction`` tells how far the paths have come; ``result`` (a SteadySet) or
     ``error`` (a ModelError) is set when :meth:`done`; :meth:`cancel` stops it at
-    its next progress report (a few times a second at most).
+    its next progress report (a few times a second at most).  ``run_chunks``
+    (a context manager that yields the search's ``run_chunks``, e.g.
+    ``eps_ros.cluster.chunk_runner(scheduler=...)``) runs its paths elsewhere; it is
+    entered on the search's own thread.
     """
 
-    def __init__(self, system, seed=0):
+    def __init__(self, system, seed=0, run_chunks=None):
         self.system = system
+        self._run_chunks = run_chunks
         self.fraction = 0.0
         self.result = self.error = None
         self.stats = Tracking()
@@ -77,7 +82,12 @@ class SteadySearch:
 
     def _run(self, seed):
         try:
-            self.result = find_steady_motions(self.system, seed, self._progress, self.stats)
+            if self._run_chunks is None:
+                self.result = find_steady_motions(self.system, seed, self._progress, self.stats)
+            else:
+                with self._run_chunks() as runner:
+                    self.result = find_steady_motions(self.system, seed, self._progress,
+                                                      self.stats, runner)
         except ModelError as exc:
             self.error = exc
         except Cancelled:

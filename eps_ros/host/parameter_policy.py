@@ -51,6 +51,10 @@ NODE_PARAMETERS = (
     Parameter("seed", 0, "integer",
               "seed of the eps/kick random directions (reseeded on eps/reset), >= 0",
               0, 2**31 - 1),
+    Parameter("steady_search.scheduler", "", "string",
+              "the Dask scheduler (tcp://HOST:PORT) that searches the steady motions of a "
+              "large system (p > 8) in the background; empty = in this process; checked at "
+              "start (read-only)"),
     Parameter("effort.timeout", 0.5, "double",
               "an eps/effort command acts for this many sim seconds unless a newer one comes, "
               "then u = 0 (the cmd_vel watchdog); 0 = until the next command; in [0, 3600]; "
@@ -84,7 +88,8 @@ RERUN_PARAMETERS = (
 SIMULATOR_PARAMETERS = catalog.PARAMETERS + NODE_PARAMETERS + RERUN_PARAMETERS
 MONITOR_PARAMETERS = MONITOR_PARAMETERS + RERUN_PARAMETERS
 BY_NAME = {p.name: p for p in SIMULATOR_PARAMETERS + MONITOR_PARAMETERS}
-READ_ONLY = frozenset({"publish_clock", "publish_tf"} | {p.name for p in RERUN_PARAMETERS})
+READ_ONLY = frozenset({"publish_clock", "publish_tf", "steady_search.scheduler"} |
+                      {p.name for p in RERUN_PARAMETERS})
 #: Parameters that define the model: a change rebuilds the system.
 PHYSICS = frozenset(p.name for p in catalog.PARAMETERS) - {
     "initial.omega", "integration.method", "integration.dt"}
@@ -183,6 +188,9 @@ def check(name, value):
                                      f"{', '.join(allowed)}")
     if name in ("frame_id", "child_frame_id") and not value.strip():
         raise ParameterRefused(name, f"{name} must be a non-empty frame name")
+    if name == "steady_search.scheduler" and value and "://" not in value:
+        raise ParameterRefused(name, f"{name} {value!r} is not a scheduler address; expected "
+                                     "tcp://HOST:PORT (or empty: search in this process)")
     if name == "rerun.url":
         try:
             viewer_address(value)

@@ -37,6 +37,7 @@ import math
 import time
 import uuid
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
@@ -66,6 +67,24 @@ def new_simulation(model, params, steady):
     """Return the Simulation of ``model`` with the integration and start ``params`` ask for."""
     return Simulation(model, method=params["integration.method"], dt=params["integration.dt"],
                       initial_omega=start_omega(model, params), steady=steady)
+
+
+def _on_cluster(search, scheduler):
+    """Return ``search`` (a SteadySearch class), made to run on ``scheduler`` if one is named.
+
+    The scheduler is reached once here, so that one that is not there stops the start
+    with a reason (ParameterRefused) instead of failing each search later.
+    """
+    if not scheduler:
+        return search
+    from ..cluster import chunk_runner
+    try:
+        with chunk_runner(scheduler=scheduler):
+            pass
+    except ModelError as exc:
+        raise ParameterRefused("steady_search.scheduler", f"steady_search.scheduler: {exc}") \
+            from None
+    return partial(search, run_chunks=partial(chunk_runner, scheduler=scheduler))
 
 
 def _fmt(v):
@@ -114,16 +133,17 @@ class SimulationHost:
     """
 
     def __init__(self, policy, params, clock=time.monotonic, log=None, search=SteadySearch):
-        self.policy, self.clock, self._search_class = policy, clock, search
+        self.policy, self.clock = policy, clock
         self.log = log or (lambda level, text: None)
         start = policy.start(params)
+        self._search_class = _on_cluster(search, start.params["steady_search.scheduler"])
         self.params = start.params          # what the parameters say
         self.running_params = start.params  # what the running Simulation was built from
         self.model = start.model            # the model the parameters describe
         self.search = None                  # the running system's background search
         if runs_in_background(start.model.system):
             steady = SteadySet(start.model.system.p, pending=True)
-            self.search = search(start.model.system)
+            self.search = self._search_class(start.model.system)
         else:
             steady = find_steady_motions(start.model.system)   # a ModelError stops the start
         self.sim = new_simulation(start.model, start.params, steady)

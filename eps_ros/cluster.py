@@ -1,0 +1,117 @@
+"""The steady-motion search on more than one process: its homotopy paths as Dask tasks.
+
+A system of dimension p has 2^(p-1) independent paths (Section 4's SLSMs as
+the real solutions of a total-degree homotopy).  :class:`ChunkRunner` splits
+them into chunks of start points, runs each chunk as one task of a
+``dask.distributed`` cluster (``homotopy.track_chunk``: the homotopy is rebuilt
+from its seed in the worker, so a task sends the coefficient tensor and two
+integers and returns its end points) and hands them back in order; the search
+itself (:func:`steady_motions.steady_motions` with ``run_chunks``) is the same
+as in one process.
+
+- ``chunk_runner(workers=N)``: a LocalCluster of N single-threaded worker
+  processes on this machine; its scheduler, workers and the scheduler's HTTP
+  server (dashboard, health) listen on 127.0.0.1 only, the HTTP server on a
+  free port.
+- ``chunk_runner(scheduler="tcp://HOST:8786")``: a running cluster
+  (``dask scheduler`` / ``dask worker`` on other hosts, or dask-jobqueue on
+  SLURM/PBS), named deliberately.
+
+A worker lost mid-search costs a retry of its chunks (Dask's ``retries``),
+never a path: the search's path count says so.  Ctrl-C (or a progress callback
+that raises) cancels the futures.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from contextlib import contextmanager
+
+from .dynamics.errors import ModelError
+from .dynamics.homotopy import chunk_spans
+
+#: Seconds to reach a named scheduler before giving up.
+CONNECT_TIMEOUT = 10.0
+#: Retries of a chunk whose worker was lost (Dask's ``retries``).
+RETRIES = 3
+#: Chunks per worker: enough to even out paths of different lengths, few enough that a
+#: chunk's batched numpy calls stay large (bench/steady.py measures the round trip).
+CHUNKS_PER_WORKER = 4
+#: Paths per chunk at least: fewer would spend more on numpy's per-call overhead than
+#: the parallelism wins (a chunk of 128 paths of p = 12 takes ~0.3 s here).
+MIN_CHUNK = 128
+
+
+class ChunkRunner:
+    """Run a search's chunks on a Dask client: what ``run_chunks`` of the search is.
+
+    ``spans(paths)`` splits the paths, ``runner(task, spans, progress)`` returns
+    ``[task(span) for span in spans]`` computed on the cluster, calling
+    ``progress(fraction)`` as chunks finish.
+    """
+
+    def __init__(self, client, workers, chunk=None, retries=RETRIES):
+        self.client, self.workers, self.chunk, self.retries = client, workers, chunk, retries
+
+    def spans(self, paths):
+        """Return the (start, stop) of the chunks of ``paths`` paths."""
+        chunk = self.chunk or max(MIN_CHUNK, math.ceil(paths / (CHUNKS_PER_WORKER *
+                                                               max(self.workers, 1))))
+        return chunk_spans(paths, chunk)
+
+    def __call__(self, task, spans, progress=None):
+        """Return ``[task(span) for span in spans]`` from the cluster, in order."""
+        from distributed import as_completed
+        futures = self.client.map(task, spans, retries=self.retries, pure=False)
+        order = {future.key: k for k, future in enumerate(futures)}
+        results = [None] * len(spans)
+        try:
+            for done, future in enumerate(as_completed(futures), start=1):
+                results[order[future.key]] = future.result()
+                if progress is not None:
+                    progress(done / len(spans))
+        except BaseException:
+            self.client.cancel(futures)       # Ctrl-C or a cancelled search: nothing runs on
+            raise
+        return results
+
+
+@contextmanager
+def chunk_runner(workers=0, scheduler=None, chunk=None):
+    """Yield the ChunkRunner the options ask for, or None (in this process).
+
+    ``workers`` > 0: a LocalCluster of that many worker processes on 127.0.0.1;
+    ``scheduler``: the address of a running scheduler.  ModelError when the
+    scheduler cannot be reached or Dask is not installed (the ``cluster`` extra).
+    """
+    if not scheduler and not workers:
+        yield None
+        return
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise ModelError("more than one process needs Dask: pip install "
+                         "'eps_ros[cluster]' (dask.distributed)") from None
+    cluster = None
+    try:
+        if scheduler:
+            client = Client(scheduler, timeout=CONNECT_TIMEOUT)
+        else:
+            cluster = LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=True,
+                                   host="127.0.0.1", dashboard_address="127.0.0.1:0",
+                                   worker_dashboard_address=None,
+                                   silence_logs=logging.ERROR)
+            client = Client(cluster)
+    except (OSError, TimeoutError) as exc:
+        if cluster is not None:
+            cluster.close()
+        raise ModelError(f"cannot reach the Dask scheduler at {scheduler or 'a local cluster'}:"
+                         f" {exc}") from None
+    try:
+        count = len(client.scheduler_info().get("workers", {})) or int(workers) or 1
+        yield ChunkRunner(client, count, chunk)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()

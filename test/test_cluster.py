@@ -1,0 +1,167 @@
+"""The steady-motion search on Dask: the same lines as in one process, whatever happens.
+
+Expected values come from the in-process search of the same system (itself
+checked against closed forms and a reference tracker in test_homotopy): the
+directions to 1e-12, the order, the indices and the stabilities, and a path
+count that proves no path was lost.
+"""
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from large_systems import so6_system_file
+from random_systems import random_system
+from ros_graph import SimulatorProcess
+
+from eps_ros.cluster import ChunkRunner, chunk_runner
+from eps_ros.dynamics.homotopy import Tracking
+from eps_ros.dynamics.lie_algebra import LieAlgebra
+from eps_ros.dynamics.steady_motions import steady_motions
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def runner():
+    """A LocalCluster of two worker processes on 127.0.0.1 for the module."""
+    with chunk_runner(workers=2) as made:
+        yield made
+
+
+def systems():
+    rng = np.random.default_rng(2026)
+    out = [random_system(rng, p) for p in (6, 7, 8, 9)]
+    return out + [random_system(rng, 10, LieAlgebra.so(5))]
+
+
+def assert_same_lines(a, b):
+    assert len(a.lines) == len(b.lines)
+    for x, y in zip(a.lines, b.lines):
+        np.testing.assert_allclose(x.omega, y.omega, rtol=0, atol=1e-12)
+        assert (x.index, x.stability) == (y.index, y.stability)
+    assert a.index_sum == b.index_sum
+
+
+@pytest.mark.parametrize("system", systems(), ids=lambda s: f"p{s.p}")
+def test_two_worker_processes_find_the_lines_of_one_process(runner, system):
+    here = steady_motions(system)
+    for chunk in (None, 7):             # the default split, and one of many small chunks
+        stats = Tracking()
+        split = ChunkRunner(runner.client, runner.workers, chunk=chunk)
+        there = steady_motions(system, run_chunks=split, stats=stats)
+        assert stats.paths == 2 ** (system.p - 1)
+        assert_same_lines(here, there)
+
+
+def test_a_worker_killed_during_the_search_costs_a_retry_not_a_path(runner):
+    system = random_system(np.random.default_rng(7), 10, LieAlgebra.so(5))
+    here = steady_motions(system)
+    client = runner.client
+    pids = client.run(os.getpid)            # worker address -> its process
+    killed = []
+
+    def progress(fraction):
+        if not killed:                      # the first chunk is in: kill a worker at work
+            busy = [w for w, tasks in client.processing().items() if tasks] or list(pids)
+            os.kill(pids[busy[0]], signal.SIGKILL)
+            killed.append(busy[0])
+
+    stats = Tracking()
+    there = steady_motions(system, run_chunks=ChunkRunner(client, 2, chunk=8), stats=stats,
+                           progress=progress)
+    assert killed
+    assert stats.paths == 512
+    assert_same_lines(here, there)
+    client.wait_for_workers(2, timeout=60)  # the nanny brought it back for the next test
+
+
+def test_the_cli_uses_two_workers_and_ctrl_c_stops_it_cleanly(tmp_path):
+    path = so6_system_file(tmp_path / "so6.yaml", 13)
+    args = [sys.executable, "-m", "eps_ros.cli", "analyze", "--set", "system=custom",
+            "--set", f"custom.file={path}", "--workers", "2"]
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    line = proc.stderr.readline()           # not a terminal: one line when the search starts
+    assert "tracking 4096 paths" in line, line
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "eps-ros: interrupted" in err, err
+    assert "Traceback" not in err
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_the_simulator_searches_on_a_named_scheduler(probe, simulator_exe, node_logs,
+                                                    runner, tmp_path):
+    path = so6_system_file(tmp_path / "so6.yaml", 9)
+    address = runner.client.scheduler.address
+    sim = SimulatorProcess(simulator_exe, node_logs, params={
+        "system": "custom", "custom.file": str(path), "steady_search.scheduler": address})
+    try:
+        doc = None
+        for revision in range(1, 4):
+            doc = sim.description(probe, revision)
+            if not doc["pending"]:
+                break
+        assert doc["pending"] == [], sim.log()
+    finally:
+        assert sim.stop()[0] == 0, sim.log()
+    from eps_ros import dynamics as eps
+    here = steady_motions(eps.custom_model(str(path)).system)
+    assert len(doc["steady_motions"]) == len(here.lines)
+    for entry, line in zip(doc["steady_motions"], here.lines):
+        np.testing.assert_allclose(entry["direction"], line.omega, rtol=0, atol=1e-12)
+        assert entry["stability"] == list(line.stability)
+
+
+def test_an_unreachable_scheduler_stops_the_simulator_at_start(simulator_exe, node_logs):
+    address = f"tcp://127.0.0.1:{free_port()}"
+    sim = SimulatorProcess(simulator_exe, node_logs, params={"steady_search.scheduler": address})
+    assert sim.proc.wait(60) == 1
+    lines = [line for line in sim.log().splitlines() if "cannot start" in line]
+    assert len(lines) == 1 and "steady_search.scheduler: cannot reach the Dask scheduler at " \
+        f"{address}" in lines[0], sim.log()
+
+
+def test_a_scheduler_and_worker_on_one_host_serve_a_client_on_another(tmp_path):
+    """Two network namespaces (the two-host harness): the traffic stays on their veth pair."""
+    from two_hosts import Hosts, unavailable
+    why = unavailable()
+    if why:
+        pytest.skip(why)
+    hosts = Hosts()
+    try:
+        a = hosts.address("a")
+        dask = str(Path(sys.executable).with_name("dask"))
+        hosts.start("a", [dask, "scheduler", "--host", a, "--port", "8786", "--no-dashboard"],
+                    tmp_path / "scheduler.log")
+        hosts.start("a", [dask, "worker", f"tcp://{a}:8786", "--host", a, "--nthreads", "1",
+                          "--nworkers", "1", "--no-dashboard"], tmp_path / "worker.log")
+        system = random_system(np.random.default_rng(11), 9)
+        np.save(tmp_path / "system.npy", {"c": system.algebra.c, "inertia": system.inertia,
+                                          "constraints": system.constraints}, allow_pickle=True)
+        client = subprocess.run(
+            ["ip", "netns", "exec", hosts.names["b"], sys.executable,
+             str(REPO / "test" / "cluster_client.py"), f"tcp://{a}:8786",
+             str(tmp_path / "system.npy")],
+            capture_output=True, text=True, timeout=180)
+        assert client.returncode == 0, client.stderr + open(tmp_path / "worker.log").read()
+        there = json.loads(client.stdout.strip().splitlines()[-1])
+    finally:
+        hosts.close()
+    here = steady_motions(system)
+    assert there["paths"] == 256 and len(there["lines"]) == len(here.lines)
+    for (direction, index, stability), line in zip(there["lines"], here.lines):
+        np.testing.assert_allclose(direction, line.omega, rtol=0, atol=1e-12)
+        assert (index, tuple(stability)) == (line.index, line.stability)
