@@ -14,7 +14,13 @@ Writes bench/results/steady.json and prints the Markdown tables of docs/benchmar
   ~10x per p: p = 8 takes minutes): wall time, paths per second, finite end points,
   real lines after the same polishing.
 
-Usage: python bench/steady.py [--quick] [--no-bertini] [--no-reference]
+- cluster (``--cluster``, also written by the full run): the same search on Dask
+  (eps_ros.cluster) with 1 and 2 local worker processes against one process for
+  p = 12..15 (search time; the cluster is started before), p = 17 end to end with 2
+  workers (cluster start included), and the task overhead: an empty task's round
+  trip and one chunk of MIN_CHUNK paths.  Writes bench/results/cluster.json.
+
+Usage: python bench/steady.py [--quick] [--no-bertini] [--no-reference] [--cluster]
 """
 
 import argparse
@@ -256,6 +262,86 @@ def node_start(repeats=3):
     return rows
 
 
+def _lines_equal(a, b):
+    return len(a.lines) == len(b.lines) and all(
+        np.max(np.abs(x.omega - y.omega)) <= 1e-12 and x.index == y.index and
+        x.stability == y.stability for x, y in zip(a.lines, b.lines))
+
+
+def cluster(ps=(12, 13, 14, 15), big=17):
+    """Return the Dask rows: 1 and 2 workers against one process, p = big end to end."""
+    from eps_ros.cluster import MIN_CHUNK, chunk_runner
+    rows, systems = [], {p: constrained(p, seed=p) for p in ps}
+    here = {}
+    for p, system in systems.items():
+        here[p] = timed(steady_motions, system)
+        print(f"p = {p}: one process {here[p][1]:.1f} s", flush=True)
+    overhead = {}
+    for workers in (1, 2):
+        started = time.perf_counter()
+        with chunk_runner(workers=workers) as runner:
+            up = time.perf_counter() - started
+            if workers == 2:
+                client = runner.client
+                client.submit(int, 0, pure=False).result()
+                t0 = time.perf_counter()
+                for k in range(50):
+                    client.submit(int, k, pure=False).result()
+                overhead["empty_task_ms"] = (time.perf_counter() - t0) / 50 * 1e3
+                H = homotopy
+                P = _problem(systems[ps[0]])
+                task = H.track_chunk
+                t0 = time.perf_counter()
+                client.submit(task, P, 0, (0, MIN_CHUNK), pure=False).result()
+                overhead["chunk_ms"] = (time.perf_counter() - t0) * 1e3
+                overhead["chunk_paths"] = MIN_CHUNK
+            for p, system in systems.items():
+                there, seconds = timed(steady_motions, system, run_chunks=runner)
+                paths = 2 ** (p - 1)
+                rows.append({"p": p, "workers": workers, "paths": paths,
+                             "one_process_s": here[p][1], "seconds": seconds,
+                             "speedup": here[p][1] / seconds, "cluster_start_s": up,
+                             "chunks": len(runner.spans(paths)),
+                             "same_lines": _lines_equal(here[p][0], there)})
+                print(f"p = {p}, {workers} workers: {seconds:.1f} s "
+                      f"({rows[-1]['speedup']:.2f}x)", flush=True)
+    started = time.perf_counter()
+    with chunk_runner(workers=2) as runner:
+        stats = homotopy.Tracking()
+        found = steady_motions(constrained(big, seed=big), run_chunks=runner, stats=stats)
+    seconds = time.perf_counter() - started
+    whole = {"p": big, "workers": 2, "paths": stats.paths, "seconds": seconds,
+             "paths_per_second": stats.paths / seconds, "lines": len(found.lines),
+             "index_sum": found.index_sum, "euler_characteristic": found.euler_characteristic}
+    return {"rows": rows, "end_to_end": whole, "overhead": overhead}
+
+
+def _problem(system):
+    """Return the homotopy's coefficient tensor P of ``system``, scaled as the search does."""
+    from eps_ros.dynamics.steady_motions import _reduced_problem
+    _, P = _reduced_problem(system)
+    P = 0.5 * (P + P.transpose(0, 2, 1))
+    return P / np.abs(P).max()
+
+
+def cluster_markdown(doc):
+    out = ["| p | paths | one process [s] | 1 worker [s] | 2 workers [s] | speed-up 1 / 2 "
+           "workers | chunks (2 workers) | same lines |", "|---|---|---|---|---|---|---|---|"]
+    by = {(r["p"], r["workers"]): r for r in doc["rows"]}
+    for p in sorted({r["p"] for r in doc["rows"]}):
+        one, two = by[(p, 1)], by[(p, 2)]
+        out.append(f"| {p} | {one['paths']} | {one['one_process_s']:.1f} | {one['seconds']:.1f} "
+                   f"| {two['seconds']:.1f} | {one['speedup']:.2f}x / {two['speedup']:.2f}x | "
+                   f"{two['chunks']} | {one['same_lines'] and two['same_lines']} |")
+    w, o = doc["end_to_end"], doc["overhead"]
+    out += ["", f"p = {w['p']} end to end on {w['workers']} workers (cluster start included): "
+            f"{w['paths']} paths in {w['seconds']:.0f} s, {w['paths_per_second']:.0f} paths/s, "
+            f"{w['lines']} lines, index sum {w['index_sum']} = chi {w['euler_characteristic']}.",
+            f"Task overhead: an empty task's round trip {o['empty_task_ms']:.2f} ms; one chunk "
+            f"of {o['chunk_paths']} paths {o['chunk_ms']:.0f} ms."]
+    return "\n".join(out)
+
+
 def markdown(doc):
     out = ["| system | p | paths | wall [s] | paths/s | lines | steps/path | ends: regular / "
            "endgame / singular / failed | common-step tracker [s] | speed-up |",
@@ -300,7 +386,13 @@ def main():
     ap.add_argument("--no-bertini", action="store_true")
     ap.add_argument("--no-reference", action="store_true",
                     help="skip the common-step tracker at p = 10 (about a minute)")
+    ap.add_argument("--cluster", action="store_true", help="only the Dask rows")
     args = ap.parse_args()
+    if args.cluster:
+        doc = cluster()
+        write_results("cluster", doc)
+        print(cluster_markdown(doc))
+        return
     ps = [10, 12] if args.quick else [10, 11, 12, 13, 14, 15]
     doc = {"targets": targets(ps, 0 if args.no_reference else 10),
            "agreement": agreement(5 if args.quick else 50),
@@ -311,6 +403,10 @@ def main():
     doc["node_start"] = node_start(1 if args.quick else 3)
     write_results("steady", doc)
     print(markdown(doc))
+    if not args.quick:
+        clustered = cluster()
+        write_results("cluster", clustered)
+        print(cluster_markdown(clustered))
 
 
 if __name__ == "__main__":

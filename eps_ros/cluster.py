@@ -31,16 +31,18 @@ from contextlib import contextmanager
 from .dynamics.errors import ModelError
 from .dynamics.homotopy import chunk_spans
 
+#: The Dask setting of the worker processes' allocator trimming (unset: glibc's default).
+TRIM = "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_"
 #: Seconds to reach a named scheduler before giving up.
 CONNECT_TIMEOUT = 10.0
 #: Retries of a chunk whose worker was lost (Dask's ``retries``).
 RETRIES = 3
-#: Chunks per worker: enough to even out paths of different lengths, few enough that a
-#: chunk's batched numpy calls stay large (bench/steady.py measures the round trip).
-CHUNKS_PER_WORKER = 4
-#: Paths per chunk at least: fewer would spend more on numpy's per-call overhead than
-#: the parallelism wins (a chunk of 128 paths of p = 12 takes ~0.3 s here).
-MIN_CHUNK = 128
+#: Chunks per worker at least: two even out paths of different lengths.
+CHUNKS_PER_WORKER = 2
+#: Paths per chunk: the tracker is fastest on batches of 512-1024 paths (p = 12, one
+#: BLAS thread, the 2048 paths in chunks of 2048 / 1024 / 512 / 256: 6.45 / 4.97 / 4.98 /
+#: 5.80 s here): smaller batches pay numpy's per-call overhead, larger ones leave the cache.
+MIN_CHUNK, MAX_CHUNK = 512, 1024
 
 
 class ChunkRunner:
@@ -56,8 +58,8 @@ class ChunkRunner:
 
     def spans(self, paths):
         """Return the (start, stop) of the chunks of ``paths`` paths."""
-        chunk = self.chunk or max(MIN_CHUNK, math.ceil(paths / (CHUNKS_PER_WORKER *
-                                                               max(self.workers, 1))))
+        share = math.ceil(paths / (CHUNKS_PER_WORKER * max(self.workers, 1)))
+        chunk = self.chunk or min(MAX_CHUNK, max(MIN_CHUNK, share))
         return chunk_spans(paths, chunk)
 
     def __call__(self, task, spans, progress=None):
@@ -89,6 +91,7 @@ def chunk_runner(workers=0, scheduler=None, chunk=None):
         yield None
         return
     try:
+        import dask
         from distributed import Client, LocalCluster
     except ImportError:
         raise ModelError("more than one process needs Dask: pip install "
@@ -98,10 +101,16 @@ def chunk_runner(workers=0, scheduler=None, chunk=None):
         if scheduler:
             client = Client(scheduler, timeout=CONNECT_TIMEOUT)
         else:
-            cluster = LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=True,
-                                   host="127.0.0.1", dashboard_address="127.0.0.1:0",
-                                   worker_dashboard_address=None,
-                                   silence_logs=logging.ERROR)
+            # Dask's nannies set MALLOC_TRIM_THRESHOLD_=65536 for their workers, which
+            # turns off glibc's adaptive mmap threshold: the tracker's large temporary
+            # arrays are then mapped and unmapped each time (measured: 11.5 s for what
+            # takes 5.7 s without it).  The nannies read this when they are made.
+            with dask.config.set({TRIM: None}):
+                cluster = LocalCluster(n_workers=int(workers), threads_per_worker=1,
+                                       processes=True, host="127.0.0.1",
+                                       dashboard_address="127.0.0.1:0",
+                                       worker_dashboard_address=None,
+                                       silence_logs=logging.ERROR)
             client = Client(cluster)
     except (OSError, TimeoutError) as exc:
         if cluster is not None:

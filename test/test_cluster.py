@@ -35,6 +35,15 @@ def runner():
         yield made
 
 
+def test_the_local_cluster_listens_on_loopback_only(runner):
+    """Scheduler, workers and the scheduler's HTTP server: 127.0.0.1, nothing else."""
+    info = runner.client.scheduler_info()
+    assert runner.client.scheduler.address.startswith("tcp://127.0.0.1:")
+    assert len(info["workers"]) == 2
+    assert all(address.startswith("tcp://127.0.0.1:") for address in info["workers"])
+    assert runner.client.dashboard_link.startswith("http://127.0.0.1:")
+
+
 def systems():
     rng = np.random.default_rng(2026)
     out = [random_system(rng, p) for p in (6, 7, 8, 9)]
