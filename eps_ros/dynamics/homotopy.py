@@ -497,8 +497,19 @@ def _quad_jac(P, y):
     return 2.0 * np.einsum("kij,bj->bki", P, y)
 
 
+#: Refinement steps after Gauss-Newton, each with its residual in extended precision.
+REFINE = 3
+
+
 def _polish(P, x, iters=30):
-    """Gauss-Newton on [P(x, x) = 0, |x|^2 = 1] to rounding level; None if it fails."""
+    """Gauss-Newton on [P(x, x) = 0, |x|^2 = 1] to the last bit; None if it fails.
+
+    Gauss-Newton in doubles stops at cond(J) x eps of the root; a few steps whose
+    residual is computed in extended precision (np.longdouble, 64-bit mantissa on
+    x86-64) then take it to the double nearest the root, whatever the conditioning:
+    end points that differ in rounding (another split of the paths, another BLAS)
+    polish to the same line to ~1e-16, not to cond x 1e-16.
+    """
     for _ in range(iters):
         res = np.concatenate([_quad(P, x[None])[0], [x @ x - 1.0]])
         J = np.vstack([_quad_jac(P, x[None])[0], 2.0 * x[None, :]])
@@ -506,4 +517,12 @@ def _polish(P, x, iters=30):
         x = x + dx
         if np.abs(dx).max() < 1e-15:
             break
-    return x / np.linalg.norm(x) if np.all(np.isfinite(x)) else None
+    if not np.all(np.isfinite(x)):
+        return None
+    Pl, xl = P.astype(np.longdouble), x.astype(np.longdouble)
+    for _ in range(REFINE):
+        res = np.concatenate([np.einsum("kij,i,j->k", Pl, xl, xl), [xl @ xl - 1]])
+        x = xl.astype(float)
+        J = np.vstack([_quad_jac(P, x[None])[0], 2.0 * x[None, :]])
+        xl = xl + np.linalg.lstsq(J, -res.astype(float), rcond=None)[0]
+    return (xl / np.sqrt(xl @ xl)).astype(float)
