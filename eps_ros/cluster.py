@@ -33,6 +33,16 @@ from .dynamics.homotopy import chunk_spans
 
 #: The Dask setting of the worker processes' allocator trimming (unset: glibc's default).
 TRIM = "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_"
+#: Dask settings of a local cluster, read when its nannies are made.  The nannies set
+#: MALLOC_TRIM_THRESHOLD_=65536 for their workers, which turns off glibc's adaptive mmap
+#: threshold: the tracker's large temporaries are then mapped and unmapped each time
+#: (one chunk of 1024 paths: 11.5 s instead of 5.7 s).  The workers' profiler, a 100 ms
+#: memory monitor and work stealing took ~12 % of a core in the scheduler's process and
+#: the workers: p = 15 on 2 workers, 39.6 s with them, 34.4 s without (two plain
+#: processes doing the same chunks: 32.0 s).
+LOCAL_CONFIG = {TRIM: None, "distributed.worker.profile.enabled": False,
+                "distributed.worker.memory.monitor-interval": "5s",
+                "distributed.scheduler.work-stealing": False}
 #: Seconds to reach a named scheduler before giving up.
 CONNECT_TIMEOUT = 10.0
 #: Retries of a chunk whose worker was lost (Dask's ``retries``).
@@ -101,11 +111,7 @@ def chunk_runner(workers=0, scheduler=None, chunk=None):
         if scheduler:
             client = Client(scheduler, timeout=CONNECT_TIMEOUT)
         else:
-            # Dask's nannies set MALLOC_TRIM_THRESHOLD_=65536 for their workers, which
-            # turns off glibc's adaptive mmap threshold: the tracker's large temporary
-            # arrays are then mapped and unmapped each time (measured: 11.5 s for what
-            # takes 5.7 s without it).  The nannies read this when they are made.
-            with dask.config.set({TRIM: None}):
+            with dask.config.set(LOCAL_CONFIG):
                 cluster = LocalCluster(n_workers=int(workers), threads_per_worker=1,
                                        processes=True, host="127.0.0.1",
                                        dashboard_address="127.0.0.1:0",
