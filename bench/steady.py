@@ -313,7 +313,37 @@ def cluster(ps=(12, 13, 14, 15), big=17):
     whole = {"p": big, "workers": 2, "paths": stats.paths, "seconds": seconds,
              "paths_per_second": stats.paths / seconds, "lines": len(found.lines),
              "index_sum": found.index_sum, "euler_characteristic": found.euler_characteristic}
-    return {"rows": rows, "end_to_end": whole, "overhead": overhead}
+    one, two = plain_processes(ps[-1])
+    ceiling = {"p": ps[-1], "one_process_s": one, "two_processes_s": two, "speedup": one / two}
+    return {"rows": rows, "end_to_end": whole, "overhead": overhead, "ceiling": ceiling}
+
+
+def _track_spans(args):
+    """Track the chunks ``spans`` of (P, seed 0) in this process (one BLAS thread)."""
+    from eps_ros.host.thread_pools import limit_thread_pools
+    P, spans = args
+    pools = limit_thread_pools()  # noqa: F841
+    for span in spans:
+        homotopy.track_chunk(P, 0, span)
+
+
+def plain_processes(p, chunk=1024):
+    """Return (one process, two processes) seconds for the tracking alone, no Dask.
+
+    What two cores of this machine give two processes of the same chunks: the
+    ceiling a cluster of two workers can reach.
+    """
+    import multiprocessing
+    P = _problem(constrained(p, seed=p))
+    spans = homotopy.chunk_spans(2 ** (p - 1), chunk)
+    context = multiprocessing.get_context("spawn")
+    seconds = []
+    for split in ([spans], [spans[0::2], spans[1::2]]):
+        with context.Pool(len(split)) as pool:
+            t0 = time.perf_counter()
+            pool.map(_track_spans, [(P, part) for part in split])
+            seconds.append(time.perf_counter() - t0)
+    return seconds
 
 
 def _problem(system):
@@ -339,6 +369,11 @@ def cluster_markdown(doc):
             f"{w['lines']} lines, index sum {w['index_sum']} = chi {w['euler_characteristic']}.",
             f"Task overhead: an empty task's round trip {o['empty_task_ms']:.2f} ms; one chunk "
             f"of {o['chunk_paths']} paths {o['chunk_ms']:.0f} ms."]
+    if "ceiling" in doc:
+        c = doc["ceiling"]
+        out.append(f"Two plain processes (no Dask) tracking the same chunks of p = {c['p']}: "
+                   f"{c['one_process_s']:.1f} s in one, {c['two_processes_s']:.1f} s in two, "
+                   f"{c['speedup']:.2f}x: what two cores give here.")
     return "\n".join(out)
 
 
