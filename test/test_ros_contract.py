@@ -114,8 +114,9 @@ def test_launch_file_command_starts_the_nodes_with_their_parameters(
 PYTHON_KEYS = {"numpy": "python3-numpy", "scipy": "python3-scipy", "yaml": "python3-yaml",
                "threadpoolctl": "python3-threadpoolctl", "tqdm": "python3-tqdm",
                "rerun": "python3-rerun-sdk-pip"}
-#: imported only by the extras 'figures' (make figures) and 'fast' (compiled ensembles)
-OPTIONAL = {"matplotlib", "numba"}
+#: imported only by the extras 'figures' (make figures), 'fast' (compiled ensembles) and
+#: 'cluster' (the steady-motion search on Dask: --workers, steady_search.scheduler)
+OPTIONAL = {"matplotlib", "numba", "dask", "distributed"}
 
 
 def test_package_xml_names_every_package_the_code_imports():
