@@ -47,14 +47,15 @@ tools:
 		(apt-get update -q && apt-get install -y -q iproute2)
 
 # The suite waits on DDS more than it computes: four workers on two cores (pytest-xdist;
-# each worker claims its own ROS domain), then the tests of wall-clock rates (and the one
-# whose probe must keep up with 1 kHz) alone.
+# each worker claims its own ROS domain), then alone the tests of wall-clock rates (and
+# the one whose probe must keep up with 1 kHz) and those that start Dask worker processes
+# (they use every core).
 # TEST_WORKERS=0 runs the first part in one process too.
 TEST_WORKERS ?= 4
 test: venv tools
 	$(PY) -m ruff check eps_ros test bench examples docs
-	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist worksteal -m "not realtime" test
-	$(PY) -m pytest -q -m realtime test
+	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist worksteal -m "not realtime and not cluster" test
+	$(PY) -m pytest -q -m "realtime or cluster" test
 
 # the property-based tests with 20x the examples of make test
 fuzz: venv

@@ -22,6 +22,9 @@ def pytest_configure(config):
         "markers", "realtime: asserts a node's wall-clock rates or gaps, or needs its probe "
         "to keep up with 1 kHz; `make test` runs these alone, after the parallel part, so "
         "that other tests' load cannot fail them")
+    config.addinivalue_line(
+        "markers", "cluster: starts Dask worker processes that use every core; `make test` "
+        "runs these alone too, so that they cannot starve the parallel part's DDS tests")
 
 
 @pytest.fixture

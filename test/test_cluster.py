@@ -26,6 +26,8 @@ from eps_ros.dynamics.lie_algebra import LieAlgebra
 from eps_ros.dynamics.steady_motions import steady_motions
 
 REPO = Path(__file__).resolve().parents[1]
+#: worker processes that use every core: run alone (`make test`'s second part)
+pytestmark = pytest.mark.cluster
 
 
 @pytest.fixture(scope="module")
