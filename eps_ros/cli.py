@@ -62,6 +62,9 @@ def _search(system, workers=0, scheduler=None):
                  bar_format="{desc}: {percentage:3.0f}%|{bar}| {elapsed}") as bar:
         def progress(fraction):
             bar.update(round(100 * fraction) - bar.n)
+        if runner is not None:
+            bar.write(f"{system.name}: on {runner.workers} Dask workers (scheduler "
+                      f"{runner.client.scheduler.address})", file=sys.stderr)
         steady = find_steady_motions(system, progress=progress, run_chunks=runner)
     if not terminal:
         print(f"{system.name}: {len(steady.lines)} steady lines in "

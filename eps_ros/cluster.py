@@ -90,6 +90,21 @@ class ChunkRunner:
 
 
 @contextmanager
+def _sigint_ignored():
+    """Ignore SIGINT while worker processes are started (they inherit it), then restore it."""
+    import signal
+    import threading
+    if threading.current_thread() is not threading.main_thread():
+        yield                       # only the main thread handles signals; nothing to do
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+@contextmanager
 def chunk_runner(workers=0, scheduler=None, chunk=None):
     """Yield the ChunkRunner the options ask for, or None (in this process).
 
@@ -111,7 +126,9 @@ def chunk_runner(workers=0, scheduler=None, chunk=None):
         if scheduler:
             client = Client(scheduler, timeout=CONNECT_TIMEOUT)
         else:
-            with dask.config.set(LOCAL_CONFIG):
+            # the worker processes inherit an ignored SIGINT: a terminal's Ctrl-C reaches
+            # the whole process group, and it is this process that stops them, cleanly
+            with dask.config.set(LOCAL_CONFIG), _sigint_ignored():
                 cluster = LocalCluster(n_workers=int(workers), threads_per_worker=1,
                                        processes=True, host="127.0.0.1",
                                        dashboard_address="127.0.0.1:0",

@@ -101,6 +101,8 @@ def test_the_cli_uses_two_workers_and_ctrl_c_stops_it_cleanly(tmp_path):
                             start_new_session=True)
     line = proc.stderr.readline()           # not a terminal: one line when the search starts
     assert "tracking 4096 paths" in line, line
+    line = proc.stderr.readline()           # and one when the cluster is up and searching
+    assert "on 2 Dask workers (scheduler tcp://127.0.0.1:" in line, line
     os.killpg(proc.pid, signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130 and "eps-ros: interrupted" in err, err
