@@ -145,8 +145,11 @@ def test_the_energy_changes_by_the_work_of_each_command(probe, start_simulator, 
         t, omega = bench.samples(start + dt + 1e-9, stop)
         assert len(t) > 50 and np.max(np.diff(t)) < 4 * dt, t
         change = np.diff(bench.energy(omega)[[0, -1]])[0]
-        assert abs(change) > 1e-3            # the command did work
-        assert change == pytest.approx(work(t, omega, u), rel=1e-6), (names, values)
+        # relative to the work done either way (omega . u changes sign, its integral
+        # can nearly cancel): |Delta T - W| <= 1e-6 x integral of |omega . u|
+        gross = work(t, np.abs(omega * u), np.ones(len(labels)))
+        assert gross > 1e-2                  # the command did work
+        assert abs(change - work(t, omega, u)) <= 1e-6 * gross, (names, values)
     sim.stop()
     recorded = [(t * 1e-9, u) for t, u in Recording(rrd).series("/plots/effort")]
     for (names, values), start, stop in zip(commands, bounds, bounds[1:]):
