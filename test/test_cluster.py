@@ -97,8 +97,11 @@ def test_the_cli_uses_two_workers_and_ctrl_c_stops_it_cleanly(tmp_path):
     path = so6_system_file(tmp_path / "so6.yaml", 13)
     args = [sys.executable, "-m", "eps_ros.cli", "analyze", "--set", "system=custom",
             "--set", f"custom.file={path}", "--workers", "2"]
+    # as typed at a terminal: SIGINT at its default (a run started in the background, as
+    # CI may start it, inherits it ignored, and Python then never raises KeyboardInterrupt)
     proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+                            start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     line = proc.stderr.readline()           # not a terminal: one line when the search starts
     assert "tracking 4096 paths" in line, line
     line = proc.stderr.readline()           # and one when the cluster is up and searching
