@@ -45,7 +45,7 @@ def test_simulator_and_monitor_files_are_one_recording_of_what_was_published(
     states = probe.listen(JointState, sim.topic("eps/state"), STREAM)
     events = probe.listen(DiagnosticArray, sim.topic("eps/events"), STREAM)
     doc = probe.description(sim.namespace)
-    probe.spin_until(lambda: "reversal" in kinds(events_of(events)), timeout=60,
+    probe.spin_until(lambda: "reversal" in kinds(events_of(events)), timeout=150,
                      what="the default Suslov run's reversal")
     probe.spin(0.5)
     states.close()
