@@ -291,7 +291,9 @@ def test_monitor_joins_late_follows_a_restarted_simulator_and_a_system_switch(
     sim = start_simulator(params={"publish_rate": RATE, "real_time_factor": RTF})
     watch = Watch(probe, sim.namespace, state=False)
     watch.description()
-    probe.spin(1.0)
+    running = probe.listen(JointState, sim.topic("eps/state"), STREAM)
+    probe.spin_until(lambda: len(running) >= 20, what="the simulator publishing")
+    running.close()
     mon = start_monitor(namespace=sim.namespace)             # after the simulator
     tracking = watch.wait_tracking(mon, system="suslov", revision=0)
     assert tracking["level"] == 0 and tracking["line"] == "0"

@@ -12,7 +12,6 @@ import subprocess
 
 import numpy as np
 import pytest
-from diagnostic_msgs.msg import DiagnosticArray
 from monitor_graph import STREAM, Watch, events_of, kinds
 from recordings import RERUN, Recording, rerun_cli, verify
 from sensor_msgs.msg import JointState
@@ -42,12 +41,20 @@ def test_simulator_and_monitor_files_are_one_recording_of_what_was_published(
     sim_file, mon_file = tmp_path / "sim.rrd", tmp_path / "mon.rrd"
     sim = start_simulator(params={"real_time_factor": 4.0, **save(sim_file)})
     mon = start_monitor(namespace=sim.namespace, params=save(mon_file))
-    states = probe.listen(JointState, sim.topic("eps/state"), STREAM)
-    events = probe.listen(DiagnosticArray, sim.topic("eps/events"), STREAM)
+    watch = Watch(probe, sim.namespace, state=False)
+    states, events = probe.listen(JointState, sim.topic("eps/state"), STREAM), watch.events
     doc = probe.description(sim.namespace)
-    probe.spin_until(lambda: "reversal" in kinds(events_of(events)), timeout=150,
+    # on a loaded machine the monitor may join after the start has left the unstable half
+    # (then it sees no departure, so no reversal): once it tracks, the run starts again
+    watch.wait_tracking(mon)
+    assert probe.call(Trigger, sim.topic("eps/reset")).success
+    probe.spin_until(lambda: "reversal" in kinds(events_of(events)), timeout=60,
                      what="the default Suslov run's reversal")
-    probe.spin(0.5)
+    # the run goes on past the event: states stamped after it reach the probe
+    reversed_at = max(ns(m.header.stamp) for m in events.messages())
+    probe.spin_until(lambda: sum(ns(m.header.stamp) > reversed_at
+                                 for m in states.messages()) >= 20,
+                     what="20 states after the reversal")
     states.close()
     assert sim.stop(signal.SIGINT)[0] == 0
     assert mon.stop(signal.SIGINT)[0] == 0
@@ -105,8 +112,9 @@ def test_a_system_switch_stays_on_one_timeline_and_sigterm_leaves_a_valid_file(
     path = tmp_path / "switch.rrd"
     sim = start_simulator(params=save(path))
     states = probe.listen(JointState, sim.topic("eps/state"), STREAM)
-    probe.description(sim.namespace)
-    probe.spin(1.0)
+    before = probe.description(sim.namespace)["labels"]
+    probe.spin_until(lambda: sum(list(m.name) == before for m in states.messages()) >= 50,
+                     what="50 Suslov states")
     assert probe.set_one(sim.node, "system", "chaplygin_sleigh").successful
     switched = probe.description(sim.namespace, revision=1, why="after the switch")
     labels = switched["labels"]
