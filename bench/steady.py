@@ -292,7 +292,7 @@ def cluster(ps=(12, 13, 14, 15), big=17):
                 P = _problem(systems[ps[0]])
                 task = H.track_chunk
                 t0 = time.perf_counter()
-                client.submit(task, P, 0, (0, MIN_CHUNK), pure=False).result()
+                client.submit(task, P, 0, (0, MIN_CHUNK), tol=1e-9, pure=False).result()
                 overhead["chunk_ms"] = (time.perf_counter() - t0) * 1e3
                 overhead["chunk_paths"] = MIN_CHUNK
             for p, system in systems.items():
@@ -324,11 +324,11 @@ def _track_spans(args):
     P, spans = args
     pools = limit_thread_pools()  # noqa: F841
     for span in spans:
-        homotopy.track_chunk(P, 0, span)
+        homotopy.track_chunk(P, 0, span, tol=1e-9)     # the search's chunk: tracked, polished
 
 
 def plain_processes(p, chunk=1024):
-    """Return (one process, two processes) seconds for the tracking alone, no Dask.
+    """Return (one process, two processes) seconds for the chunks alone, no Dask.
 
     What two cores of this machine give two processes of the same chunks: the
     ceiling a cluster of two workers can reach.

@@ -136,13 +136,16 @@ def suslov_axis_reference(inertia, a, omega, rotation, tol, stable, until_angle)
     return sol.y_events[0][0][3:].reshape(3, 3), sol.t_events[0][0]
 
 
-@pytest.mark.realtime      # its probe must keep up with 1 kHz to see the departure state
+@pytest.mark.realtime      # its probe must keep up with every state to see the departure's
 def test_suslov_quiet_on_the_stable_half_then_reverse_swings_the_axis(probe, start_pair):
     A, B, C, b = 1.0, 2.0, 3.0, 0.8
     inertia = np.array([[A, 0, 0], [0, B, b], [0, b, C]])
-    sim, mon, watch = start_pair({"publish_rate": 1000.0, "real_time_factor": 20.0,
+    # 0.02 sim s between states at 250 Hz: at 1 kHz (rtf 20) a probe on a loaded machine
+    # fell more than a second behind state and odom and lost the departure's state
+    rate, factor = 250.0, 5.0
+    sim, mon, watch = start_pair({"publish_rate": rate, "real_time_factor": factor,
                                   "suslov.inertia": inertia.ravel().tolist()}, odom=True)
-    spacing = 20.0 / 1000.0
+    spacing = factor / rate
     stable = np.array(watch.description()["steady_motions"][0]["direction"])
     assert abs(stable[1]) < 1e-12 and abs(stable[2]) < 1e-12      # the line is the e1 axis
     start = stable + np.array([0.0, 0.02, 0.0])                   # 0.014 rad off, stable side

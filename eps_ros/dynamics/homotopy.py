@@ -342,12 +342,14 @@ def _meeting(points, tol=1e-8):
 REGULAR, ENDGAME, SINGULAR, FAILED = 0, 1, 2, 3
 
 
-def track_chunk(P, seed, span, max_step=None):
+def track_chunk(P, seed, span, max_step=None, tol=None):
     """Track the paths ``span`` = (start, stop) of the homotopy of (P, seed), on their own.
 
-    Return (end points, how each ended, Tracking).  A chunk needs nothing but its
-    arguments (the homotopy is rebuilt from the seed), so it can run in another
-    process: the unit of work of :func:`track_all` with ``run_chunks``.
+    Return (end points, how each ended, Tracking, real points): the last, with
+    ``tol`` given, is :func:`real_points` of the end points (polished where they
+    were tracked), else None.  A chunk needs nothing but its arguments (the
+    homotopy is rebuilt from the seed), so it can run in another process: the
+    unit of work of :func:`track_all` with ``run_chunks``.
     """
     H = TotalDegreeHomotopy(P, np.random.default_rng(seed))
     y0, c0 = H.starts()
@@ -355,7 +357,7 @@ def track_chunk(P, seed, span, max_step=None):
     stats = Tracking(paths=stop - start)
     ends, how = _track_paths(H, y0[start:stop], c0[start:stop], max_step or MAX_STEP, stats,
                              None)
-    return ends, how, stats
+    return ends, how, stats, None if tol is None else real_points(P, ends, tol)
 
 
 def chunk_spans(paths, chunk):
@@ -364,11 +366,12 @@ def chunk_spans(paths, chunk):
 
 
 def _merged(parts, stats):
-    """Return (ends, how) of chunks in order; their step counts go into ``stats``."""
-    for _, _, part in parts:
-        stats.steps += part.steps
-    return (np.concatenate([ends for ends, _, _ in parts]),
-            np.concatenate([how for _, how, _ in parts]))
+    """Return (ends, how, real points or None) of chunks in order; their steps go into ``stats``."""
+    for part in parts:
+        stats.steps += part[2].steps
+    points = None if parts[0][3] is None else np.concatenate([part[3] for part in parts])
+    return (np.concatenate([part[0] for part in parts]),
+            np.concatenate([part[1] for part in parts]), points)
 
 
 def track_all(P, seed=0, progress=None, stats=None, run_chunks=None):
@@ -384,16 +387,26 @@ def track_all(P, seed=0, progress=None, stats=None, run_chunks=None):
     tolerance: a chart change draws another random chart); the few paths that met
     are tracked again here.
     """
+    return _tracked(P, seed, progress, stats, run_chunks)[0]
+
+
+def _tracked(P, seed, progress, stats, run_chunks, tol=None):
+    """Return :func:`track_all`'s end points and, with ``tol``, their :func:`real_points`.
+
+    On chunks the polishing is the chunks' own work, done where they run; here
+    only the paths tracked again are polished.
+    """
     stats = stats if stats is not None else Tracking()
     H = TotalDegreeHomotopy(P, np.random.default_rng(seed))
     y0, c0 = H.starts()
     stats.paths = len(y0)
     if run_chunks is None:
         ends, how = _track_paths(H, y0, c0, MAX_STEP, stats, progress)
+        points = None if tol is None else real_points(P, ends, tol)
     else:
         spans = run_chunks.spans(len(y0))
-        parts = run_chunks(partial(track_chunk, P, seed), spans, progress)
-        ends, how = _merged(parts, stats)
+        parts = run_chunks(partial(track_chunk, P, seed, tol=tol), spans, progress)
+        ends, how, points = _merged(parts, stats)
     for shrink in (4.0, 16.0):
         regular = np.flatnonzero(how == REGULAR)
         met = regular[_meeting(ends[regular])]
@@ -401,11 +414,13 @@ def track_all(P, seed=0, progress=None, stats=None, run_chunks=None):
             break
         stats.retracked += met.size
         ends[met], how[met] = _track_paths(H, y0[met], c0[met], MAX_STEP / shrink, stats, None)
+        if points is not None:
+            points[met] = real_points(P, ends[met], tol)
     stats.nonsingular = int(np.sum(how == REGULAR))
     stats.endgame = int(np.sum(how == ENDGAME))
     stats.singular = int(np.sum(how == SINGULAR))
     stats.failed = int(np.sum(how == FAILED))
-    return ends
+    return ends, points
 
 
 def _track_paths(H, y0, c0, max_step, stats, progress):
@@ -459,19 +474,25 @@ def real_projective_solutions(P, seed=0, tol=1e-9, progress=None, stats=None, ru
     scale = max(np.abs(P).max(), 1e-300)
     if q == 1:
         return [np.ones(1)] if np.abs(P).max() <= tol * scale else []
-    ends = track_all(P / scale, seed=seed, progress=progress, stats=stats, run_chunks=run_chunks)
-    return real_lines(P / scale, ends, tol)
+    _, points = _tracked(P / scale, seed, progress, stats, run_chunks, tol)
+    return distinct_lines(points)
 
 
 def real_lines(P, ends, tol=1e-9):
-    """Return the distinct real solutions among the end points, polished, as unit vectors.
+    """Return the distinct real solutions among the end points, polished, as unit vectors."""
+    return distinct_lines(real_points(P, ends, tol))
+
+
+def real_points(P, ends, tol=1e-9):
+    """Return each end point as a real unit solution, polished, sign fixed; NaN rows if none.
 
     An end point counts when it is real to 1e-5 (relative) and Gauss-Newton on the
     whole system P (not the randomised one) takes it to a residual below ``tol``: the
     spurious solutions of the randomisation and the non-real ones drop out here.
+    One row per end point, so chunks of end points are polished where they are.
     """
-    found = []
-    for y in ends:
+    points = np.full((len(ends), P.shape[1]), np.nan)
+    for row, y in enumerate(ends):
         if not np.all(np.isfinite(y)):
             continue
         k = np.argmax(np.abs(y))
@@ -481,8 +502,16 @@ def real_lines(P, ends, tol=1e-9):
         x = _polish(P, y.real / np.linalg.norm(y.real))
         if x is None or np.abs(_quad(P, x[None])[0]).max() > tol:
             continue
-        x = x * np.sign(x[np.argmax(np.abs(x))])
-        if not any(min(np.linalg.norm(x - f), np.linalg.norm(x + f)) < 1e-6 for f in found):
+        points[row] = x * np.sign(x[np.argmax(np.abs(x))])
+    return points
+
+
+def distinct_lines(points):
+    """Return the distinct lines among real unit points (rows; NaN rows skipped), in order."""
+    found = []
+    for x in points:
+        if np.all(np.isfinite(x)) and not any(
+                min(np.linalg.norm(x - f), np.linalg.norm(x + f)) < 1e-6 for f in found):
             found.append(x)
     return found
 
