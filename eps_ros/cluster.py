@@ -33,14 +33,19 @@ from .dynamics.homotopy import chunk_spans
 
 #: The Dask setting of the worker processes' allocator trimming (unset: glibc's default).
 TRIM = "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_"
-#: Dask settings of a local cluster, read when its nannies are made.  The nannies set
+#: The Dask setting that limits the worker processes' allocator to one arena.
+ARENAS = "distributed.nanny.pre-spawn-environ.MALLOC_ARENA_MAX"
+#: Dask settings of a local cluster, read when its nannies are made.  A worker runs its
+#: task on a thread, whose allocations glibc serves from a second arena that it trims
+#: and grows again each time: one chunk of 1024 paths (p = 13) took 3.4 s on a thread
+#: against 2.8 s on the main thread, and 2.8 s on either with one arena.  The nannies set
 #: MALLOC_TRIM_THRESHOLD_=65536 for their workers, which turns off glibc's adaptive mmap
 #: threshold: the tracker's large temporaries are then mapped and unmapped each time
 #: (one chunk of 1024 paths: 11.5 s instead of 5.7 s).  The workers' profiler, a 100 ms
 #: memory monitor and work stealing took ~12 % of a core in the scheduler's process and
 #: the workers: p = 15 on 2 workers, 39.6 s with them, 34.4 s without (two plain
 #: processes doing the same chunks: 32.0 s).
-LOCAL_CONFIG = {TRIM: None, "distributed.worker.profile.enabled": False,
+LOCAL_CONFIG = {TRIM: None, ARENAS: 1, "distributed.worker.profile.enabled": False,
                 "distributed.worker.memory.monitor-interval": "5s",
                 "distributed.scheduler.work-stealing": False}
 #: Seconds to reach a named scheduler before giving up.
