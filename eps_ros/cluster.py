@@ -5,7 +5,8 @@ the real solutions of a total-degree homotopy).  :class:`ChunkRunner` splits
 them into chunks of start points, runs each chunk as one task of a
 ``dask.distributed`` cluster (``homotopy.track_chunk``: the homotopy is rebuilt
 from its seed in the worker, so a task sends the coefficient tensor and two
-integers and returns its end points) and hands them back in order; the search
+integers and returns its end points, those that are real lines already polished)
+and hands them back in order; the search
 itself (:func:`steady_motions.steady_motions` with ``run_chunks``) is the same
 as in one process.
 
