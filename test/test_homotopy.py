@@ -116,3 +116,47 @@ def test_paths_that_meet_are_tracked_again(monkeypatch):
     assert stats.retracked == 2
     np.testing.assert_allclose(ends, clean, atol=1e-8)
     assert homotopy._meeting(ends).size == 0
+
+
+class InProcessChunks:
+    """A ``run_chunks`` that runs the chunks here, one after the other."""
+
+    def spans(self, paths):
+        return homotopy.chunk_spans(paths, 5)
+
+    def __call__(self, task, spans, progress=None):
+        return [task(span) for span in spans]
+
+
+def test_chunks_polish_their_own_points_and_the_retracked_are_polished_again(monkeypatch):
+    """On chunks each end point is polished in its chunk; one that met, again after retracking.
+
+    The lines are those of the search in one piece, in the same order.
+    """
+    rng = np.random.default_rng(8)
+    P = random_system(rng, 6).Q
+    whole = homotopy.real_projective_solutions(P)
+    calls = []
+    track_paths, real_points = homotopy._track_paths, homotopy.real_points
+
+    def jumping(H, y0, c0, max_step, stats, progress):
+        ends, how = track_paths(H, y0, c0, max_step, stats, progress)
+        calls.append(len(y0))
+        if len(calls) == 1:
+            ends[1] = ends[0]        # path 1 "jumped" onto path 0, in the first chunk
+        return ends, how
+
+    def counted(P, ends, tol=1e-9):
+        calls.append(("polish", len(ends)))
+        return real_points(P, ends, tol)
+
+    monkeypatch.setattr(homotopy, "_track_paths", jumping)
+    monkeypatch.setattr(homotopy, "real_points", counted)
+    stats = homotopy.Tracking()
+    chunked = homotopy.real_projective_solutions(P, stats=stats, run_chunks=InProcessChunks())
+    sizes = [stop - start for start, stop in homotopy.chunk_spans(32, 5)] + [2]   # + the met
+    assert calls == [call for size in sizes for call in (size, ("polish", size))]
+    assert stats.retracked == 2 and stats.paths == 32
+    assert len(chunked) == len(whole)
+    for x, y in zip(chunked, whole):
+        np.testing.assert_allclose(x, y, rtol=0, atol=1e-12)
