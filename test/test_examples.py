@@ -30,11 +30,17 @@ class Output:
         for line in proc.stdout:
             self.text += line
 
-    def wait_for(self, needle, timeout, start=0):
+    def seen(self, needle, timeout, start=0):
+        """Return True once ``needle`` is in the output from ``start``; False after ``timeout``."""
         end = time.monotonic() + timeout
         while needle not in self.text[start:]:
-            assert time.monotonic() < end, f"no {needle!r} after {timeout} s:\n{self.text}"
+            if time.monotonic() >= end:
+                return False
             time.sleep(0.05)
+        return True
+
+    def wait_for(self, needle, timeout, start=0):
+        assert self.seen(needle, timeout, start), f"no {needle!r} after {timeout} s:\n{self.text}"
 
 
 def ctrl_c(proc, timeout=10.0):
@@ -102,7 +108,7 @@ def test_make_run_shows_the_reversal_and_one_ctrl_c_stops_both_nodes(probe, tmp_
 
 def test_example_listener_prints_energy_and_events(probe, start_simulator, start_monitor):
     sim = start_simulator(params={"publish_rate": 500.0, "real_time_factor": 10.0})
-    start_monitor(namespace=sim.namespace)
+    mon = start_monitor(namespace=sim.namespace)
     proc = subprocess.Popen([sys.executable, str(REPO / "examples" / "listener.py"),
                              "--ros-args", "-r", f"__ns:={sim.namespace}"],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
@@ -118,15 +124,21 @@ def test_example_listener_prints_energy_and_events(probe, start_simulator, start
         # the listener joined at some point of the run: restart it from the default start.
         # The graph shows both ends before DDS has matched them; a run whose first event
         # (unstable_steady, at the restart itself) did not reach the listener is run
-        # again: its reversal arrived, so the next one is matched from its start
+        # again: its reversal arrived, so the next one is matched from its start.  So is a
+        # run whose reversal did not reach it (once, beside a busy core, the listener got
+        # no state and no event for 50 s of wall time, then all of them again)
         from std_srvs.srv import Trigger
+        whole = False
         for _ in range(3):
             assert probe.call(Trigger, sim.topic("eps/reset")).success
             after_reset = len(out.text)
-            out.wait_for("event reversal", 60, start=after_reset)
+            if not out.seen("event reversal", 60, start=after_reset):
+                continue
             out.wait_for("energy = ", 10, start=after_reset)
             if "event unstable_steady" in out.text[after_reset:]:
+                whole = True
                 break
+        assert whole, f"no whole run in 3 resets:\n{out.text}\nmonitor:\n{mon.log()}"
     finally:
         rc = ctrl_c(proc)
     assert rc == 0, out.text
