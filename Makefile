@@ -48,7 +48,7 @@ tools:
 
 # The suite waits on DDS more than it computes: four workers on two cores (pytest-xdist;
 # each worker claims its own ROS domain), then alone the tests of wall-clock rates (and
-# the one whose probe must keep up with 1 kHz) and those that start Dask worker processes
+# the one whose probe must see every state) and those that start Dask worker processes
 # (they use every core).
 # TEST_WORKERS=0 runs the first part in one process too.
 TEST_WORKERS ?= 4
