@@ -98,9 +98,13 @@ class MarkerScene:
         """True for a system with a pose (SO(3), E(2)): the others have no markers."""
         return self.group in ("so3", "se2")
 
+    def due(self, t):
+        """Return True when a state at sim time t adds a path point (PATH_SPACING apart)."""
+        return t - self._last >= PATH_SPACING
+
     def add(self, t, pose, omega):
-        """Take a published state (sim time, the pose values of eps/odom, omega)."""
-        if t - self._last < PATH_SPACING:
+        """Take a published state (sim time, the pose values of eps/odom, omega) if it is due."""
+        if not self.due(t):
             return
         self._last = t
         if self.group == "so3":

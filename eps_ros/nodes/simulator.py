@@ -187,7 +187,8 @@ class SimulatorNode(Node):
         markers = self.markers
         if markers is None or not markers.drawn:
             return
-        markers.add(sim.t, sim.pose.values(), omega)
+        if markers.due(sim.t):          # the pose is worked out only for a path point
+            markers.add(sim.t, sim.pose.values(), omega)
         now = time.monotonic()
         if now - self._markers_sent >= MARKER_PERIOD:
             self._markers_sent = now
