@@ -152,10 +152,8 @@ def test_an_unreachable_scheduler_stops_the_simulator_at_start(simulator_exe, no
 
 def test_a_scheduler_and_worker_on_one_host_serve_a_client_on_another(tmp_path):
     """Two network namespaces (the two-host harness): the traffic stays on their veth pair."""
-    from two_hosts import Hosts, unavailable
-    why = unavailable()
-    if why:
-        pytest.skip(why)
+    from two_hosts import Hosts, require
+    require()
     hosts = Hosts()
     try:
         a = hosts.address("a")

@@ -337,15 +337,28 @@ def test_method_and_dt_change_live(probe, node):
         assert (doc["method"], doc["dt"]) == (method, dt)
 
 
+def receive_for(probe, inbox, seconds, settle=10):
+    """Fill ``inbox`` afresh with states whose arrivals span ``seconds`` of wall time.
+
+    The first ``settle`` arrivals after the call are let go: they may predate a
+    change just set (a rate is measured over a window of wall time, so the window
+    is the measurement; it ends on the arrivals, not on a clock alone).
+    """
+    start = len(inbox)
+    probe.spin_until(lambda: len(inbox) >= start + settle, what=f"{settle} states")
+    inbox.clear()
+    probe.spin_until(lambda: len(inbox) >= 2 and
+                     inbox.items[-1][0] - inbox.items[0][0] >= seconds,
+                     timeout=seconds + 15.0, what=f"states over {seconds} s")
+
+
 @pytest.mark.realtime
 @pytest.mark.parametrize("factor", [1.0, 3.0])
 def test_sim_time_follows_wall_time_times_real_time_factor(probe, node, factor):
     assert probe.set_one(node.node, "real_time_factor", factor).successful
     inbox = probe.listen(JointState, node.topic("eps/state"))
     diags = probe.listen(DiagnosticArray, "/diagnostics")
-    probe.spin(0.5)
-    inbox.clear()
-    probe.spin(4.0)
+    receive_for(probe, inbox, 4.0)
     # delivery only delays an arrival: the message with the least (arrival - stamp/factor)
     # in the first and the last second is the one delivered fastest, so a stall of the
     # machine in either second does not count as sim time running slow
@@ -398,9 +411,7 @@ def test_publish_rate_changes_live(probe, node):
     inbox = probe.listen(JointState, node.topic("eps/state"))
     for rate in (250.0, 100.0):
         assert probe.set_one(node.node, "publish_rate", rate).successful
-        probe.spin(0.5)
-        inbox.clear()
-        probe.spin(2.0)
+        receive_for(probe, inbox, 2.0)
         (w0, _), (w1, _) = inbox.items[0], inbox.items[-1]
         achieved = (len(inbox) - 1) / (w1 - w0)
         assert abs(achieved / rate - 1.0) < 0.1, achieved

@@ -13,21 +13,17 @@ import time
 import numpy as np
 import pytest
 from closed_forms import suslov_rate, suslov_transit
-from two_hosts import PROBE, Hosts, Record, leftover_namespaces, unavailable, wait
+from two_hosts import PROBE, Hosts, Record, leftover_namespaces, require, wait
 
 from eps_ros.dynamics import catalog
 from eps_ros.nodes.monitor import GAP_MIN
 
-# Without root there are no network namespaces. As root (CI; `make test` installs iproute2)
-# anything else that stops them is a failure of this machine, not a reason to skip.
-pytestmark = pytest.mark.skipif(os.geteuid() != 0, reason="network namespaces need root")
 NS = f"/far{os.getpid()}"      # its own: another run may be on this machine
 
 
 @pytest.fixture
 def hosts(tmp_path):
-    why = unavailable()
-    assert why is None, f"two hosts cannot be made here: {why}"
+    require()
     made = Hosts()
     try:
         yield made

@@ -50,6 +50,19 @@ def unavailable():
     return None
 
 
+def require():
+    """Skip without root (no network namespaces); as root, fail when they cannot be made.
+
+    As root (CI; `make test` installs iproute2) anything else that stops them is a
+    failure of this machine, not a reason to skip.
+    """
+    import pytest
+    if os.geteuid() != 0:
+        pytest.skip("network namespaces need root")
+    why = unavailable()
+    assert why is None, f"two hosts cannot be made here: {why}"
+
+
 class Hosts:
     """Namespaces ``a`` and ``b`` and the link between them."""
 
