@@ -288,11 +288,10 @@ def cluster(ps=(12, 13, 14, 15), big=17):
                 for k in range(50):
                     client.submit(int, k, pure=False).result()
                 overhead["empty_task_ms"] = (time.perf_counter() - t0) / 50 * 1e3
-                H = homotopy
                 P = _problem(systems[ps[0]])
-                task = H.track_chunk
                 t0 = time.perf_counter()
-                client.submit(task, P, 0, (0, MIN_CHUNK), tol=1e-9, pure=False).result()
+                client.submit(homotopy.track_chunk, P, 0, (0, MIN_CHUNK), tol=1e-9,
+                              pure=False).result()
                 overhead["chunk_ms"] = (time.perf_counter() - t0) * 1e3
                 overhead["chunk_paths"] = MIN_CHUNK
             for p, system in systems.items():
@@ -349,9 +348,7 @@ def plain_processes(p, chunk=1024):
 def _problem(system):
     """Return the homotopy's coefficient tensor P of ``system``, scaled as the search does."""
     from eps_ros.dynamics.steady_motions import _reduced_problem
-    _, P = _reduced_problem(system)
-    P = 0.5 * (P + P.transpose(0, 2, 1))
-    return P / np.abs(P).max()
+    return homotopy.normalized(_reduced_problem(system)[1])
 
 
 def cluster_markdown(doc):

@@ -15,7 +15,7 @@ import itertools
 
 import numpy as np
 
-from eps_ros.dynamics.homotopy import _quad, _quad_jac, real_lines
+from eps_ros.dynamics.homotopy import _quad, _quad_jac, normalized, real_lines
 
 
 def _solve(J, b):
@@ -116,13 +116,10 @@ def real_projective_solutions(P, seed=0, tol=1e-9):
     The end points go through the same real-line filter as the new tracker's
     (:func:`eps_ros.dynamics.homotopy.real_lines`), so a comparison sees the trackers only.
     """
-    P = np.asarray(P, dtype=float)
-    P = 0.5 * (P + P.transpose(0, 2, 1))
-    r, q, _ = P.shape
-    scale = max(np.abs(P).max(), 1e-300)
-    if q == 1:
-        return [np.ones(1)] if np.abs(P).max() <= tol * scale else []
-    return real_lines(P / scale, track_all(P / scale, seed=seed), tol)
+    P = normalized(P)
+    if P.shape[1] == 1:
+        return [np.ones(1)] if np.abs(P).max() <= tol else []
+    return real_lines(P, track_all(P, seed=seed), tol)
 
 
 def same_lines(a, b, tol=1e-8):

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import partial
+from typing import NamedTuple
 
 import numpy as np
 
@@ -342,14 +343,22 @@ def _meeting(points, tol=1e-8):
 REGULAR, ENDGAME, SINGULAR, FAILED = 0, 1, 2, 3
 
 
+class Chunk(NamedTuple):
+    """What :func:`track_chunk` returns for its paths, one row each."""
+
+    ends: np.ndarray            # end points (complex; NaN rows: failed)
+    how: np.ndarray             # how each ended: REGULAR, ENDGAME, SINGULAR or FAILED
+    stats: Tracking
+    points: np.ndarray | None   # their real_points (with a tol), else None
+
+
 def track_chunk(P, seed, span, max_step=None, tol=None):
     """Track the paths ``span`` = (start, stop) of the homotopy of (P, seed), on their own.
 
-    Return (end points, how each ended, Tracking, real points): the last, with
-    ``tol`` given, is :func:`real_points` of the end points (polished where they
-    were tracked), else None.  A chunk needs nothing but its arguments (the
-    homotopy is rebuilt from the seed), so it can run in another process: the
-    unit of work of :func:`track_all` with ``run_chunks``.
+    Return a :class:`Chunk`; with ``tol`` its end points are also polished here
+    (:func:`real_points`).  A chunk needs nothing but its arguments (the homotopy
+    is rebuilt from the seed), so it can run in another process: the unit of work
+    of :func:`track_all` with ``run_chunks``.
     """
     H = TotalDegreeHomotopy(P, np.random.default_rng(seed))
     y0, c0 = H.starts()
@@ -357,7 +366,7 @@ def track_chunk(P, seed, span, max_step=None, tol=None):
     stats = Tracking(paths=stop - start)
     ends, how = _track_paths(H, y0[start:stop], c0[start:stop], max_step or MAX_STEP, stats,
                              None)
-    return ends, how, stats, None if tol is None else real_points(P, ends, tol)
+    return Chunk(ends, how, stats, None if tol is None else real_points(P, ends, tol))
 
 
 def chunk_spans(paths, chunk):
@@ -368,10 +377,10 @@ def chunk_spans(paths, chunk):
 def _merged(parts, stats):
     """Return (ends, how, real points or None) of chunks in order; their steps go into ``stats``."""
     for part in parts:
-        stats.steps += part[2].steps
-    points = None if parts[0][3] is None else np.concatenate([part[3] for part in parts])
-    return (np.concatenate([part[0] for part in parts]),
-            np.concatenate([part[1] for part in parts]), points)
+        stats.steps += part.stats.steps
+    points = None if parts[0].points is None else np.concatenate([c.points for c in parts])
+    return (np.concatenate([c.ends for c in parts]), np.concatenate([c.how for c in parts]),
+            points)
 
 
 def track_all(P, seed=0, progress=None, stats=None, run_chunks=None):
@@ -468,14 +477,22 @@ def real_projective_solutions(P, seed=0, tol=1e-9, progress=None, stats=None, ru
 
     ``run_chunks``: how the paths' chunks run (:func:`track_all`); None: in this process.
     """
+    P = normalized(P)
+    if P.shape[1] == 1:
+        return [np.ones(1)] if np.abs(P).max() <= tol else []
+    _, points = _tracked(P, seed, progress, stats, run_chunks, tol)
+    return distinct_lines(points)
+
+
+def normalized(P):
+    """Return P (r, q, q) as the search takes it: symmetric in (i, j), scaled to max |P| = 1.
+
+    The scale does not move the solutions of P(y, y) = 0; it makes the tracker's and
+    the polish's tolerances relative.  A zero P stays zero.
+    """
     P = np.asarray(P, dtype=float)
     P = 0.5 * (P + P.transpose(0, 2, 1))
-    r, q, _ = P.shape
-    scale = max(np.abs(P).max(), 1e-300)
-    if q == 1:
-        return [np.ones(1)] if np.abs(P).max() <= tol * scale else []
-    _, points = _tracked(P / scale, seed, progress, stats, run_chunks, tol)
-    return distinct_lines(points)
+    return P / max(np.abs(P).max(), 1e-300)
 
 
 def real_lines(P, ends, tol=1e-9):
@@ -492,6 +509,7 @@ def real_points(P, ends, tol=1e-9):
     One row per end point, so chunks of end points are polished where they are.
     """
     points = np.full((len(ends), P.shape[1]), np.nan)
+    P_long = P.astype(np.longdouble)
     for row, y in enumerate(ends):
         if not np.all(np.isfinite(y)):
             continue
@@ -499,7 +517,7 @@ def real_points(P, ends, tol=1e-9):
         y = y / y[k]
         if np.linalg.norm(y.imag) > 1e-5 * np.linalg.norm(y):
             continue
-        x = _polish(P, y.real / np.linalg.norm(y.real))
+        x = _polish(P, P_long, y.real / np.linalg.norm(y.real))
         if x is None or np.abs(_quad(P, x[None])[0]).max() > tol:
             continue
         points[row] = x * np.sign(x[np.argmax(np.abs(x))])
@@ -530,14 +548,15 @@ def _quad_jac(P, y):
 REFINE = 3
 
 
-def _polish(P, x, iters=30):
+def _polish(P, P_long, x, iters=30):
     """Gauss-Newton on [P(x, x) = 0, |x|^2 = 1] to the last bit; None if it fails.
 
     Gauss-Newton in doubles stops at cond(J) x eps of the root; a few steps whose
     residual is computed in extended precision (np.longdouble, 64-bit mantissa on
     x86-64) then take it to the double nearest the root, whatever the conditioning:
     end points that differ in rounding (another split of the paths, another BLAS)
-    polish to the same line to ~1e-16, not to cond x 1e-16.
+    polish to the same line to ~1e-16, not to cond x 1e-16.  ``P_long`` is P as
+    np.longdouble (converted once per batch of points).
     """
     for _ in range(iters):
         res = np.concatenate([_quad(P, x[None])[0], [x @ x - 1.0]])
@@ -548,9 +567,9 @@ def _polish(P, x, iters=30):
             break
     if not np.all(np.isfinite(x)):
         return None
-    Pl, xl = P.astype(np.longdouble), x.astype(np.longdouble)
+    xl = x.astype(np.longdouble)
     for _ in range(REFINE):
-        res = np.concatenate([np.einsum("kij,i,j->k", Pl, xl, xl), [xl @ xl - 1]])
+        res = np.concatenate([np.einsum("kij,i,j->k", P_long, xl, xl), [xl @ xl - 1]])
         x = xl.astype(float)
         J = np.vstack([_quad_jac(P, x[None])[0], 2.0 * x[None, :]])
         xl = xl + np.linalg.lstsq(J, -res.astype(float), rcond=None)[0]

@@ -121,11 +121,11 @@ class Simulation:
 
     def set_initial(self, initial_omega):
         """Set the initial condition used by :meth:`reset` (empty/None = the default start)."""
-        if (initial_omega is None or len(initial_omega) == 0) and \
-                self.model.default_start is not None:
+        default = initial_omega is None or len(initial_omega) == 0
+        if default and self.model.default_start is not None:
             z0 = self.system.reduce_omega(self.model.default_start)
             self.z_initial = z0 / np.sqrt(self.system.energy(z0))
-        elif initial_omega is None or len(initial_omega) == 0:
+        elif default:
             steady = self.steady
             if steady.pending:
                 steady = SteadySet(self.system.p, lines_by_newton(self.system))

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.linalg import null_space
 
-from .homotopy import real_lines, real_projective_solutions
+from .homotopy import normalized, real_lines, real_projective_solutions
 
 #: Eigenvalues with |Re| below this (relative to the spectrum's scale) count as neutral.
 NEUTRAL_TOL = 1e-8
@@ -220,10 +220,9 @@ def lines_by_newton(system, starts=64, seed=0):
     if problem is None or problem[0].shape[1] <= 1:
         return steady_motions(system).lines
     W, P = problem
-    P = 0.5 * (P + P.transpose(0, 2, 1))
     z = np.random.default_rng(seed).standard_normal((starts, W.shape[1]))
     with np.errstate(all="ignore"):
-        found = real_lines(P / max(np.abs(P).max(), 1e-300), z)
+        found = real_lines(normalized(P), z)
     lines = [_describe(system, W @ y) for y in found]
     _order(lines)
     return lines

@@ -12,6 +12,7 @@ linear algebra, which releases the GIL, so the caller's thread keeps running.
 
 from __future__ import annotations
 
+import contextlib
 import threading
 import time
 
@@ -82,12 +83,9 @@ class SteadySearch:
 
     def _run(self, seed):
         try:
-            if self._run_chunks is None:
-                self.result = find_steady_motions(self.system, seed, self._progress, self.stats)
-            else:
-                with self._run_chunks() as runner:
-                    self.result = find_steady_motions(self.system, seed, self._progress,
-                                                      self.stats, runner)
+            with self._run_chunks() if self._run_chunks else contextlib.nullcontext() as runner:
+                self.result = find_steady_motions(self.system, seed, self._progress,
+                                                  self.stats, runner)
         except ModelError as exc:
             self.error = exc
         except Cancelled:
