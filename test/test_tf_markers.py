@@ -94,8 +94,22 @@ def test_markers_draw_the_body_in_its_frame_and_the_axis_path_of_eps_odom(probe,
     # the path began before the probe listened: from its first state on, every point is one
     first = next(k for k, t in enumerate(found) if t is not None)
     found = found[first:]
-    assert None not in found and len(found) > 50 and found == sorted(found)
-    assert min(np.diff(found)) >= PATH_SPACING - 1e-9
+    named = [t for t in found if t is not None]
+    assert len(named) > 50 and named == sorted(named), found
+    assert min(np.diff(named)) >= PATH_SPACING - 1e-9
+    # ... but for states the probe itself missed (the simulator's writer keeps 10 for a
+    # reader that falls behind): a point it cannot name lies in a hole of its own stream,
+    # between two states it has that are more than 1.5 publishing intervals apart, or
+    # after the newest state it has
+    stamps = sorted(t for t, _ in axes_of)
+    interval = float(np.median(np.diff(stamps)))
+    holes = {(a, b) for a, b in zip(stamps, stamps[1:]) if b - a > 1.5 * interval}
+    for k, t in enumerate(found):
+        if t is None:
+            before = max(x for x in found[:k] if x is not None)
+            after = next((x for x in found[k + 1:] if x is not None), None)
+            assert (before, after) in holes or (after is None and before == stamps[-1]), \
+                (k, found, stamps)
     # a late subscriber gets the whole picture (latched)
     late = probe.listen(MarkerArray, sim.topic("eps/markers"), LATCHED)
     probe.spin_until(lambda: len(late) > 0, what="the latched markers")
