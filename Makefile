@@ -54,8 +54,9 @@ tools:
 TEST_WORKERS ?= 4
 test: venv tools
 	$(PY) -m ruff check eps_ros test bench examples docs
-	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist worksteal -m "not realtime and not cluster" test
-	$(PY) -m pytest -q -m "realtime or cluster" test
+	$(PY) -m pytest -q --durations=15 -n $(TEST_WORKERS) --dist worksteal \
+		-m "not realtime and not cluster" test
+	$(PY) -m pytest -q --durations=15 -m "realtime or cluster" test
 
 # the property-based tests with 20x the examples of make test
 fuzz: venv

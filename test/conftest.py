@@ -161,10 +161,10 @@ def start_simulator(simulator_exe, node_logs, ros_context):
 @pytest.fixture
 def start_monitor(monitor_exe, node_logs, ros_context):
     """Return a function that starts a monitor process; after the test it must exit 0 on SIGINT."""
-    from ros_graph import MonitorProcess
+    from ros_graph import PROMPT_EXIT, MonitorProcess
     start, started = _starter(MonitorProcess, monitor_exe, node_logs)
     yield start
     for mon in started:
         rc, seconds = mon.stop()
-        assert rc == 0 and seconds < 2.0, mon.log()
+        assert rc == 0 and seconds < PROMPT_EXIT, mon.log()
         assert "Traceback" not in mon.log(), mon.log()

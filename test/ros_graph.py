@@ -24,6 +24,11 @@ from eps_ros.nodes.graph import LATCHED  # noqa: F401 (the tests' one latched pr
 
 _names = itertools.count()
 
+#: Wall seconds a node may take to end on a signal and still count as "at once": over
+#: 10x the ~0.3 s it takes here, so that a loaded machine never fails it, while a node
+#: that ignores the signal (and would be killed after ``stop``'s timeout) always does.
+PROMPT_EXIT = 10.0
+
 
 class NodeProcess:
     """An installed executable (``lib/eps_ros/<exe>``) started with ROS arguments; output logged."""
@@ -71,8 +76,12 @@ class NodeProcess:
         with open(self.log_path) as fh:
             return fh.read()
 
-    def stop(self, sig=signal.SIGINT, timeout=5.0):
-        """Send ``sig``; return (exit status, seconds to exit)."""
+    def stop(self, sig=signal.SIGINT, timeout=30.0):
+        """Send ``sig``; return (exit status, seconds to exit).
+
+        A node ends in well under a second; :data:`PROMPT_EXIT` is the bound the tests
+        hold it to (blocked means it would not end at all, or only when killed).
+        """
         if self.proc.poll() is not None:
             return self.proc.returncode, 0.0
         t0 = time.monotonic()

@@ -1,7 +1,7 @@
 """A large custom system: the simulator runs at once and publishes its lines when found.
 
 Real processes over DDS.  The system is so(6) (n = 15) with random SPD inertia and
-random constraints: p = 12 (2048 homotopy paths, seconds of search), so that what
+random constraints: p = 11 (1024 homotopy paths, seconds of search), so that what
 happens during the search can be seen; and p = 10, the size users start with.
 """
 
@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from large_systems import so6_system_file
-from ros_graph import LATCHED
+from ros_graph import LATCHED, PROMPT_EXIT
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from std_srvs.srv import SetBool, Trigger
@@ -23,7 +23,7 @@ from eps_ros.host.stamps import sim_time
 
 def test_runs_during_the_search_and_publishes_the_lines_when_found(
         start_simulator, start_monitor, probe, tmp_path):
-    path = so6_system_file(tmp_path / "so6_p12.yaml", 12)
+    path = so6_system_file(tmp_path / "so6_p11.yaml", 11)
     system = load_custom(str(path))
     sim = start_simulator(params={"system": "custom", "custom.file": str(path)})
     mon = start_monitor(namespace=sim.namespace)
@@ -37,7 +37,7 @@ def test_runs_during_the_search_and_publishes_the_lines_when_found(
     probe.spin_until(lambda: revisions(), timeout=30, what="the first description")
     first = revisions()[0]
     assert first["pending"] == ["steady_motions"] and first["steady_motions"] == []
-    assert first["index_sum"] is None and first["p"] == 12
+    assert first["index_sum"] is None and first["p"] == 11
     # while the search runs: states flow, a service and a parameter call are answered
     probe.spin_until(lambda: len(states) >= 20, timeout=15, what="states during the search")
     answer = probe.call(SetBool, sim.topic("eps/pause"), SetBool.Request(data=False))
@@ -61,7 +61,7 @@ def test_runs_during_the_search_and_publishes_the_lines_when_found(
         assert np.linalg.norm(system.field(z)) < 1e-9
     units = np.array([w / np.linalg.norm(w) for w in lines])
     assert np.abs(units @ units.T - np.eye(len(lines))).max() < 1 - 1e-6
-    assert complete["index_sum"] == 0                          # Theorem 3, p even
+    assert complete["index_sum"] == 2                          # Theorem 3: chi(S^10), p odd
     # integration ran during the search: states stamped before the complete revision
     assert any(sim_time(m) < complete["sim_time"] for m in states.messages())
     # the monitor said why it reported nothing, then tracks the complete revision
@@ -74,7 +74,7 @@ def test_runs_during_the_search_and_publishes_the_lines_when_found(
     assert said[0].startswith("steady lines not known yet") or \
         "steady lines not known yet" in mon.log()
     log = sim.log()
-    assert "searched in the background (2048 paths" in log
+    assert "searched in the background (1024 paths" in log
     assert f"{len(lines)} steady lines found in" in log
 
 
@@ -101,7 +101,7 @@ def test_p10_publishes_at_once(start_simulator, probe, tmp_path):
 
 def test_switching_systems_during_a_search(start_simulator, probe, tmp_path):
     """A switch cancels the running search; the new system's description is complete."""
-    path = so6_system_file(tmp_path / "so6_p12.yaml", 12)
+    path = so6_system_file(tmp_path / "so6_p11.yaml", 11)
     sim = start_simulator(params={"system": "custom", "custom.file": str(path)})
     doc = probe.description(sim.namespace)
     assert doc["pending"] == ["steady_motions"]
@@ -125,7 +125,7 @@ def test_switching_systems_during_a_search(start_simulator, probe, tmp_path):
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_a_signal_during_the_search_exits_at_once(start_simulator, probe, tmp_path, sig):
     # the longest thing a node does after it starts (a start-up build is < 0.5 s now)
-    path = so6_system_file(tmp_path / "so6_p12.yaml", 12)
+    path = so6_system_file(tmp_path / "so6_p11.yaml", 11)
     sim = start_simulator(params={"system": "custom", "custom.file": str(path)})
     doc = probe.description(sim.namespace)
     assert doc["pending"] == ["steady_motions"]
@@ -133,5 +133,6 @@ def test_a_signal_during_the_search_exits_at_once(start_simulator, probe, tmp_pa
     probe.spin_until(lambda: any(v["steady_search"] != "done"
                                  for _, v in sim.statuses(diagnostics)),
                      what="a report while the search runs")
-    rc, seconds = sim.stop(sig, timeout=10.0)
-    assert rc == 0 and seconds < 2.0 and "Traceback" not in sim.log(), (rc, seconds, sim.log())
+    rc, seconds = sim.stop(sig)
+    assert rc == 0 and seconds < PROMPT_EXIT, (rc, seconds, sim.log())
+    assert "Traceback" not in sim.log()

@@ -90,20 +90,21 @@ def test_a_hostile_custom_file_is_one_line(tmp_path, payload, reason):
 
 
 def test_a_long_search_shows_its_progress(tmp_path):
-    """p = 10: a line before and after on a pipe; a bar up to 100 % on a terminal."""
+    """p = 9 (over the p <= 8 of a quick search): a line before and after on a pipe; a bar
+    up to 100 % on a terminal."""
     import fcntl
     import pty
     import struct
     import termios
 
     from large_systems import so6_system_file
-    path = so6_system_file(tmp_path / "so6_p10.yaml", 10, seed=10)
+    path = so6_system_file(tmp_path / "so6_p9.yaml", 9, seed=10)
     args = ("analyze", "--set", "system=custom", "--set", f"custom.file={path}")
     piped = run(*args)
     assert piped.stderr.splitlines() == [
-        "so6_p10: p = 10, tracking 512 paths for its steady motions",
+        "so6_p9: p = 9, tracking 256 paths for its steady motions",
         piped.stderr.splitlines()[1]]
-    assert piped.stderr.splitlines()[1].startswith("so6_p10: ")
+    assert piped.stderr.splitlines()[1].startswith("so6_p9: ")
     lines = int(piped.stderr.splitlines()[1].split()[1])
     assert piped.stdout.count("SLSM ") == lines > 0
     leader, follower = pty.openpty()
@@ -122,4 +123,4 @@ def test_a_long_search_shows_its_progress(tmp_path):
     assert proc.wait(timeout=120) == 0
     os.close(leader)
     text = shown.decode(errors="replace")
-    assert "steady motions (512 paths):" in text and "100%" in text, text
+    assert "steady motions (256 paths):" in text and "100%" in text, text

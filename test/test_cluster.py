@@ -26,8 +26,10 @@ from eps_ros.dynamics.lie_algebra import LieAlgebra
 from eps_ros.dynamics.steady_motions import steady_motions
 
 REPO = Path(__file__).resolve().parents[1]
-#: worker processes that use every core: run alone (`make test`'s second part)
-pytestmark = pytest.mark.cluster
+#: worker processes that use every core: run alone (`make test`'s second part); the
+#: unreachable scheduler (no worker at all) and the two-host test (one worker of one
+#: thread) run with the rest
+cluster = pytest.mark.cluster
 
 
 @pytest.fixture(scope="module")
@@ -37,6 +39,7 @@ def runner():
         yield made
 
 
+@cluster
 def test_the_local_cluster_listens_on_loopback_only(runner):
     """Scheduler, workers and the scheduler's HTTP server: 127.0.0.1, nothing else."""
     info = runner.client.scheduler_info()
@@ -47,9 +50,9 @@ def test_the_local_cluster_listens_on_loopback_only(runner):
 
 
 def systems():
+    """p = 6..9 on random algebras (the killed-worker test: p = 9 on so(5), constrained)."""
     rng = np.random.default_rng(2026)
-    out = [random_system(rng, p) for p in (6, 7, 8, 9)]
-    return out + [random_system(rng, 10, LieAlgebra.so(5))]
+    return [random_system(rng, p) for p in (6, 7, 8, 9)]
 
 
 def assert_same_lines(a, b):
@@ -60,6 +63,7 @@ def assert_same_lines(a, b):
     assert a.index_sum == b.index_sum
 
 
+@cluster
 @pytest.mark.parametrize("system", systems(), ids=lambda s: f"p{s.p}")
 def test_two_worker_processes_find_the_lines_of_one_process(runner, system):
     here = steady_motions(system)
@@ -71,8 +75,9 @@ def test_two_worker_processes_find_the_lines_of_one_process(runner, system):
         assert_same_lines(here, there)
 
 
+@cluster
 def test_a_worker_killed_during_the_search_costs_a_retry_not_a_path(runner):
-    system = random_system(np.random.default_rng(7), 10, LieAlgebra.so(5))
+    system = random_system(np.random.default_rng(7), 9, LieAlgebra.so(5))
     here = steady_motions(system)
     client = runner.client
     pids = client.run(os.getpid)            # worker address -> its process
@@ -88,11 +93,12 @@ def test_a_worker_killed_during_the_search_costs_a_retry_not_a_path(runner):
     there = steady_motions(system, run_chunks=ChunkRunner(client, 2, chunk=8), stats=stats,
                            progress=progress)
     assert killed
-    assert stats.paths == 512
+    assert stats.paths == 256
     assert_same_lines(here, there)
     client.wait_for_workers(2, timeout=60)  # the nanny brought it back for the next test
 
 
+@cluster
 def test_the_cli_uses_two_workers_and_ctrl_c_stops_it_cleanly(tmp_path):
     path = so6_system_file(tmp_path / "so6.yaml", 13)
     args = [sys.executable, "-m", "eps_ros.cli", "analyze", "--set", "system=custom",
@@ -118,6 +124,7 @@ def free_port():
         return s.getsockname()[1]
 
 
+@cluster
 def test_the_simulator_searches_on_a_named_scheduler(probe, simulator_exe, node_logs,
                                                     runner, tmp_path):
     path = so6_system_file(tmp_path / "so6.yaml", 9)

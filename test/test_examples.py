@@ -107,7 +107,9 @@ def test_make_run_shows_the_reversal_and_one_ctrl_c_stops_both_nodes(probe, tmp_
 
 
 def test_example_listener_prints_energy_and_events(probe, start_simulator, start_monitor):
-    sim = start_simulator(params={"publish_rate": 500.0, "real_time_factor": 10.0})
+    # 0.1 sim s between states is plenty for the energies and the monitor's events, and
+    # three processes at 500 Hz took a core of the suite's two
+    sim = start_simulator(params={"publish_rate": 100.0, "real_time_factor": 10.0})
     mon = start_monitor(namespace=sim.namespace)
     proc = subprocess.Popen([sys.executable, str(REPO / "examples" / "listener.py"),
                              "--ros-args", "-r", f"__ns:={sim.namespace}"],
@@ -132,7 +134,7 @@ def test_example_listener_prints_energy_and_events(probe, start_simulator, start
         for _ in range(3):
             assert probe.call(Trigger, sim.topic("eps/reset")).success
             after_reset = len(out.text)
-            if not out.seen("event reversal", 60, start=after_reset):
+            if not out.seen("event reversal", 30, start=after_reset):   # ~3 s here
                 continue
             out.wait_for("energy = ", 10, start=after_reset)
             if "event unstable_steady" in out.text[after_reset:]:

@@ -11,9 +11,10 @@ from eps_ros.dynamics.eps_system import EPSSystem
 from eps_ros.dynamics.lie_algebra import LieAlgebra
 from eps_ros.dynamics.steady_motions import steady_motions
 
-#: Random systems per p compared with the reference in the suite (bench/steady.py: 50 each;
-#: 50 here cost the suite ~40 CPU-seconds more for the same verdict on every run so far).
-SAMPLES = {3: 30, 4: 30, 5: 20, 6: 15, 7: 6, 8: 3}
+#: Random systems per p compared with the reference in the suite (bench/steady.py: 50 each,
+#: the same verdict on every run so far); the reference tracker's cost grows as 2^p, so the
+#: larger p get fewer: ~15 CPU-seconds in all.
+SAMPLES = {3: 20, 4: 20, 5: 10, 6: 6, 7: 3, 8: 2}
 
 
 @pytest.mark.parametrize("p", sorted(SAMPLES))

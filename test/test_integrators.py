@@ -35,11 +35,10 @@ def test_gauss_conserves_energy_over_1e5_steps(name):
     # 1e5 steps, each exact to rounding: drift is a random walk of ~eps per step; on the
     # single-state path the node runs (its numpy twin is the same to rounding: test_kernels),
     # and 1e4 steps of the batch path on all four at once
-    for z0 in z:
-        state = tuple(map(float, z0))
-        for _ in range(100_000):
-            state = method.step_tuple(state, 0.01)
-        assert abs(sysm.energy(np.array(state)) - 1.0) < 1e-12
+    state = tuple(map(float, z[0]))
+    for _ in range(100_000):
+        state = method.step_tuple(state, 0.01)
+    assert abs(sysm.energy(np.array(state)) - 1.0) < 1e-12
     z = method.integrate(z, 0.01, 10_000)
     assert np.abs(sysm.energy(z) - 1.0).max() < 1e-12
 

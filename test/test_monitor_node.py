@@ -21,7 +21,7 @@ from monitor_graph import STREAM, Watch, events_of, kinds, kinetic_angle
 from nav_msgs.msg import Odometry
 from rcl_interfaces.srv import DescribeParameters
 from rclpy.serialization import serialize_message
-from ros_graph import LATCHED, MonitorProcess
+from ros_graph import LATCHED, PROMPT_EXIT, MonitorProcess
 from scipy.integrate import solve_ivp
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
@@ -32,11 +32,14 @@ from eps_ros.dynamics.description import describe
 from eps_ros.dynamics.group import quat_to_matrix
 from eps_ros.dynamics.simulation import Simulation
 from eps_ros.host.stamps import sim_time
+from eps_ros.nodes.graph import LOG_INTERVAL
 from eps_ros.nodes.messages import serialized_stamp
 from eps_ros.nodes.messages import stamp as ros_stamp
 
 TOL = 0.05            # the monitor's default angle_tolerance
-RATE, RTF = 500.0, 10.0
+# 250 Hz: 0.04 sim s between states, the bound every sampled number is held to; a pair
+# at 500 Hz and the probe on its streams took most of a core of the suite's two
+RATE, RTF = 250.0, 10.0
 SPACING = RTF / RATE  # sim seconds between published states
 
 
@@ -150,7 +153,7 @@ def test_suslov_quiet_on_the_stable_half_then_reverse_swings_the_axis(probe, sta
     assert abs(stable[1]) < 1e-12 and abs(stable[2]) < 1e-12      # the line is the e1 axis
     start = stable + np.array([0.0, 0.02, 0.0])                   # 0.014 rad off, stable side
     revision, doc = restart_at(probe, sim, watch, mon, start)
-    watch.wait_monitored(mon, doc["trajectory_start"] + 40.0)     # 40 s of sim time tracked
+    watch.wait_monitored(mon, doc["trajectory_start"] + 20.0)     # 20 s of sim time tracked
     assert kinds(events_of(watch.events, revision)) == []
     assert probe.call(Trigger, sim.topic("eps/reverse")).success
     events = watch.wait_events(["unstable_steady", "departure", "reversal"], revision,
@@ -398,10 +401,18 @@ def test_bad_states_and_descriptions_are_counted_logged_once_and_survived(probe,
                         json.dumps({**doc, "inertia": [[1e308, 0, 0], [0, 1e308, 0],
                                                        [0, 0, 1e308]], "revision": 5}),
                         "[" * 20000 + "]" * 20000, json.dumps([1, 2, 3])]
-    for _ in range(2):      # depth 1, as the contract has it: let each one arrive
-        for text in bad_descriptions:
-            pub_doc.publish(String(data=text))
-            probe.spin(0.1)
+
+    def ignored_descriptions():
+        tr = watch.tracking(mon)
+        return int(tr["ignored_descriptions"]) if tr else 0
+
+    # depth 1, as the contract has it: a description sent before the one ahead of it was
+    # taken replaces it, so each is sent once the monitor has counted the one before
+    first_sent = time.monotonic()
+    for k, text in enumerate(bad_descriptions * 2):
+        pub_doc.publish(String(data=text))
+        probe.spin_until(lambda k=k: ignored_descriptions() > k,
+                         what=f"bad description {k} counted ({watch.tracking(mon)})")
     for _ in range(100):
         state([1.0, 2.0])
         state([float("nan"), 0.0, 0.0])
@@ -428,13 +439,16 @@ def test_bad_states_and_descriptions_are_counted_logged_once_and_survived(probe,
         tr = watch.tracking(mon)
         return tr and (int(tr["ignored_states"]), int(tr["ignored_descriptions"]),
                        int(tr["unmatched_states"]) >= 50)
-    probe.spin_until(lambda: counts() == (300, 12, True), timeout=10,
+    probe.spin_until(lambda: counts() == (300, 12, True), timeout=30,
                      what=f"ignored counts {watch.tracking(mon)}")
     log = mon.log()
+    # a repeated cause is logged once per LOG_INTERVAL: once, unless the sends (awaited one
+    # by one at the diagnostics' 1 Hz) spanned more than an interval on a slow machine
+    intervals = 1 + int((time.monotonic() - first_sent) // LOG_INTERVAL)
     for reason in ("velocity has 2 values", "contains NaN or inf", "unknown description schema",
                    "Expecting property name", "positive definite", "maximum recursion depth",
                    "not a JSON object", "do not match the description's labels"):
-        assert log.count(reason) == 1, (reason, log)
+        assert 1 <= log.count(reason) <= intervals, (reason, intervals, log)
     assert mon.proc.poll() is None
 
 
@@ -471,7 +485,7 @@ def test_monitor_exits_cleanly_on_sigterm_and_refuses_a_bad_start(probe, start_m
               if s.name == f"{mon.status_name}: tracking"]
     assert status[-1].level == b"\x01" and "waiting for eps/description" in status[-1].message
     rc, seconds = mon.stop(signal.SIGTERM)
-    assert rc == 0 and seconds < 2.0, mon.log()
+    assert rc == 0 and seconds < PROMPT_EXIT, mon.log()
     bad = MonitorProcess(monitor_exe, node_logs, params={"angle_tolerance": 2.0})
     assert bad.proc.wait(30) == 1
     assert "cannot start" in bad.log() and "angle_tolerance" in bad.log() and "0.5" in bad.log()

@@ -7,7 +7,6 @@ import subprocess
 import sys
 
 import numpy as np
-import pytest
 from recordings import Recording, verify
 
 from eps_ros.dynamics import catalog
@@ -64,13 +63,12 @@ def committed_rows():
     return [[cell.strip() for cell in row.strip("|").split(" | ")] for row in rows]
 
 
-@pytest.fixture(scope="module")
-def fresh():
-    return claims.run()
+def test_the_paper_report_is_current_and_names_tests_that_exist():
+    """Every claim of a new run is in docs/paper.md as committed, with a residual that agrees.
 
-
-def test_the_paper_report_is_current(fresh):
-    """Every claim of a new run is in docs/paper.md as committed, with a residual that agrees."""
+    One run of the claims (~10 CPU-seconds) serves both checks.
+    """
+    fresh = claims.run()
     rows = committed_rows()
     assert len(rows) == len(fresh), "docs/paper.md is stale: run make figures"
     for row, line in zip(rows, report.table(fresh)[2:], strict=True):
@@ -78,9 +76,7 @@ def test_the_paper_report_is_current(fresh):
         assert row[:5] == expected[:5], f"docs/paper.md is stale (run make figures): {row}"
     for row, (claim, r) in zip(rows, fresh, strict=True):
         assert report.within(row[5], r), f"{claim.where}: committed {row[5]}, now {r}"
-
-
-def test_every_named_test_exists_and_holding_claims_are_small(fresh):
+    # every claim names a test that exists, and a claim that holds holds to < 1e-3
     for claim, r in fresh:
         path, name = claim.test.split("::")
         source = open(os.path.join(ROOT, "test", path), encoding="utf-8").read()

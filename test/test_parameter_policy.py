@@ -35,10 +35,13 @@ from eps_ros.host.parameter_policy import (
 )
 from eps_ros.params_file import load_params_file
 
-settings.register_profile("ci", max_examples=150, deadline=None,
+# make test: the same examples on every run (derandomized), so that a clean clone's suite
+# costs the same every time and a failure is one every run sees; make fuzz draws anew
+settings.register_profile("ci", max_examples=150, deadline=None, derandomize=True,
                           suppress_health_check=[HealthCheck.too_slow,
                                                  HealthCheck.function_scoped_fixture])
-settings.register_profile("deep", parent=settings.get_profile("ci"), max_examples=3000)
+settings.register_profile("deep", parent=settings.get_profile("ci"), max_examples=3000,
+                          derandomize=False)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 NAMES = [p.name for p in SIMULATOR_PARAMETERS]
@@ -237,11 +240,13 @@ def test_any_custom_file_is_refused_clearly_or_runs(tmp_path, doc):
     ("x" * (MAX_BYTES + 1), "bytes; at most"),
     (yaml.safe_dump({**so3, "name": ["not", "a", "string"]}), "'name' must be a string"),
 ])
-def test_hostile_custom_files_are_refused_fast(tmp_path, payload, reason):
+def test_hostile_custom_files_are_refused_without_blocking(tmp_path, payload, reason):
     start = time.monotonic()
     with pytest.raises(ParameterRefused, match=reason):
         custom_change(tmp_path, payload)
-    assert time.monotonic() - start < 1.0   # not a benchmark: a blocked node would take seconds
+    # not a benchmark (a refusal takes 0.5 s at most here): the unbounded parse of the
+    # nested file blocked the node for 17 s, the alias bomb for longer
+    assert time.monotonic() - start < 10.0
 
 
 def test_a_good_custom_file_runs(tmp_path):
@@ -303,14 +308,20 @@ def test_an_unquoted_off_is_the_mirror_mode_off():
 
 
 # -- every accepted state runs: tiny and huge omega, large perturbations ----------------
-#: The energy each method keeps over 10 s, relative (Gauss: rounding; explicit: the
+#: The energy each method keeps over at most 10 s, relative (Gauss: rounding; explicit: the
 #: substep rule's 1e-6 per step over at most 1000 grid steps).
 ENERGY_TOLERANCE = {"gauss4": 1e-10, "gauss6": 1e-10, "rk4": 2e-3, "rk8": 2e-3}
 RUN = settings(max_examples=max(8, settings().max_examples // 10), deadline=None)
 
 
-def runs_ten_seconds(params, omega=None, perturbation=None):
-    """Accepted (check_initial / perturb) means: 10 s of sim time, finite, energy kept."""
+#: Sim seconds an accepted start or perturbation of the drawn examples is run: a halt came
+#: at the first steps after acceptance; near the largest |omega| accepted (~1e6) every
+#: step is thousands of substeps, so 10 s of one example took 50 CPU-seconds.
+DRAWN_SECONDS = 1.0
+
+
+def runs(params, omega=None, perturbation=None, seconds=10.0):
+    """Accepted (check_initial / perturb) means: ``seconds`` of sim time, finite, energy kept."""
     model = POLICY.build(params)
     sim = Simulation(model, params["integration.method"], params["integration.dt"],
                      initial_omega=omega)
@@ -322,7 +333,7 @@ def runs_ten_seconds(params, omega=None, perturbation=None):
             assert "cannot be integrated" in str(exc) or "<= 1e+06" in str(exc), exc
             return False
     energy = sim.energy
-    sim.advance_to(sim.t + 10.0)
+    sim.advance_to(sim.t + seconds)
     assert sim.is_finite(), (omega, perturbation)
     if energy > 0.0:
         assert abs(sim.energy / energy - 1.0) <= ENERGY_TOLERANCE[sim.method.name]
@@ -349,7 +360,7 @@ def test_an_accepted_initial_omega_runs_from_1e_300_to_1e6(exponent, direction, 
         return
     if not any(omega):
         return
-    runs_ten_seconds(params, omega=omega)
+    runs(params, omega=omega, seconds=DRAWN_SECONDS)
 
 
 @RUN
@@ -358,14 +369,14 @@ def test_an_accepted_initial_omega_runs_from_1e_300_to_1e6(exponent, direction, 
 @example(size=6000.0, method="gauss4")
 @example(size=9000.0, method="gauss4")
 def test_an_accepted_perturbation_runs(size, method):
-    runs_ten_seconds({**DEFAULTS.params, "integration.method": method},
-                     perturbation=[size, size, 0.0])
+    runs({**DEFAULTS.params, "integration.method": method}, perturbation=[size, size, 0.0],
+         seconds=DRAWN_SECONDS)
 
 
 def test_no_islands_every_perturbation_up_to_9000_is_taken_and_runs():
     """Before: 2000, 4000, 7000, 8000 refused; 3000 ran; 5000, 6000, 9000 taken and halted."""
     for size in range(1000, 10000, 1000):
-        assert runs_ten_seconds(DEFAULTS.params, perturbation=[size, size, 0.0]), size
+        assert runs(DEFAULTS.params, perturbation=[size, size, 0.0]), size
 
 
 def test_refusals_read_as_sentences():

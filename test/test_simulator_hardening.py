@@ -18,6 +18,7 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from ros_graph import PROMPT_EXIT
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
@@ -60,10 +61,10 @@ def test_refused_files_and_values_leave_the_node_running(probe, start_simulator,
     for name, payload in files.items():
         path = tmp_path / name
         path.write_bytes(payload)
-        t0 = time.monotonic()
         result = probe.set_parameters(sim.node, {"custom.file": str(path), "system": "custom"})
         assert not result[0].successful and reasons[name] in result[0].reason, result[0].reason
-        assert time.monotonic() - t0 < 5.0        # answered, not blocked for 17 s
+    # how fast each is refused is the library's test (test_parameter_policy.py counts the
+    # parser's work); here: answered, and the node goes on
     # values for a system that is not running are refused when set, not at the switch
     for name, value in (("sleigh.inertia", 1e308), ("sleigh.mass", 1e308),
                         ("euler_top.inertia", [1e308] * 9)):
@@ -119,14 +120,15 @@ def test_a_rate_change_takes_effect_at_once(probe, start_simulator):
     diags = probe.listen(DiagnosticArray, "/diagnostics")
     assert probe.set_one(sim.node, "publish_rate", 0.1).successful
     # a health report after the change: the loop is in its 10 s wait, and it answers
+    slow = time.monotonic()
     reports = len(sim.statuses(diags))
     probe.spin_until(lambda: len(sim.statuses(diags)) > reports, what="a report at 0.1 Hz")
     before = len(state)
-    t0 = time.monotonic()
     assert probe.set_one(sim.node, "publish_rate", 100.0).successful
-    probe.spin_until(lambda: len(state) > before + 10, timeout=5,
-                     what="eps/state at 100 Hz again")
-    assert time.monotonic() - t0 < 3.0
+    probe.spin_until(lambda: len(state) > before + 10, what="eps/state at 100 Hz again")
+    # causal, not a speed bound: a loop that finished its 10 s wait at 0.1 Hz first could
+    # not have published 10 states at the new rate before that wait was over
+    assert time.monotonic() - slow < 1.0 / 0.1
 
 
 def test_work_that_cannot_run_in_real_time_is_refused_or_degrades_visibly(probe,
@@ -229,7 +231,7 @@ def test_sighup_ends_the_node_cleanly(probe, start_simulator):
     sim = start_simulator()
     sim.description(probe)
     rc, seconds = sim.stop(signal.SIGHUP)
-    assert rc == 0 and seconds < 2.0 and "Traceback" not in sim.log()
+    assert rc == 0 and seconds < PROMPT_EXIT and "Traceback" not in sim.log()
 
 
 @pytest.mark.realtime

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
+from ros_graph import PROMPT_EXIT
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -156,7 +157,7 @@ def test_clean_exit_on_signal(probe, start_simulator, sig):
     sim.description(probe)
     probe.spin_until(lambda: len(state) >= 200, what="200 states")    # running at 1 kHz
     rc, seconds = sim.stop(sig)
-    assert rc == 0 and seconds < 2.0, sim.log()
+    assert rc == 0 and seconds < PROMPT_EXIT, sim.log()
     assert "Traceback" not in sim.log() and "Error" not in sim.log()
 
 
