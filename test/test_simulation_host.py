@@ -6,6 +6,7 @@ happens while it runs is seen every time, whatever the machine's load.
 """
 
 import math
+import re
 import threading
 import time
 
@@ -458,3 +459,60 @@ def test_a_refused_command_keeps_the_previous_one_and_is_counted():
     assert host.refusals.total == 2 and host.commands == 1
     assert any("eps/effort refused: effort must have every |u_i| <= 1 (effort.max); got 1.5; "
                "the previous command stays" in text for _, text in out.lines)
+
+
+def health_reports(host, wall, count, seconds=1.0):
+    """Return the values of ``count`` health reports, one per ``seconds`` of wall time."""
+    reports = []
+    for _ in range(count):
+        run_for(host, wall, seconds)
+        reports.append(host.health(wall.now)[2])
+    return reports
+
+
+@pytest.mark.parametrize("system", ["suslov", "euler_top", "chaplygin_sleigh"])
+def test_health_reports_a_constant_energy_for_a_conservative_system(system):
+    """T = 1/2 w.I.w is a first integral when K = 0 (eq. 1.5): constant to rounding."""
+    host, _, wall = host_of(system=system, real_time_factor=5.0)
+    reports = health_reports(host, wall, 4)
+    assert reports[-1]["sim_time"] > 10.0 and reports[-1]["system"] == system
+    np.testing.assert_allclose([r["energy"] for r in reports], 1.0, rtol=1e-12)
+    assert all(abs(r["energy_drift"]) < 1e-12 for r in reports)
+
+
+def test_health_reports_the_energy_the_friction_takes():
+    """dT/dt = -w.K w <= 0 (Section 3): the reported energy never grows and falls."""
+    host, _, wall = host_of(system="caratheodory_sleigh", real_time_factor=5.0)
+    energies = [r["energy"] for r in health_reports(host, wall, 3)]
+    assert all(b <= a for a, b in zip(energies, energies[1:]))
+    assert energies[-1] < energies[0]
+
+
+def test_the_default_start_reverses_within_a_minute():
+    """`ros2 run eps_ros simulator` with no arguments: the host's defaults are the node's.
+
+    It starts on the unstable half-line of the Suslov top's steady rotation and arrives on
+    the asymptotically stable one within 60 s of sim time (the paper's reversal).
+    """
+    host, out, wall = host_of()
+    line = out.docs[0]["steady_motions"][0]
+    assert line["asymptotically_stable"]
+    stable = np.array(line["direction"])
+
+    def cosine():
+        w = host.sim.omega
+        return w @ stable / np.linalg.norm(w) / np.linalg.norm(stable)
+
+    assert cosine() < -0.99
+    while cosine() <= 0.9999:
+        assert host.sim.t < 60.0, "no reversal within a minute of sim time"
+        run_for(host, wall, 0.1)
+
+
+@pytest.mark.parametrize("params,expected", [
+    ({"sleigh.inertia": 1e308}, "sleigh.inertia must be in (0, 1e6]; got 1e+308"),
+    ({"integration.dt": 1e-5, "real_time_factor": 100.0}, "steps per wall second")])
+def test_a_bad_start_value_is_refused_by_the_host(params, expected):
+    """The node turns this refusal into its one `cannot start` line (test_simulator_hardening)."""
+    with pytest.raises(ParameterRefused, match=re.escape(expected)):
+        host_of(**params)

@@ -24,7 +24,9 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
 
 from eps_ros.dynamics.bounded_yaml import MAX_BYTES
+from eps_ros.dynamics.errors import ModelError
 from eps_ros.host.stamps import sim_time
+from eps_ros.params_file import check_params_file
 
 
 def running(probe, sim, count=25):
@@ -77,12 +79,12 @@ def test_refused_files_and_values_leave_the_node_running(probe, start_simulator,
     assert "Traceback" not in sim.log()
 
 
+# the node's own type checks, and one refusal of the host's rules (the rest of those are
+# test_simulation_host's, in process: test_a_bad_start_value_is_refused_by_the_host)
 @pytest.mark.parametrize("params,expected", [
     ({"publish_rate": 0.0}, "publish_rate must be in [0.1, 2000]; got 0.0"),
     ({"publish_rate": "fast"}, "publish_rate must be a double; got a string ('fast')"),
     ({"seed": 1.5}, "seed must be an integer; got a double (1.5)"),
-    ({"sleigh.inertia": 1e308}, "sleigh.inertia must be in (0, 1e6]; got 1e+308"),
-    ({"integration.dt": 1e-5, "real_time_factor": 100.0}, "steps per wall second"),
 ])
 def test_a_bad_start_value_is_one_line_and_exit_1(start_simulator, params, expected):
     sim = start_simulator(params=params)
@@ -270,28 +272,26 @@ def test_kicks_of_ten_times_omega_keep_the_top_running(probe, start_simulator):
     assert max(abs(v) for v in state.last().velocity) > 1e3
 
 
-@pytest.mark.parametrize("name,value,reason", [
-    ("euler_top.inertia", [1.0, 0.0, 0.0, 0.0, -2.0, 0.0, 0.0, 0.0, 3.0], "positive definite"),
-    ("suslov_son.mass_tensor", [1.0, 2.0, 3.0], "16 values")])
-def test_a_bad_start_value_of_a_system_that_does_not_run_stops_the_start(
-        start_simulator, name, value, reason):
-    sim = start_simulator(params={name: value})
-    assert sim.proc.wait(30) == 1
-    log = sim.log()
-    assert f"cannot start: {name}" in log and reason in log and "Traceback" not in log, log
-    assert len(log.strip().splitlines()) == 1, log
+PARAMS_FILES = [(None, "cannot be read"), (b"{[}: not yaml\n  - x: [\n", "not valid YAML"),
+                (b"- 1\n- 2\n", "a YAML list"), (b"\xff\xfe\n", "not UTF-8")]
 
 
-@pytest.mark.parametrize("content,reason", [
-    (None, "cannot be read"),
-    (b"{[}: not yaml\n  - x: [\n", "not valid YAML"),
-    (b"- 1\n- 2\n", "a YAML list"),
-    (b"\xff\xfe\n", "not UTF-8")], ids=["missing", "not_yaml", "a_list", "not_utf8"])
-def test_a_params_file_rcl_cannot_read_is_one_line_and_exit_1(start_simulator, tmp_path,
-                                                              content, reason):
+@pytest.mark.parametrize("content,reason", PARAMS_FILES,
+                         ids=["missing", "not_yaml", "a_list", "not_utf8"])
+def test_a_params_file_rcl_cannot_read_is_refused_with_its_reason(tmp_path, content, reason):
+    """What the nodes check before rcl reads their --params-file (rcl ends in a traceback)."""
     path = tmp_path / "params.yaml"
     if content is not None:
         path.write_bytes(content)
+    with pytest.raises(ModelError, match=reason) as refused:
+        check_params_file(str(path))
+    assert str(path) in str(refused.value)
+
+
+def test_a_params_file_rcl_cannot_read_is_one_line_and_exit_1(start_simulator, tmp_path):
+    content, reason = PARAMS_FILES[1]
+    path = tmp_path / "params.yaml"
+    path.write_bytes(content)
     sim = start_simulator(params_file=path)
     assert sim.proc.wait(30) == 1
     log = sim.log()

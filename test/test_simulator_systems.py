@@ -80,28 +80,17 @@ def test_sleigh_total_turn_seen_on_odom_is_pi_A(probe, start_simulator):
     np.testing.assert_allclose(abs(yaw[-1] - yaw[0]), math.pi * A, rtol=1e-6)
 
 
-@pytest.mark.parametrize("system", ["suslov", "euler_top", "chaplygin_sleigh"])
-def test_energy_on_diagnostics_is_constant_for_conservative_systems(probe, start_simulator,
-                                                                   system):
-    sim = start_simulator(params={"system": system, "real_time_factor": 5.0})
+def test_energy_on_diagnostics_is_the_running_systems(probe, start_simulator):
+    """The contract: /diagnostics carries the energy and its drift (the numbers for every
+    system, conservative or not, are test_simulation_host's)."""
+    sim = start_simulator(params={"system": "euler_top", "real_time_factor": 5.0})
     diags = probe.listen(DiagnosticArray, "/diagnostics")
-    probe.spin_until(lambda: len(sim.statuses(diags)) >= 4, timeout=30,
-                     what="4 diagnostics")
+    probe.spin_until(lambda: len(sim.statuses(diags)) >= 2, timeout=30,
+                     what="2 diagnostics")
     seen = sim.statuses(diags)
-    energies = [float(v["energy"]) for _, v in seen]
-    assert float(seen[-1][1]["sim_time"]) > 10.0
-    np.testing.assert_allclose(energies, 1.0, rtol=1e-12)
+    assert float(seen[-1][1]["sim_time"]) > 0.0 and seen[-1][1]["system"] == "euler_top"
+    np.testing.assert_allclose([float(v["energy"]) for _, v in seen], 1.0, rtol=1e-12)
     assert all(abs(float(v["energy_drift"])) < 1e-12 for _, v in seen)
-
-
-def test_friction_dissipates_energy(probe, start_simulator):
-    sim = start_simulator(params={"system": "caratheodory_sleigh", "real_time_factor": 5.0})
-    diags = probe.listen(DiagnosticArray, "/diagnostics")
-    probe.spin_until(lambda: len(sim.statuses(diags)) >= 3, timeout=30,
-                     what="3 diagnostics")
-    energies = [float(v["energy"]) for _, v in sim.statuses(diags)]
-    assert all(b <= a for a, b in zip(energies, energies[1:], strict=False))
-    assert energies[-1] < energies[0]
 
 
 def test_sim_time_is_one_monotonic_clock_on_every_output(probe, start_simulator):
@@ -191,24 +180,6 @@ def test_a_state_one_step_cannot_take_is_substepped_and_runs(probe, start_simula
     probe.spin_until(lambda: len(state) > count + 10, what="states after the perturbation")
     assert all(math.isfinite(v) for v in state.last().velocity)
     assert probe.call(Trigger, sim.topic("eps/reverse")).success
-
-
-def test_default_start_reverses_within_a_minute(probe, start_simulator):
-    sim = start_simulator()                                  # no arguments at all
-    doc = sim.description(probe)
-    stable = np.array(doc["steady_motions"][0]["direction"])  # the asymptotically stable half-line
-    assert doc["steady_motions"][0]["asymptotically_stable"]
-    state = probe.listen(JointState, sim.topic("eps/state"))
-
-    def cosine(msg):
-        w = np.array(msg.velocity)
-        return w @ stable / np.linalg.norm(w) / np.linalg.norm(stable)
-
-    probe.spin_until(lambda: len(state) > 0, what="eps/state")
-    assert cosine(state.messages()[0]) < -0.99             # starts on the unstable half-line
-    probe.spin_until(lambda: cosine(state.last()) > 0.9999, timeout=60.0,
-                     what="the reversal onto the stable half-line")
-    assert sim_time(state.last()) < 60.0
 
 
 def test_overrun_is_bounded_counted_and_reported(probe, start_simulator):
