@@ -65,8 +65,8 @@ def test_refused_files_and_values_leave_the_node_running(probe, start_simulator,
         path.write_bytes(payload)
         result = probe.set_parameters(sim.node, {"custom.file": str(path), "system": "custom"})
         assert not result[0].successful and reasons[name] in result[0].reason, result[0].reason
-    # how fast each is refused is the library's test (test_parameter_policy.py counts the
-    # parser's work); here: answered, and the node goes on
+    # that each is refused without blocking is test_parameter_policy.py's, in process;
+    # here: answered with the reason, and the node goes on
     # values for a system that is not running are refused when set, not at the switch
     for name, value in (("sleigh.inertia", 1e308), ("sleigh.mass", 1e308),
                         ("euler_top.inertia", [1e308] * 9)):
@@ -120,16 +120,16 @@ def test_a_rate_change_takes_effect_at_once(probe, start_simulator):
     assert not probe.set_one(sim.node, "publish_rate", 1e-9).successful
     state = probe.listen(JointState, sim.topic("eps/state"))    # matched before the clock runs
     diags = probe.listen(DiagnosticArray, "/diagnostics")
+    slow = time.monotonic()             # before the change: the 10 s wait starts after it
     assert probe.set_one(sim.node, "publish_rate", 0.1).successful
     # a health report after the change: the loop is in its 10 s wait, and it answers
-    slow = time.monotonic()
     reports = len(sim.statuses(diags))
     probe.spin_until(lambda: len(sim.statuses(diags)) > reports, what="a report at 0.1 Hz")
     before = len(state)
     assert probe.set_one(sim.node, "publish_rate", 100.0).successful
     probe.spin_until(lambda: len(state) > before + 10, what="eps/state at 100 Hz again")
     # causal, not a speed bound: a loop that finished its 10 s wait at 0.1 Hz first could
-    # not have published 10 states at the new rate before that wait was over
+    # not have published a state before that wait, begun after ``slow``, was over
     assert time.monotonic() - slow < 1.0 / 0.1
 
 
