@@ -106,9 +106,10 @@ def work(t, omega, u):
     return CubicSpline(t, omega @ np.asarray(u, dtype=float)).integrate(t[0], t[-1])
 
 
+# the constrained sleigh through DDS (names, a subset, all n; the admissible part acts);
+# the same balance on the Euler top, the Suslov top and the sleigh for every method is
+# test_effort's, in process
 @pytest.mark.parametrize("system, commands", [
-    ("euler_top", [(["wx", "wy", "wz"], [0.3, -0.2, 0.25]), (["wy"], [0.6]),
-                   ([], [-0.4, 0.1, -0.3])]),
     ("chaplygin_sleigh", [(["u", "omega"], [0.5, -0.3]), (["omega"], [0.8]),
                           ([], [-0.6, 2.0, 0.1])]),
 ])

@@ -209,9 +209,10 @@ def friction_sleigh_heading(m, J0, xi, eta, k, w_d, until_angle, inertia, stable
     return y[3], abs(y[2])
 
 
-# (xi, eta, friction k or None for the Chaplygin sleigh)
-SLEIGHS = [(0.4, 0.0, None), (0.4, 0.15, None), (-0.4, 0.0, None), (-0.3, -0.2, None),
-           (0.4, 0.0, 2.0), (0.4, 0.0, 20.0)]
+# (xi, eta, friction k or None for the Chaplygin sleigh): both signs of xi, an offset blade
+# and friction through DDS; the detector's numbers on more sleighs, in process, are
+# test_reversal's (heading = A x the swept phase, the friction sleigh's e-folding time)
+SLEIGHS = [(0.4, 0.15, None), (-0.3, -0.2, None), (0.4, 0.0, 2.0)]
 
 
 def test_sleigh_heading_change_is_pi_A_within_the_tolerance_bound(probe, start_pair):
