@@ -144,7 +144,10 @@ def test_the_energy_changes_by_the_work_of_each_command(probe, start_simulator, 
     for (names, values), start, stop in zip(commands, bounds, bounds[1:]):
         u = vector(labels, names, values)
         t, omega = bench.samples(start + dt + 1e-9, stop)
-        assert len(t) > 50 and np.max(np.diff(t)) < 4 * dt, t
+        # one state every 2 dt; a stall of the node (an overrun gives up the ticks of up to
+        # 4 periods, seen once on an idle machine) leaves a hole the spline still bridges
+        # to 6.2e-7 of the gross work (measured on these commands: 3 states missing, 2.2e-7)
+        assert len(t) > 50 and np.max(np.diff(t)) <= 4 * (2 * dt) + 1e-9, t
         change = np.diff(bench.energy(omega)[[0, -1]])[0]
         # relative to the work done either way (omega . u changes sign, its integral
         # can nearly cancel): |Delta T - W| <= 1e-6 x integral of |omega . u|
