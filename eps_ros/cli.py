@@ -89,8 +89,21 @@ def _analyze(args):
         print(f"  eigenvalues [{eig}]  u = {s['unstable']}  s = {s['stable']}  "
               f"index {s['index']}  asymptotically stable: {s['asymptotically_stable']}"
               + ("  DEGENERATE" if s["degenerate"] else ""))
-    print(f"index sum {doc['index_sum']}, Euler characteristic of S^(p-1) "
-          f"{doc['euler_characteristic']}")
+    for k, f in enumerate(doc["families"]):
+        kind = "linear" if f["linear"] else "not linear"
+        print(f"family {k}: dimension {f['dimension']} (as a set of lines), degree {f['degree']}, "
+              f"{kind}" + ("" if f["certified"] else " (trace test not passed)"))
+        for v in f["span"] or []:
+            print(f"  span {[round(x, 9) for x in v]}")
+        if not f["real_points"]:
+            print("  no real point found (a complex family)")
+        for w, st, sr in zip(f["real_points"], f["stability"], f["stability_reversed"]):
+            print(f"  point {[round(x, 6) for x in w]}: {st}, reversed {sr}")
+    if doc["theorem3"] is None:
+        print(f"index sum {doc['index_sum']}, Euler characteristic of S^(p-1) "
+              f"{doc['euler_characteristic']}")
+    else:
+        print(f"Theorem 3 (index sum) does not apply: {doc['theorem3']}")
     return 0
 
 

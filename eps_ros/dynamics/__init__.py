@@ -7,6 +7,7 @@ imports rclpy or rerun)::
 
     model = eps.catalog_model("suslov")          # or custom_model(path), model_of(EPSSystem)
     steady = eps.steady_motions(model.system)    # every SLSM (4.3), stability, index (4.7)
+    steady.families                              # steady motions that are not isolated
     path = eps.trajectory(model, 30.0)           # omega, reaction, energy, pose
     events = eps.reversal_events(path)           # unstable_steady, departure, reversal
     held = eps.trajectory(model, 30.0, effort=lambda t, omega: -0.1 * omega)   # a command u
@@ -28,6 +29,7 @@ from .errors import ModelError
 from .lie_algebra import LieAlgebra
 from .reversal import Event, ReversalDetector, reversal_events
 from .simulation import Simulation, Trajectory, ensemble, trajectory
+from .steady_families import Family
 from .steady_motions import SLSM, SteadySet, steady_motions
 
 __all__ = [
@@ -37,7 +39,7 @@ __all__ = [
     # motion
     "trajectory", "Trajectory", "ensemble", "Simulation", "Effort",
     # steady motions
-    "steady_motions", "SteadySet", "SLSM",
+    "steady_motions", "SteadySet", "SLSM", "Family",
     # the reversal
     "reversal_events", "Event", "ReversalDetector",
     # the description document

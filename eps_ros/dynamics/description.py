@@ -17,10 +17,14 @@ import numpy as np
 from .eps_system import EPSSystem
 from .errors import ModelError
 from .lie_algebra import LieAlgebra
+from .steady_families import FAMILY_STABILITIES, spectrum_type, transverse_spectrum
 from .steady_motions import STABILITIES
 
-#: Version of the document's layout; readers (the monitor) refuse others.
-SCHEMA = "eps_ros/description/1"
+#: Version of the document's layout.  2 added ``families`` and ``theorem3``; every field
+#: of 1 is still there with its meaning, so the readers here take both.
+SCHEMA = "eps_ros/description/2"
+#: The layouts :func:`read_description` reads.
+SCHEMAS = ("eps_ros/description/1", SCHEMA)
 
 
 def _eig_pairs(eig):
@@ -48,6 +52,28 @@ def steady_motion_entry(line):
     }
 
 
+def family_entry(family):
+    """Return one family of steady motions as a JSON-ready dict.
+
+    ``real_points`` are full omega at T = 1 (at most
+    :data:`steady_families.MAX_POINTS`); ``stability`` and ``eigenvalues`` (the
+    spectrum of (4.6) transverse to the family) are at each point, ``..._reversed``
+    at its opposite; ``span`` (orthonormal rows) when ``linear``.
+    """
+    return {
+        "dimension": family.dimension,
+        "degree": family.degree,
+        "linear": bool(family.linear),
+        "span": None if family.span is None else [[float(x) for x in v] for v in family.span.T],
+        "real_points": [[float(x) for x in w] for w in family.points],
+        "stability": list(family.stability),
+        "stability_reversed": list(family.stability_reversed),
+        "eigenvalues": [_eig_pairs(e) for e in family.eigenvalues],
+        "eigenvalues_reversed": [_eig_pairs(e) for e in family.eigenvalues_reversed],
+        "certified": bool(family.certified),
+    }
+
+
 def describe(simulation, parameters=None):
     """Return the description of a Simulation's system: the document of eps/description.
 
@@ -65,7 +91,9 @@ def describe(simulation, parameters=None):
         ``structure_constants``, ``inertia``, ``constraints``, ``dissipation``,
         ``group``, ``initial_omega``, ``energy`` [J], ``steady_motions`` (each with
         ``direction`` at T = 1, ``eigenvalues`` of (4.6), ``stability`` of both
-        halves, ``index`` (4.7)), ``index_sum``, ``euler_characteristic`` (Theorem 3).
+        halves, ``index`` (4.7)), ``families`` of steady motions that are not
+        isolated (:func:`family_entry`), ``index_sum``, ``euler_characteristic``
+        (Theorem 3) and ``theorem3`` (null when it applies, else why not).
 
     """
     sysm = simulation.system
@@ -91,7 +119,9 @@ def describe(simulation, parameters=None):
         "pending": ["steady_motions"] if steady.pending else [],
         "all_steady": steady.all_steady,
         "steady_motions": [steady_motion_entry(line) for line in steady.lines],
+        "families": [family_entry(f) for f in steady.families],
         "index_sum": steady.index_sum,
+        "theorem3": steady.theorem3,
         "euler_characteristic": steady.euler_characteristic,
     }
     if parameters is not None:
@@ -123,6 +153,7 @@ class HalfLine:
     sign: int                 # +1 along the description's direction, -1 opposite
     direction: np.ndarray     # full omega at energy T = 1 on this half
     stability: str
+    family = None             # the index of a family (FamilyMember), None for a line
 
     @property
     def half(self):
@@ -135,6 +166,35 @@ class HalfLine:
         return (self.line, self.sign)
 
 
+class FamilyMember:
+    """The member of a family of steady motions nearest a state, seen as a half-line.
+
+    ``line`` is -1 and ``half`` '+1' (a family holds both halves of each of its lines);
+    ``family`` is its index in the description's ``families``.  Its stability (the
+    transverse spectrum of (4.6) there, :mod:`steady_families`) is computed when first
+    asked for: a state far from every steady motion never pays for it.
+    """
+
+    line, sign, half = -1, 1, "+1"
+
+    def __init__(self, lines, family, direction):
+        self._lines, self.family, self.direction = lines, family, direction
+        self._stability = None
+
+    @property
+    def key(self):
+        """Return ('family', index): a motion anywhere on the family is near the same one."""
+        return ("family", self.family)
+
+    @property
+    def stability(self):
+        """Return the type of the transverse spectrum here (:data:`FAMILY_STABILITIES`)."""
+        if self._stability is None:
+            eig, scale = self._lines.transverse(self, 1.0)
+            self._stability = spectrum_type(eig, scale)
+        return self._stability
+
+
 class SteadyLines:
     """The SLSM half-lines of one described system and the kinetic-energy metric.
 
@@ -144,8 +204,10 @@ class SteadyLines:
     """
 
     def __init__(self, system, halves, name, group, labels, revision=0, recording_id="",
-                 all_steady=False, trajectory_start=0.0, pending=False):
+                 all_steady=False, trajectory_start=0.0, pending=False, families=()):
         self.system = system
+        # each family: (span's I-orthonormal basis, n x k, or None; its real points, I-unit)
+        self.families = tuple(families)
         self.pending = pending      # the simulator is still searching the lines
         self.trajectory_start = float(trajectory_start)
         self.halves = tuple(halves)
@@ -164,14 +226,24 @@ class SteadyLines:
             self._unit[h.key] = tuple(map(float, d))                       # d / |d|_I
             self._metric[h.key] = tuple(map(float, self.inertia @ d))     # I d / |d|_I
         self._lines = [h for h in self.halves if h.sign > 0]
+        self._families = [self._family_geometry(*f) for f in self.families]
+
+    def _family_geometry(self, span, points):
+        """Return (U, points): U I-orthonormal on a linear family's span, else the points."""
+        unit = [w / math.sqrt(w @ self.inertia @ w) for w in points]
+        if span is None:
+            return None, np.array(unit).reshape(-1, self.n)
+        S = np.asarray(span, float).T                  # n x k
+        L = np.linalg.cholesky(S.T @ self.inertia @ S)
+        return S @ np.linalg.inv(L).T, np.array(unit).reshape(-1, self.n)
 
     @classmethod
     def _read(cls, doc):
         if not isinstance(doc, dict):
             raise DescriptionError("the description is not a JSON object")
-        if doc.get("schema") != SCHEMA:
+        if doc.get("schema") not in SCHEMAS:
             raise DescriptionError(f"unknown description schema {doc.get('schema')!r}; "
-                                   f"this monitor reads {SCHEMA!r}")
+                                   f"this monitor reads {' and '.join(map(repr, SCHEMAS))}")
         try:
             with np.errstate(all="ignore"):   # overflow is reported by the checks below
                 return cls._build(doc)
@@ -212,14 +284,17 @@ class SteadyLines:
         return cls(system, halves, str(doc["system"]), str(doc.get("group", "none")),
                    labels, revision, str(doc.get("recording_id", "")),
                    bool(doc.get("all_steady", False)), float(doc.get("trajectory_start", 0.0)),
-                   pending="steady_motions" in pending)
+                   pending="steady_motions" in pending,
+                   families=[_read_family(k, entry, system.n)
+                             for k, entry in enumerate(doc.get("families", []))])
 
     # -- geometry ------------------------------------------------------------
     @property
     def trackable(self):
-        """Return True when some half-line is isolated (not ``neutral``)."""
-        return not self.pending and not self.all_steady and \
-            any(h.stability != "neutral" for h in self.halves)
+        """Return True when some half-line is isolated (not ``neutral``) or a family is real."""
+        return not self.pending and not self.all_steady and (
+            any(h.stability != "neutral" for h in self.halves) or
+            any(len(points) for _, points in self._families))
 
     def half(self, line, sign):
         """Return the HalfLine ``(line, sign)``."""
@@ -228,7 +303,8 @@ class SteadyLines:
     def same_physics(self, other):
         """Return True when ``other`` has the same system and lines (a node setting changed)."""
         a, b = self.system, other.system
-        if self.labels != other.labels or len(self.halves) != len(other.halves):
+        if self.labels != other.labels or len(self.halves) != len(other.halves) or \
+                len(self.families) != len(other.families):
             return False
         if not all(np.array_equal(x, y) for x, y in (
                 (a.algebra.c, b.algebra.c), (a.inertia, b.inertia),
@@ -236,10 +312,16 @@ class SteadyLines:
             return False
         return all(h.key == g.key and h.stability == g.stability and
                    np.array_equal(h.direction, g.direction)
-                   for h, g in zip(self.halves, other.halves))
+                   for h, g in zip(self.halves, other.halves)) and all(
+            (f[0] is None) == (g[0] is None) and np.array_equal(f[1], g[1]) and
+            (f[0] is None or np.array_equal(f[0], g[0]))
+            for f, g in zip(self.families, other.families))
 
     def unit(self, half):
         """Return the half's direction scaled to |d|_I = 1, as a tuple."""
+        if half.family is not None:
+            d = half.direction
+            return tuple(map(float, d / math.sqrt(d @ self.inertia @ d)))
         return self._unit[half.key]
 
     @staticmethod
@@ -258,6 +340,8 @@ class SteadyLines:
         1e-300 rad/s (whose w.I.w underflows) has its angle like any other.
         """
         w = omega if isinstance(omega, tuple) else tuple(map(float, omega))
+        if half.family is not None:
+            return self._family_angle(half.family, w)[0]
         if _along is None:
             w = _unit_max(w) or w
         along = _dot(self._metric[half.key], w) if _along is None else _along
@@ -265,32 +349,112 @@ class SteadyLines:
         perp = tuple(x - along * d for x, d in zip(w, self._unit[half.key]))
         return math.atan2(math.sqrt(max(self._norm2(perp), 0.0)), along)
 
+    def _family_angle(self, k, omega):
+        """Return (angle, nearest member at |d|_I = 1) from omega to family k's real part.
+
+        A linear family: the angle to its span in the kinetic metric (the member is
+        the I-orthogonal projection).  A non-linear one: to the nearest of its real
+        sample points, up to sign.
+        """
+        U, points = self._families[k]
+        w = np.asarray(omega, float)
+        w = w / np.max(np.abs(w))
+        norm = math.sqrt(max(float(w @ self.inertia @ w), 0.0))
+        if U is not None:
+            c = U.T @ self.inertia @ w
+            member = U @ c
+            perp = w - member
+            size = float(np.linalg.norm(c))
+            angle = math.atan2(math.sqrt(max(float(perp @ self.inertia @ perp), 0.0)), size)
+            return angle, (member / size if size > 0.0 else U[:, 0])
+        if not len(points):
+            return math.pi, None
+        c = points @ self.inertia @ w
+        j = int(np.argmax(np.abs(c)))
+        member = points[j] * math.copysign(1.0, c[j])
+        return math.acos(min(1.0, abs(float(c[j])) / norm)), member
+
+    def transverse(self, member, energy):
+        """Return the transverse spectrum of (4.6) (and its scale) at a family member, energy T."""
+        U, points = self._families[member.family]
+        d = member.direction
+        z = self.system.reduce_omega(d / math.sqrt(d @ self.inertia @ d) * math.sqrt(2 * energy))
+        if U is not None:
+            tangent = np.column_stack([self.system.reduce_omega(u) for u in U.T])
+        else:
+            tangent = np.column_stack([z, *self._nonlinear_tangent(z)])
+        return transverse_spectrum(self.system, z, tangent)
+
+    def _nonlinear_tangent(self, z):
+        """Return the kernel of dQ(z, .) beside z: the non-linear family's cone at z."""
+        from scipy.linalg import null_space
+        J = 2.0 * np.einsum("aij,j->ai", self.system.Q, z)
+        return list(null_space(J, rcond=1e-7).T)
+
     def nearest(self, omega):
-        """Return (half, angle, energy) of the half-line nearest omega, or None at rest."""
-        if not self._lines:
-            return None
+        """Return (half, angle, energy) of the steady motion nearest omega, or None at rest.
+
+        The half is a :class:`HalfLine` of an isolated line or the
+        :class:`FamilyMember` of a family, whichever is nearer.
+        """
         w = tuple(map(float, omega))
         u = _unit_max(w)
-        if u is None:
+        if u is None or not (self._lines or self._families):
             return None
+        found = None
+        for k in range(len(self._families)):
+            angle, member = self._family_angle(k, u)
+            if member is not None and (found is None or angle < found[1]):
+                found = (FamilyMember(self, k, member), angle)
+        if not self._lines:
+            return found[0], found[1], 0.5 * self._norm2(w)
         best, along = None, 0.0
         for line in self._lines:
             c = _dot(self._metric[line.key], u)
             if best is None or abs(c) > abs(along):
                 best, along = line, c
         half = best if along >= 0.0 else self.half(best.line, -1)
+        angle = self.angle(u, half, abs(along))
+        if found is not None and found[1] < angle:
+            half, angle = found
         # T itself may underflow to 0 for a tiny motion: the angle does not
-        return half, self.angle(u, half, abs(along)), 0.5 * self._norm2(w)
+        return half, angle, 0.5 * self._norm2(w)
 
     def e_folding_time(self, half, energy):
         """Return 1 / max Re of the spectrum of (4.6) at the point of ``half`` with energy T.
 
         For K = 0 the field is homogeneous quadratic and the spectrum scales with
         sqrt(T); with friction it does not, so the Jacobian is evaluated at that point.
+        At a family member the spectrum is the transverse one.
         """
+        if half.family is not None:
+            rate = float(self.transverse(half, energy)[0].real.max(initial=-math.inf))
+            return 1.0 / rate if rate > 0.0 else math.inf
         z = self.system.reduce_omega(half.direction * math.sqrt(energy))
         rate = float(np.linalg.eigvals(self.system.jacobian(z)).real.max())
         return 1.0 / rate if rate > 0.0 else math.inf
+
+
+def _read_family(k, entry, n):
+    """Return (span or None, real points) of one ``families`` entry, checked."""
+    where = f"families[{k}]"
+    points = np.asarray(entry["real_points"], dtype=float).reshape(-1, n) \
+        if entry["real_points"] else np.zeros((0, n))
+    if not np.all(np.isfinite(points)) or (len(points) and not np.all(points.any(axis=1))):
+        raise DescriptionError(f"{where}.real_points must be rows of {n} finite numbers, "
+                               "not all zero")
+    for stability in entry.get("stability", []):
+        if stability not in FAMILY_STABILITIES:
+            raise DescriptionError(f"{where}.stability {stability!r} is not one of "
+                                   f"{', '.join(FAMILY_STABILITIES)}")
+    span = entry.get("span")
+    if span is None:
+        return None, points
+    S = np.asarray(span, dtype=float)
+    if S.ndim != 2 or S.shape[1] != n or not np.all(np.isfinite(S)) or \
+            np.linalg.matrix_rank(S) != S.shape[0]:
+        raise DescriptionError(f"{where}.span must be independent rows of {n} finite numbers")
+    return S, points
 
 
 def read_description(doc):

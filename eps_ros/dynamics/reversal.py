@@ -41,6 +41,10 @@ GAP_SPACINGS = 5.0
 SPACING_STATES = 8
 
 
+#: Stabilities that the linearisation leaves open: no events are built on them.
+UNDECIDED = ("neutral", "degenerate")
+
+
 @dataclass
 class Event:
     """One event of the reversal (docs/monitor.md), as the monitor publishes it.
@@ -169,10 +173,11 @@ class ReversalDetector:
         elif old.same_physics(lines):
             # a node setting changed (maybe the publish rate: the spacing of states)
             self._spacing, self._spaced = None, 0
-            # the same lines in the same order: carry the halves over by key
-            if self.near is not None:
+            # the same lines in the same order: carry the halves over by key (a family
+            # member keeps its direction; its family is the same)
+            if self.near is not None and self.near.family is None:
                 self.near = lines.half(*self.near.key)
-            if self.origin is not None:
+            if self.origin is not None and self.origin.half.family is None:
                 self.origin.half = lines.half(*self.origin.half.key)
             self._candidate = None
         else:
@@ -226,7 +231,7 @@ class ReversalDetector:
                 if entry is not None:
                     self._set_origin_pose(self.origin, entry)
             self.near = None
-        if angle >= tol or half.stability == "neutral":
+        if angle >= tol or half.stability in UNDECIDED:
             self._candidate = None
             return
         if self._candidate is None or self._candidate[0].key != half.key:
@@ -316,16 +321,35 @@ class ReversalDetector:
             out.append(self._queue.popleft().event)
         return out
 
+    def _turn(self, origin, half):
+        """Return the kind of an arrival at ``half`` from ``origin``, None for no turn."""
+        if half.family is None and origin.family is None:
+            if half.line != origin.line:
+                return "transition"
+        elif half.family != origin.family:
+            return "transition"
+        else:
+            # on one family: back near the member it left, its opposite, or another one
+            # both directions have |d|_I = 1: c is the cosine of the kinetic angle
+            c = float(self.lines.unit(origin) @ self.lines.inertia @ half.direction)
+            if abs(c) < math.cos(self.angle_tolerance):
+                return "transition"
+            if c < 0.0:
+                return "reversal" if half.stability == "asymptotically_stable" else "flip"
+            return None
+        if half.sign == origin.sign:
+            return None
+        return "reversal" if half.stability == "asymptotically_stable" else "flip"
+
     def _arrive(self, t, half, angle, energy):
         origin, self.origin = self.origin, None
-        if half.line == origin.half.line:
-            if half.sign == origin.half.sign:
-                return           # back where it left from: no turn to report
-            kind = "reversal" if half.stability == "asymptotically_stable" else "flip"
-        else:
-            kind = "transition"
+        kind = self._turn(origin.half, half)
+        if kind is None:
+            return           # back where it left from: no turn to report
         values = dict(duration=t - origin.t, from_line=origin.half.line,
                       from_half=origin.half.half)
+        if origin.half.family is not None:
+            values["from_family"] = origin.half.family
         if self.lines.group not in POSE_GROUPS:
             self._emit(kind, t, half, angle, energy, **values)
             return
@@ -356,9 +380,11 @@ class ReversalDetector:
         if self.lines.group == "se2":
             event.values["heading_change"] = pose - origin.pose
         else:
-            # the body-fixed direction of each line (its + half), carried into space
-            d_from = self.lines.unit(self.lines.half(origin.half.line, 1))
-            d_to = self.lines.unit(self.lines.half(event.half.line, 1))
+            # the body-fixed direction of each line (its + half; a family's member),
+            # carried into space
+            d_from, d_to = (self.lines.unit(h if h.family is not None else
+                                            self.lines.half(h.line, 1))
+                            for h in (origin.half, event.half))
             event.values["axis_turn"] = angle_between(quat_rotate(origin.pose, d_from),
                                                       quat_rotate(pose, d_to))
 

@@ -39,11 +39,17 @@ def default_initial_z(system, steady):
     """Return a start at energy 1 just off the unstable half-line of the first SLSM.
 
     The offset is along the most unstable eigenvector there, so the reversal
-    begins on its own.  Without an SLSM that has an unstable half-line the start
-    is the first reduced coordinate axis.
+    begins on its own.  Without an SLSM that has an unstable half-line, the first
+    unstable sample point of a family (the free so(4) body's rotation in the
+    plane e13) stands in for it; without either the start is the first reduced
+    coordinate axis.
     """
-    for line in steady.lines:
-        for z in (line.z, -line.z):
+    points = [line.z for line in steady.lines] + [
+        system.reduce_omega(w) for family in steady.families
+        for w, here, there in zip(family.points, family.stability, family.stability_reversed)
+        if "unstable" in (here, there)]
+    for point in points:
+        for z in (point, -point):
             A = system.jacobian(z)
             eig, vec = np.linalg.eig(A)
             k = int(np.argmax(eig.real))

@@ -3,10 +3,13 @@
 Every equilibrium of dz/dt = Q(z, z) - D z lies in ker D: along Q the energy is
 conserved, so at an equilibrium 0 = z.M Q(z,z) = z.M D z = omega.K omega and K
 omega = 0 (K is PSD).  The steady set is therefore the cone {z in ker D :
-Q(z, z) = 0}, a union of SLSMs found by :mod:`homotopy` (all isolated lines,
-real ones kept).  For each SLSM the linearisation A = dv/dz (4.6) is evaluated at
+Q(z, z) = 0}, a union of SLSMs: isolated lines found by :mod:`homotopy` (real
+ones kept) and, where some of its paths end at singular points, families of
+lines (:mod:`steady_families`; an isolated line lying on a family is not
+reported twice).  For each SLSM the linearisation A = dv/dz (4.6) is evaluated at
 the unit-energy point; u/s counts (Theorem 2), j = (-1)^s, index (4.7) and the
-index sum against the Euler characteristic of S^{p-1} (Theorem 3).
+index sum against the Euler characteristic of S^{p-1} (Theorem 3), which
+applies only when every steady line is isolated.
 """
 
 from __future__ import annotations
@@ -16,7 +19,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.linalg import null_space
 
-from .homotopy import normalized, real_lines, real_projective_solutions
+from .homotopy import Tracking, normalized, real_lines, real_projective_solutions
+from .steady_families import everything, families
 
 #: Eigenvalues with |Re| below this (relative to the spectrum's scale) count as neutral.
 NEUTRAL_TOL = 1e-8
@@ -109,7 +113,9 @@ class SteadySet:
     p : int
         Dimension of the reduced state.
     lines : list of SLSM
-        The lines, stable first.
+        The isolated lines, stable first.
+    families : list of steady_families.Family
+        The families of lines that are not isolated, largest dimension first.
     all_steady : bool
         The reduced field vanishes identically (e.g. Suslov's top with Ia = rho a).
     pending : bool
@@ -118,7 +124,8 @@ class SteadySet:
     Attributes
     ----------
     index_sum : int or None
-        The sum of the indices (4.7); None if a line is degenerate.
+        The sum of the indices (4.7); None if a line is degenerate or some steady
+        lines are not isolated (Theorem 3 does not apply: see :attr:`theorem3`).
     euler_characteristic : int
         chi(S^(p-1)) = 1 + (-1)^(p+1): what Theorem 3 says the sum is.
 
@@ -126,6 +133,7 @@ class SteadySet:
 
     p: int
     lines: list = field(default_factory=list)
+    families: list = field(default_factory=list)
     all_steady: bool = False          # v = 0 identically (e.g. Suslov with Ia = rho a)
     pending: bool = False
 
@@ -137,9 +145,21 @@ class SteadySet:
     @property
     def index_sum(self):
         """Return the sum of indices, or None if some SLSM is degenerate."""
-        if self.pending or self.all_steady or any(line.degenerate for line in self.lines):
+        if self.theorem3 is not None:
             return None
         return sum(line.index for line in self.lines)
+
+    @property
+    def theorem3(self):
+        """Return None when Theorem 3's index sum applies, else the reason it does not."""
+        if self.pending:
+            return "the search is still running"
+        if self.all_steady or self.families:
+            return ("some steady lines are not isolated (a family of them): the index "
+                    "(4.7) and Theorem 3 need isolated lines")
+        if any(line.degenerate for line in self.lines):
+            return "a line is degenerate (a second zero eigenvalue): its index is undefined"
+        return None
 
 
 def _counts(eig, scale):
@@ -182,23 +202,42 @@ def steady_motions(system, seed=0, progress=None, stats=None, run_chunks=None) -
         Runs the homotopy's paths in chunks elsewhere (``eps_ros.cluster``:
         worker processes, a Dask cluster); None: in this process.
 
+    Where paths end at singular points, the families of non-isolated lines are
+    decomposed (:func:`steady_families.families`); when every end point is
+    regular there is no family (each positive-dimensional component of the
+    steady set draws some paths of the total-degree homotopy), so a generic
+    system costs nothing more.
+
     Returns
     -------
     SteadySet
-        The lines (:class:`SLSM`), ``index_sum`` and ``euler_characteristic``
-        (Theorem 3: equal), ``all_steady`` when the field vanishes identically.
+        The isolated lines (:class:`SLSM`), the ``families``, ``index_sum`` and
+        ``euler_characteristic`` (Theorem 3: equal, when every line is isolated),
+        ``all_steady`` when the field vanishes identically.
 
     """
     result = SteadySet(p=system.p)
     problem = _reduced_problem(system)
     if problem is None:
         result.all_steady = True
+        if system.p > 1:
+            result.families.append(everything(system))
         return result
     W, P = problem
     if W.shape[1] == 0:
         return result
-    for y in real_projective_solutions(P, seed=seed, progress=progress, stats=stats,
-                                       run_chunks=run_chunks):
+    if W.shape[1] > 1 and not np.any(P):     # every direction in ker D is steady
+        result.families = families(system, W, P, seed=seed)
+        return result
+    stats = stats if stats is not None else Tracking()
+    ys = real_projective_solutions(P, seed=seed, progress=progress, stats=stats,
+                                   run_chunks=run_chunks)
+    if stats.endgame + stats.singular + stats.failed and W.shape[1] > 2:
+        result.families = families(system, W, normalized(P), seed=seed)
+        rng = np.random.default_rng(seed)
+        cheap_first = sorted(result.families, key=lambda f: not f.linear)   # a projection
+        ys = [y for y in ys if not any(f.contains(W @ y, rng) for f in cheap_first)]
+    for y in ys:
         result.lines.append(_describe(system, W @ y))
     _order(result.lines)
     return result
