@@ -1,6 +1,7 @@
 """make screenshots: record the default run of three systems and picture what Rerun shows.
 
-For the Suslov top, the Chaplygin sleigh and the Euler top: both nodes run with
+For the Suslov top, the Chaplygin sleigh, the Euler top and a symmetric top (its family
+of steady motions drawn on the energy level): both nodes run with
 ``rerun.mode save`` (faster than real time, so each run is a few wall seconds), are
 stopped with SIGINT, and their two files are opened together in a headless Rerun
 viewer; once everything has loaded (a file is loaded chunk by chunk) the viewer
@@ -29,6 +30,10 @@ RUNS = {
     # off it, the top flips between the middle axis' halves every half period, ~19.5 s
     "euler_top": (["system:=euler_top", "initial.omega:=[0.01,1.0,0.01]",
                    "real_time_factor:=10.0"], 8.0),
+    # a family of steady motions: the equatorial plane, drawn on the energy level
+    "symmetric_top": (["system:=euler_top",
+                       "euler_top.inertia:=[1.0,0.0,0.0,0.0,1.0,0.0,0.0,0.0,2.0]",
+                       "initial.omega:=[1.0,0.0,0.03]", "real_time_factor:=20.0"], 8.0),
 }
 
 

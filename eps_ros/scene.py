@@ -6,7 +6,9 @@ The reduced phase space is drawn where it fits in 3D: in omega itself when
 n = 3 (the Suslov top, the sleighs, the Euler top), in the coordinates
 z = N^T omega of ker A (N orthonormal) when p <= 3 otherwise.  Energy levels
 are T = 1/2 omega.I omega (eq. 1.5); an SLSM (eq. 4.3) is drawn as its two
-half-lines up to that level, each coloured by its own stability.
+half-lines up to that level, each coloured by its own stability; a family of
+steady motions (a plane of them for n = 3) as its curve on that level, each
+piece coloured by the stability of its members.
 """
 
 from __future__ import annotations
@@ -16,13 +18,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .dynamics.description import SteadyLines
+from .dynamics.description import FamilyMember, SteadyLines
 
 #: RGB of each half-line stability (description "stability").
 STABILITY_COLORS = {
     "asymptotically_stable": (60, 200, 110),
     "stable": (80, 150, 255),
     "neutral": (150, 150, 150),
+    "degenerate": (150, 150, 150),
     "unstable": (235, 70, 60),
 }
 
@@ -102,6 +105,36 @@ def half_line_segments(lines: SteadyLines, space: PhaseSpace, energy):
         sign = "+" if half.sign > 0 else "-"
         out.append((f"line {half.line}{sign}: {half.stability.replace('_', ' ')}",
                     np.stack([np.zeros(3), end]), half.stability))
+    return out
+
+
+def family_curves(lines: SteadyLines, space: PhaseSpace, energy, points=120):
+    """Return [(label, strip (k, 3), stability)] of each drawn family on the level T.
+
+    A linear family of dimension 1 is a plane of steady motions: its curve on the
+    level is the ellipse omega(s) = sqrt(2T) (cos s u1 + sin s u2) (u I-orthonormal),
+    cut into strips where the stability of its members changes.  A non-linear
+    family is drawn through its real points; one that fills the space (every motion
+    is steady) is not drawn.
+    """
+    out = []
+    scale = math.sqrt(2.0 * energy)
+    for k in range(len(lines.families)):
+        U, real = lines.family_geometry(k)
+        if U is not None and U.shape[1] == 2:
+            s = np.linspace(0.0, 2.0 * np.pi, points)
+            curve = scale * (np.outer(np.cos(s), U[:, 0]) + np.outer(np.sin(s), U[:, 1]))
+        elif U is None and len(real):
+            curve = scale * real
+        else:
+            continue
+        kinds = [FamilyMember(lines, k, w / scale).stability for w in curve]
+        start = 0
+        for j in range(1, len(curve) + 1):
+            if j == len(curve) or kinds[j] != kinds[start]:
+                out.append((f"family {k}: {kinds[start].replace('_', ' ')}",
+                            space.coordinates(curve[start:min(j + 1, len(curve))]), kinds[start]))
+                start = j
     return out
 
 

@@ -87,7 +87,8 @@ class Watch:
         """Spin until the monitor reports states of ``system`` at ``revision``."""
         def ready():
             t = self.tracking(monitor)
-            return t is not None and int(t["states"]) > 0 and t["message"] == "tracking" and \
+            return t is not None and int(t["states"]) > 0 and \
+                t["message"].startswith("tracking") and \
                 (system is None or t["system"] == system) and \
                 (revision is None or int(t["revision"]) == revision)
         self.probe.spin_until(ready, timeout, f"{monitor.node} tracking ({monitor.log()})")

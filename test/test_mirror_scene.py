@@ -119,3 +119,41 @@ def test_a_viewer_url_gives_its_host_and_port(url, address):
 def test_a_url_that_is_not_a_viewer_is_refused_with_the_form_expected(url):
     with pytest.raises(ValueError, match="rerun"):
         viewer_address(url)
+
+
+def symmetric_top_document():
+    sim = Simulation(catalog.build({**catalog.defaults(), "system": "euler_top",
+                                    "euler_top.inertia": [1, 0, 0, 0, 1, 0, 0, 0, 2]}),
+                     initial_omega=[1.0, 0.0, 0.03])
+    doc = describe(sim)
+    doc.update(sim_time=0.0, revision=0, recording_id="families")
+    return doc
+
+
+def test_a_family_is_drawn_on_the_energy_level_in_its_plane_with_its_stability(tmp_path):
+    """The symmetric top's plane w3 = 0: its ellipse on T, in a real file read back."""
+    from recordings import Recording as Recorded
+
+    from eps_ros.mirror.recording import Recording
+    from eps_ros.mirror.simulator_mirror import SimulatorMirror
+    doc = symmetric_top_document()
+    lines = read_description(doc)
+    T, inertia = doc["energy"], np.array(doc["inertia"])
+    (label, strip, stability), = scene.family_curves(lines, scene.phase_space(lines), T)
+    assert stability == "degenerate" and label == "family 0: degenerate"
+    np.testing.assert_allclose(0.5 * np.einsum("ki,ij,kj->k", strip, inertia, strip), T,
+                               rtol=1e-12)
+    np.testing.assert_allclose(strip[:, 2], 0.0, atol=1e-15)
+    path = tmp_path / "family.rrd"
+    mirror = SimulatorMirror(Recording("save", "families", path=str(path), log=lambda *a: None))
+    mirror.describe(doc)
+    mirror.close()
+    recorded = Recorded(path)
+    (_, row), = recorded.rows["/phase/family/0"]
+    drawn = np.array(row["LineStrips3D:strips"][0])
+    np.testing.assert_allclose(drawn, strip, rtol=1e-6)     # float32 in the file
+    assert row["LineStrips3D:colors"] == [int.from_bytes(bytes(
+        (*scene.STABILITY_COLORS["degenerate"], 255)), "big")]
+    (page,) = recorded.rows["/description"][0][1]["TextDocument:text"]
+    assert "## Families of steady motions" in page and "Theorem 3 (the index sum) does " \
+        "not apply" in page and "Index sum" not in page

@@ -275,6 +275,31 @@ def test_euler_top_flips_at_the_middle_axis_and_is_quiet_at_the_long_one(probe, 
     assert watch.tracking(mon)["stability"] == "stable"
 
 
+def test_on_the_symmetric_tops_family_the_angle_is_zero_and_off_it_the_closed_form(
+        probe, start_pair):
+    """I = diag(1, 1, 2): every equatorial rotation is steady (the family w3 = 0).
+
+    On it the monitor names the family at angle ~0; at w = (1, 0, 0.3) the kinetic angle
+    to the plane is atan(sqrt(I3 / I1) w3 / |w_eq|) = atan(0.3 sqrt(2)), constant in time
+    (w3 and |w_eq| are integrals of the symmetric top), and no event comes (its members
+    are degenerate).
+    """
+    sim, mon, watch = start_pair({"system": "euler_top",
+                                  "euler_top.inertia": [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 2.0],
+                                  "initial.omega": [0.6, 0.8, 0.0]}, state=False)
+    doc = watch.description()
+    assert doc["index_sum"] is None and len(doc["families"]) == 1
+    status = watch.wait_monitored(mon, 5.0)
+    assert status["family"] == "0" and float(status["angle"]) < 1e-12
+    assert status["message"] == "tracking: on steady family 0"
+    revision, doc = restart_at(probe, sim, watch, mon, [1.0, 0.0, 0.3])
+    status = watch.wait_monitored(mon, doc["trajectory_start"] + 20.0)
+    assert int(status["revision"]) == revision and status["message"] == "tracking"
+    assert status["family"] == "0"
+    assert abs(float(status["angle"]) - math.atan(0.3 * math.sqrt(2.0))) < 1e-9
+    assert events_of(watch.events, revision) == []
+
+
 def test_suslov_son_reverses_with_p_3(probe, start_pair):
     sim, mon, watch = start_pair({"system": "suslov_son"})
     doc0 = watch.description()

@@ -64,8 +64,10 @@ def family_entry(family):
         "dimension": family.dimension,
         "degree": family.degree,
         "linear": bool(family.linear),
-        "span": None if family.span is None else [[float(x) for x in v] for v in family.span.T],
-        "real_points": [[float(x) for x in w] for w in family.points],
+        # + 0.0: no -0.0 from the echelon form's sign fixing in the document
+        "span": None if family.span is None else [[float(x) + 0.0 for x in v]
+                                                  for v in family.span.T],
+        "real_points": [[float(x) + 0.0 for x in w] for w in family.points],
         "stability": list(family.stability),
         "stability_reversed": list(family.stability_reversed),
         "eigenvalues": [_eig_pairs(e) for e in family.eigenvalues],
@@ -348,6 +350,10 @@ class SteadyLines:
         # the perpendicular part itself, not 1 - cos^2: no cancellation at small angles
         perp = tuple(x - along * d for x, d in zip(w, self._unit[half.key]))
         return math.atan2(math.sqrt(max(self._norm2(perp), 0.0)), along)
+
+    def family_geometry(self, k):
+        """Return (U, points) of family k: U I-orthonormal on its span (or None), I-unit points."""
+        return self._families[k]
 
     def _family_angle(self, k, omega):
         """Return (angle, nearest member at |d|_I = 1) from omega to family k's real part.

@@ -195,17 +195,21 @@ def _residual(P, y):
 
 
 def _polish(P, L, y, iters=8):
-    """Gauss-Newton on [P(y, y) = 0, L y = 0, |y|^2 = 1] from the rows y (complex)."""
+    """Newton (least squares) on [P(y, y) = 0, L y = 0, c.y = 1] from the rows y (complex).
+
+    The chart c = conj(y0) / |y0|^2 is fixed per point, so every equation is
+    holomorphic and the convergence quadratic; the points come back unit.
+    """
     y = _unit(y)
+    c = y.conj()
     for _ in range(iters):
         r = np.concatenate([np.einsum("kij,bi,bj->bk", P, y, y), y @ L.T,
-                            (np.einsum("bi,bi->b", y.conj(), y) - 1.0)[:, None]], axis=1)
+                            (np.einsum("bi,bi->b", c, y) - 1.0)[:, None]], axis=1)
         J = np.concatenate([2.0 * np.einsum("kij,bj->bki", P, y),
-                            np.broadcast_to(L, (len(y),) + L.shape), y.conj()[:, None, :]],
-                           axis=1)
+                            np.broadcast_to(L, (len(y),) + L.shape), c[:, None, :]], axis=1)
         dy = np.array([np.linalg.lstsq(j, -v, rcond=None)[0] for j, v in zip(J, r, strict=True)])
         y = y + dy
-        if np.abs(dy).max(initial=0.0) < 1e-14:
+        if np.abs(dy).max(initial=0.0) < 1e-15:
             break
     return _unit(y)
 

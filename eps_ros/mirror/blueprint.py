@@ -63,8 +63,8 @@ def default_blueprint(views: Views):
     if views.phase:
         top.append(rrb.Spatial3DView(
             origin="/phase", name="phase space: energy level (white on the constraint), "
-                                  "steady lines (green asymptotically stable, blue stable, red "
-                                  "unstable), trajectory (yellow)",
+                                  "steady lines and families (green asymptotically stable, blue "
+                                  "stable, red unstable, grey degenerate), trajectory (yellow)",
             overrides=_trails(views.trajectory_start, PHASE_TRAIL)))
     if views.group == "so3":
         top.append(rrb.Spatial3DView(

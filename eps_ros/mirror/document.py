@@ -32,7 +32,7 @@ def markdown(doc):
     if doc.get("all_steady"):
         out.append("Every motion is steady: there are no isolated lines.")
     elif not motions:
-        out.append("No real steady line.")
+        out.append("No isolated real steady line.")
     else:
         out += ["| line | direction (T = 1) | + half | eigenvalues (4.6) | - half | eigenvalues "
                 "| index (4.7) |", "|---|---|---|---|---|---|---|"]
@@ -41,6 +41,19 @@ def markdown(doc):
             out.append(f"| {k} | {_vector(m['direction'])} | {plus} | "
                        f"{_eigenvalues(m['eigenvalues'])} | {minus} | "
                        f"{_eigenvalues(m['eigenvalues_reversed'])} | {m['index']} |")
+    families = doc.get("families", [])
+    if families:
+        out += ["", "## Families of steady motions (not isolated)", "",
+                "| family | dimension | degree | span | real points (T = 1): stability |",
+                "|---|---|---|---|---|"]
+        for k, f in enumerate(families):
+            span = "; ".join(_vector(v) for v in f["span"]) if f.get("span") else "not linear"
+            points = "; ".join(f"{_vector(w)}: {st}" for w, st in zip(
+                f["real_points"], f["stability"])) or "none found"
+            out.append(f"| {k} | {f['dimension']} | {f['degree']} | {span} | {points} |")
+    if doc.get("theorem3"):
+        out += ["", f"Theorem 3 (the index sum) does not apply: {doc['theorem3']}."]
+    elif motions:
         out += ["", f"Index sum {doc.get('index_sum')} (Theorem 3: the Euler characteristic of "
                     f"the energy level, {doc.get('euler_characteristic')})"]
     params = doc.get("parameters") or {}

@@ -226,6 +226,11 @@ class SimulatorMirror:
             stream.log(f"phase/steady/{k}", rr.LineStrips3D(
                 [segment], colors=[scene.STABILITY_COLORS[stability]], radii=0.012,
                 labels=[label]))
+        for k, (label, strip, stability) in enumerate(
+                scene.family_curves(lines, space, two_t / 2.0)):
+            stream.log(f"phase/family/{k}", rr.LineStrips3D(
+                [strip], colors=[scene.STABILITY_COLORS[stability]], radii=0.01,
+                labels=[label]))
         stream.log(PHASE_TRAIL, rr.Points3D.from_fields(radii=0.01, colors=[TRAIL]), static=True)
         stream.log("phase/state", rr.Points3D.from_fields(radii=0.03, colors=[TRAIL]),
                    static=True)

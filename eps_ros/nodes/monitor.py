@@ -60,9 +60,17 @@ GAP_MIN = 1.0
 UNMATCHED_GRACE = 1.0
 
 
+def place(half):
+    """Return where a motion is: a half of a steady line, or a member of a family."""
+    if half.family is not None:
+        member = ", ".join(f"{x:.4g}" for x in half.direction)
+        return f"member ({member}) of steady family {half.family}"
+    return f"half {half.half} of steady line {half.line}"
+
+
 def sentence(event, system):
     """Return the one readable line that describes ``event`` (logged and sent as message)."""
-    v, where = event.values, f"half {event.half.half} of steady line {event.half.line}"
+    v, where = event.values, place(event.half)
     if event.kind == "unstable_steady":
         return (f"{system} is near the unstable {where} (angle {event.angle:.3g} rad); "
                 f"it leaves with e-folding time {v['e_folding_time']:.4g} s")
@@ -76,8 +84,9 @@ def sentence(event, system):
         return f"{system}: states missing after t = {event.t:.6g} s{after} ({why}){dropped}"
     if event.kind == "stability_changed":
         return f"the {where} that {system} is near changed from {v['old']} to {v['new']}"
-    came = (f"{v['duration']:.4g} s after leaving half {v['from_half']} of line "
-            f"{v['from_line']}")
+    left = f"family {v['from_family']}" if "from_family" in v else \
+        f"half {v['from_half']} of line {v['from_line']}"
+    came = f"{v['duration']:.4g} s after leaving {left}"
     if "heading_change" in v:
         came += f"; the heading turned {v['heading_change']:+.4g} rad"
     if "axis_turn" in v:
@@ -100,6 +109,8 @@ def event_values(event):
         "angle": event.angle,
         "energy": event.energy,
     }
+    if event.half.family is not None:
+        values["family"] = event.half.family
     values.update(event.values)
     return values
 
@@ -204,16 +215,17 @@ class MonitorNode(Node):
         self._follow_odom(lines.group in POSE_GROUPS)
         if self.mirror is not None:
             self._mirror_description(lines, doc)
-        stabilities = "; ".join(f"line {h.line} half {h.half}: {h.stability}"
-                                for h in lines.halves)
+        stabilities = "; ".join([f"line {h.line} half {h.half}: {h.stability}"
+                                 for h in lines.halves] +
+                                [f"family {k}" for k in range(len(lines.families))])
         if lines.pending:
             note = "steady lines not known yet (the simulator is still searching them): " \
                 "no events until a revision brings them"
         elif lines.trackable:
             note = stabilities
         else:
-            note = "no isolated steady line (every motion is steady or the spectra are " \
-                "degenerate): no events"
+            note = "no isolated steady line and no real family (every motion is steady or " \
+                "the spectra are degenerate): no events"
         self.get_logger().info(f"{lines.name} revision {lines.revision}: {note}")
 
     def _mirror_description(self, lines, doc):
@@ -338,6 +350,8 @@ class MonitorNode(Node):
                 values.update(line=half.line, half=half.half, angle=angle,
                               stability=half.stability, energy=energy,
                               near=self.detector.near is not None)
+                if half.family is not None:
+                    values["family"] = half.family
             if self.simulator_paused:
                 level, message = "OK", "the simulator is paused"
             elif silent > SILENCE:
@@ -346,6 +360,9 @@ class MonitorNode(Node):
                 level, message = "OK", "steady lines not known yet: the simulator is searching"
             elif not self.lines.trackable:
                 level, message = "OK", "no isolated steady line: nothing to report"
+            elif last is not None and last[0].family is not None and \
+                    last[1] < self.params["angle_tolerance"]:
+                level, message = "OK", f"tracking: on steady family {last[0].family}"
             else:
                 level, message = "OK", "tracking"
         values.update(events=self.events, states=self.states,
