@@ -20,7 +20,13 @@ Writes bench/results/steady.json and prints the Markdown tables of docs/benchmar
   workers (cluster start included), and the task overhead: an empty task's round
   trip and one chunk of MIN_CHUNK paths.  Writes bench/results/cluster.json.
 
+- families (``--families``, also in the full run): ``steady_motions`` with the
+  decomposition of families against the isolated-only search on the same systems:
+  a symmetric top, the free so(4) and so(5) bodies, a free so(5) body with a random
+  inertia, and random constrained so(5)/so(6) systems p = 3..10 (where it must find nothing).
+
 Usage: python bench/steady.py [--quick] [--no-bertini] [--no-reference] [--cluster]
+       [--families]
 """
 
 import argparse
@@ -43,7 +49,11 @@ from reference_homotopy import same_lines  # noqa: E402
 from eps_ros.dynamics import catalog, homotopy  # noqa: E402
 from eps_ros.dynamics.eps_system import EPSSystem  # noqa: E402
 from eps_ros.dynamics.lie_algebra import LieAlgebra  # noqa: E402
-from eps_ros.dynamics.steady_motions import steady_motions  # noqa: E402
+from eps_ros.dynamics.steady_motions import (  # noqa: E402
+    _describe,
+    _reduced_problem,
+    steady_motions,
+)
 
 
 def constrained(p, seed):
@@ -176,17 +186,79 @@ def peer(ps):
     return rows
 
 
-def families():
-    """so(5) without constraints: the steady motions come in families (not isolated)."""
+def isolated_only(system):
+    """Return the search before families were decomposed: the homotopy's real lines."""
+    W, P = _reduced_problem(system)
+    return [_describe(system, W @ y) for y in homotopy.real_projective_solutions(P)]
+
+
+def free_body(J):
+    """Return the free so(n) body M = J Omega + Omega J (Manakov): inertia J_i + J_j on E_ij."""
+    n = len(J)
+    return EPSSystem(LieAlgebra.so(n), np.diag([J[i] + J[j] for i in range(n)
+                                                for j in range(i + 1, n)]),
+                     name=f"free so({n}), J = {tuple(J)}")
+
+
+def family_systems():
+    """Systems with families: the textbook cases and a generic free so(5) body."""
     rng = np.random.default_rng(10)
-    sysm = EPSSystem(LieAlgebra.so(5), random_spd(rng, 10), name="so(5) free")
-    stats = homotopy.Tracking()
-    steady, seconds = timed(steady_motions, sysm, stats=stats)
-    row = {"system": sysm.name, "p": 10, "seconds": seconds, "lines": len(steady.lines),
-           "nonsingular": stats.nonsingular, "endgame": stats.endgame,
-           "singular": stats.singular, "failed": stats.failed}
-    print(row, flush=True)
-    return row
+    return [EPSSystem(LieAlgebra.so(3), np.diag([1.0, 1.0, 2.0]), name="symmetric top"),
+            free_body([1.0, 2.0, 3.5, 5.0]), free_body([1.0, 2.0, 3.5, 5.0, 7.5]),
+            EPSSystem(LieAlgebra.so(5), random_spd(rng, 10), name="so(5) free, random I")]
+
+
+def families(generic=5):
+    """Return rows of the decomposition's cost: with families against the isolated-only search.
+
+    On systems with families (the whole steady set), and on random generic systems
+    p = 3..10 (:func:`constrained`, ``generic`` per p), where it must find nothing.
+    """
+    rows = []
+    for system in family_systems():
+        stats = homotopy.Tracking()
+        steady, seconds = timed(steady_motions, system, stats=stats)
+        alone, alone_s = timed(isolated_only, system)
+        rows.append({"system": system.name, "p": system.p, "seconds": seconds,
+                     "isolated_only_s": alone_s, "ratio": seconds / alone_s,
+                     "lines": len(steady.lines), "isolated_only_lines": len(alone),
+                     "families": [[f.dimension, f.degree, bool(f.linear), len(f.points)]
+                                  for f in steady.families],
+                     "ends": [stats.nonsingular, stats.endgame, stats.singular, stats.failed]})
+        print(rows[-1], flush=True)
+    for p in range(3, 11):
+        with_f = alone_t = 0.0
+        found = 0
+        for k in range(generic):
+            system = constrained(p, 31 + k)
+            steady, seconds = timed(steady_motions, system)
+            _, alone_s = timed(isolated_only, system)
+            with_f, alone_t, found = with_f + seconds, alone_t + alone_s, found + len(
+                steady.families)
+        rows.append({"system": f"{generic} random generic systems", "p": p, "seconds": with_f,
+                     "isolated_only_s": alone_t, "ratio": with_f / alone_t, "families": found})
+        print(rows[-1], flush=True)
+    return rows
+
+
+def families_markdown(rows):
+    """Return the Markdown table of :func:`families`."""
+    out = ["| system | p | with families [s] | isolated only [s] | ratio | found |",
+           "|---|---|---|---|---|---|"]
+    for r in rows:
+        if isinstance(r["families"], int):
+            found = f"{r['families']} families"
+        else:
+            groups = {}
+            for d, g, lin, k in r["families"]:
+                kind = f"dim {d} " + ("linear" if lin else f"deg {g}") + \
+                    ("" if k else " (no real point)")
+                groups[kind] = groups.get(kind, 0) + 1
+            found = f"{r['lines']} lines (isolated-only: {r['isolated_only_lines']}); " + \
+                ", ".join(f"{n} x {kind}" for kind, n in groups.items())
+        out.append(f"| {r['system']} | {r['p']} | {r['seconds']:.2f} | "
+                   f"{r['isolated_only_s']:.2f} | {r['ratio']:.2f} | {found} |")
+    return "\n".join(out)
 
 
 def node_start(repeats=3):
@@ -419,7 +491,13 @@ def main():
     ap.add_argument("--no-reference", action="store_true",
                     help="skip the common-step tracker at p = 10 (about a minute)")
     ap.add_argument("--cluster", action="store_true", help="only the Dask rows")
+    ap.add_argument("--families", action="store_true", help="only the decomposition's rows")
     args = ap.parse_args()
+    if args.families:
+        rows = families()
+        write_results("families", {"families": rows})
+        print(families_markdown(rows))
+        return
     if args.cluster:
         doc = cluster()
         write_results("cluster", doc)
@@ -435,6 +513,7 @@ def main():
     doc["node_start"] = node_start(1 if args.quick else 3)
     write_results("steady", doc)
     print(markdown(doc))
+    print(families_markdown(doc["families"]))
     if not args.quick:
         clustered = cluster()
         write_results("cluster", clustered)

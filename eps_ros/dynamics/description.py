@@ -94,7 +94,7 @@ def describe(simulation, parameters=None):
         ``group``, ``initial_omega``, ``energy`` [J], ``steady_motions`` (each with
         ``direction`` at T = 1, ``eigenvalues`` of (4.6), ``stability`` of both
         halves, ``index`` (4.7)), ``families`` of steady motions that are not
-        isolated (:func:`family_entry`), ``index_sum``, ``euler_characteristic``
+        isolated (``family_entry``), ``index_sum``, ``euler_characteristic``
         (Theorem 3) and ``theorem3`` (null when it applies, else why not).
 
     """

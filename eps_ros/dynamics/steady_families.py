@@ -61,7 +61,7 @@ class Family:
         The transverse spectrum (p - 1 - dimension values) at each point and at its
         opposite.
     stability, stability_reversed : list of str
-        Their types (:data:`FAMILY_STABILITIES`).
+        Their types (one of ``FAMILY_STABILITIES``).
     certified : bool
         The trace test certified the family as a whole irreducible component.
 
@@ -130,7 +130,7 @@ def _unit_energy(system, z):
 def _sign_fixed(v):
     """Return v with its first entry that is not ~0 made positive."""
     k = int(np.argmax(np.abs(v) > 1e-9 * np.abs(v).max()))
-    return v * np.sign(v[k])
+    return v * np.sign(v[k]) + 0.0          # + 0.0: no -0.0 entries
 
 
 def echelon_basis(Y):

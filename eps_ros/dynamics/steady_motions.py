@@ -188,6 +188,12 @@ def steady_motions(system, seed=0, progress=None, stats=None, run_chunks=None) -
     asymptotically stable half-line first, then by index, then by the
     direction's coordinates, so "the first SLSM" is stable.
 
+    Where paths end at singular points, the families of lines that are not
+    isolated are decomposed (``steady_families.families``, a numerical
+    irreducible decomposition); when every end point is regular there is no
+    family (each positive-dimensional component of the steady set draws some
+    paths of the total-degree homotopy), so a generic system costs nothing more.
+
     Parameters
     ----------
     system : EPSSystem
@@ -201,12 +207,6 @@ def steady_motions(system, seed=0, progress=None, stats=None, run_chunks=None) -
     run_chunks : object, optional
         Runs the homotopy's paths in chunks elsewhere (``eps_ros.cluster``:
         worker processes, a Dask cluster); None: in this process.
-
-    Where paths end at singular points, the families of non-isolated lines are
-    decomposed (:func:`steady_families.families`); when every end point is
-    regular there is no family (each positive-dimensional component of the
-    steady set draws some paths of the total-degree homotopy), so a generic
-    system costs nothing more.
 
     Returns
     -------

@@ -86,6 +86,8 @@ def render(results):
         "## Corrections, derived",
         "",
         CORRECTIONS,
+        "",
+        BEYOND,
     ]) + "\n"
 
 
@@ -156,3 +158,68 @@ polynomial is shown to disagree), `test_friction_large_k_limits`.
 ### Section 3's algebra
 
 Section 3 calls (3.1) "a closed system on the algebra e(3)"; it is e(2)."""
+
+
+BEYOND = """## Beyond the paper: families of steady motions
+
+The paper's SLSMs are isolated lines. Where they are not, the steady cone
+{z in ker D : Q(z, z) = 0} has positive-dimensional components, **families** of lines,
+and the index (4.7) and Theorem 3 say nothing: Poincaré–Hopf counts isolated zeros of a
+field on the sphere. `steady_motions` then finds the families by a numerical irreducible
+decomposition (Sommese, Verschelde and Wampler, SIAM J. Numer. Anal. 38, 2001: witness
+sets dimension by dimension, the rank test and membership tests for the points of
+larger components, monodromy and the trace test for the irreducible pieces) and reports
+`index_sum` null with the reason (`theorem3`). The stability at a point of a family is
+that of the spectrum of (4.6) transverse to it: A vanishes on the family's tangent
+space, so the rest of its spectrum decides (`unstable`, `stable`,
+`asymptotically_stable`, `degenerate`). The closed forms below are the tests'
+(`test/test_steady_families.py`).
+
+### The symmetric top
+
+I = diag(I₁, I₁, I₃), I₃ ≠ I₁. Euler's equations are I₁ω̇₁ = (I₁ − I₃)ω₂ω₃,
+I₁ω̇₂ = (I₃ − I₁)ω₃ω₁, ω̇₃ = 0, so ω is steady iff ω₃ω₁ = ω₃ω₂ = 0: the line e₃
+(isolated: near it ω₃ ≠ 0 forces ω₁ = ω₂ = 0) and the plane ω₃ = 0, a family of
+dimension 1 and degree 1. At ω = ω₁e₁ the matrix of (4.6) has the single entry
+(I₃ − I₁)ω₁/I₁ in row 2, column 3: nilpotent, so every member is `degenerate`. A small
+ω₃ makes the equatorial part of ω turn about e₃ at the rate (I₃ − I₁)ω₃/I₁: the motion
+drifts along the family, neither back nor away.
+
+### The free n-dimensional body
+
+M = JΩ + ΩJ with J = diag(J₁, ..., Jₙ) distinct (the inertia J_i + J_j on E_ij):
+Ṁ = [M, Ω] = JΩ² − Ω²J, so Ω is steady iff [J, Ω²] = 0, i.e. Ω² is diagonal. For a real
+skew Ω, Ω² = −ΩᵀΩ has eigenvalues −a², −a², −b², −b² (and 0 when n = 5), and each of its
+eigenspaces is spanned by coordinate vectors.
+
+- **so(4).** a ≠ b: the eigenspaces are two complementary coordinate planes and
+  Ω = aE_ij + bE_kl: the three families span(E₁₂, E₃₄), span(E₁₃, E₂₄), span(E₁₄, E₂₃)
+  (dimension 1). a = b: Ω² = −a²·Id, Ω/a is a complex structure, and Ω lies in one of the
+  ideals so(3)₊ = span(E₁₂ + E₃₄, E₁₃ − E₂₄, E₁₄ + E₂₃) and so(3)₋ = span(E₁₂ − E₃₄,
+  E₁₃ + E₂₄, E₁₄ − E₂₃) (dimension 2). b = 0 gives a coordinate rotation, on the planes
+  already. Over C, Ω² = 0 with Ω ≠ 0 puts Ω in an ideal (an isotropic vector of so(3, C)):
+  nothing else. Five linear families, no isolated line: what the decomposition finds.
+- **so(5).** The same argument: Ω = aE_ij + bE_kl with {i, j}, {k, l} disjoint (15
+  planes, dimension 1), and Ω in an ideal of the so(4) of four of the five indices (10
+  families of dimension 2). Over C one more component: the cone Ω² = 0, the closure of
+  the minimal nilpotent orbit of so(5, C) = sp(4, C) (dimension 4 as a cone, 3 as a set of
+  lines; degree 8, the degree of the Veronese image of P³ under quadrics). A real skew Ω
+  with Ω² = 0 is 0, so this family has no real point: it is reported with none.
+- **Stability of a coordinate rotation ωE_ij.** For each k ∉ {i, j} the so(3) spanned by
+  E_ij, E_ik, E_jk is an Euler top rotating about the axis of moment B = J_i + J_j, with
+  A = J_i + J_k and C = J_j + J_k; the transverse spectrum is the union over k of
+  ±ω √((J_k − J_j)(J_i − J_k) / ((J_i + J_k)(J_j + J_k))). The rotation is unstable iff
+  some J_k lies strictly between J_i and J_j. For J = (1, 2, 3.5, 5): E₁₂, E₃₄ and E₂₃
+  are stable, E₁₃, E₂₄, E₁₄ unstable; at T = 1 the rotation E₁₃ (ω = √(2/4.5)) leaves
+  with rate ω √(1.5/16.5) = 0.2010, an e-folding time of 4.975 s, the number the
+  monitor reports for the free so(4) body's default start (`config/free_so4.yaml`).
+
+### Everything steady, and the generic free body
+
+The round body I = c·Id (and Suslov's top with Ia = ρa) has Q ≡ 0: one family of
+dimension p − 1, the whole space, `all_steady`. A free so(5) body with a random SPD
+inertia (no closed form) keeps its relative equilibria in one non-linear family of
+dimension 1 (found: degree 117, certified by the trace test, real points on it both
+stable and unstable): the second Casimir of so(5) spreads each isolated line into a
+curve of them. Generic constrained systems have no family; the search there costs what
+it did (docs/benchmarks.md)."""
