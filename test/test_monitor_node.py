@@ -284,8 +284,8 @@ def test_on_the_symmetric_tops_family_the_angle_is_zero_and_off_it_the_closed_fo
     (w3 and |w_eq| are integrals of the symmetric top), and no event comes (its members
     are degenerate).
     """
-    sim, mon, watch = start_pair({"system": "euler_top",
-                                  "euler_top.inertia": [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 2.0],
+    inertia = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 2.0]
+    sim, mon, watch = start_pair({"system": "euler_top", "euler_top.inertia": inertia,
                                   "initial.omega": [0.6, 0.8, 0.0]}, state=False)
     doc = watch.description()
     assert doc["index_sum"] is None and len(doc["families"]) == 1

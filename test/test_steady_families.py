@@ -270,3 +270,18 @@ def test_analyze_a_custom_symmetric_top_prints_the_family_and_no_index_sum(tmp_p
                                     check=True).stdout)
     assert doc["index_sum"] is None and len(doc["families"]) == 1
     np.testing.assert_allclose(doc["families"][0]["span"], np.eye(3)[:2], atol=1e-12)
+
+
+def test_the_shipped_free_so4_config_starts_near_its_unstable_rotation():
+    """config/free_so4.yaml is the free so(4) body and starts 1 % off the unstable E13."""
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[1]
+    model = eps.custom_model(root / "config" / "systems" / "free_so4.yaml")
+    body, pairs = free_body(J4)
+    np.testing.assert_array_equal(model.system.inertia, body.inertia)
+    np.testing.assert_allclose(model.system.algebra.c, body.algebra.c)
+    sim = Simulation(model)
+    w = sim.system.full_omega(sim.z_initial)
+    e13 = coordinate(pairs, (1, 0, 2))
+    assert 0.005 < np.arccos(abs(w @ body.inertia @ e13) / np.sqrt(
+        (w @ body.inertia @ w) * (e13 @ body.inertia @ e13))) < 0.02
