@@ -226,3 +226,18 @@ def test_between_grid_points_a_substepped_step_is_read_on_its_substeps():
         np.testing.assert_allclose(coarse.pose.q, fine.pose.q, atol=1e-3)
         assert coarse.pose.drift() < 1e-12
     assert coarse.substeps > 5 * 20
+
+
+def test_quaternion_from_a_rotation_matrix_is_scipys_and_inverts_quat_to_matrix():
+    from scipy.spatial.transform import Rotation
+
+    from eps_ros.dynamics.group import quat_from_matrix
+    rotations = list(Rotation.random(200, random_state=7).as_matrix()) + [
+        np.eye(3), np.diag([1.0, -1.0, -1.0]), np.diag([-1.0, 1.0, -1.0]),
+        np.diag([-1.0, -1.0, 1.0])]
+    for R in rotations:
+        q = np.array(quat_from_matrix(R))
+        assert abs(np.linalg.norm(q) - 1.0) < 1e-15 and q[3] >= 0.0
+        np.testing.assert_allclose(quat_to_matrix(q), R, atol=1e-15)
+        ref = Rotation.from_matrix(R).as_quat()
+        assert min(np.abs(q - ref).max(), np.abs(q + ref).max()) < 1e-15

@@ -19,6 +19,7 @@ from .errors import ModelError
 from .lie_algebra import LieAlgebra
 from .steady_families import FAMILY_STABILITIES, spectrum_type, transverse_spectrum
 from .steady_motions import STABILITIES
+from .subspace import null_space
 
 #: Version of the document's layout.  2 added ``families`` and ``theorem3``; every field
 #: of 1 is still there with its meaning, so the readers here take both.
@@ -393,7 +394,6 @@ class SteadyLines:
 
     def _nonlinear_tangent(self, z):
         """Return the kernel of dQ(z, .) beside z: the non-linear family's cone at z."""
-        from scipy.linalg import null_space
         J = 2.0 * np.einsum("aij,j->ai", self.system.Q, z)
         return list(null_space(J, rcond=1e-7).T)
 

@@ -20,11 +20,11 @@ from __future__ import annotations
 from functools import cached_property
 
 import numpy as np
-from scipy.linalg import null_space
 
 from .errors import ModelError
 from .kernels import quadratic_form
 from .lie_algebra import LieAlgebra
+from .subspace import null_space
 
 #: Relative tolerance for symmetry, definiteness and rank checks.
 MATRIX_TOL = 1e-10

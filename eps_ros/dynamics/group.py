@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.linalg import expm
 
 from .kernels import compile_kernel, linear_map, terms
 
@@ -126,6 +125,31 @@ def quat_to_matrix(q):
         [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
         [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
     ])
+
+
+def quat_from_matrix(R):
+    """Return the unit quaternion (x, y, z, w), w >= 0, of a rotation matrix.
+
+    Shepperd's method: the largest of w, x, y, z is found from the trace and the
+    diagonal first and the others divided by it, so no square root of a tiny number.
+    """
+    R = np.asarray(R, dtype=float)
+    t = np.trace(R)
+    k = int(np.argmax([t, R[0, 0], R[1, 1], R[2, 2]]))
+    if k == 0:
+        r = math.sqrt(1.0 + t)
+        q = (0.5 * (R[2, 1] - R[1, 2]) / r, 0.5 * (R[0, 2] - R[2, 0]) / r,
+             0.5 * (R[1, 0] - R[0, 1]) / r, 0.5 * r)
+    else:
+        i, j, m = k - 1, k % 3, (k + 1) % 3
+        r = math.sqrt(1.0 + R[i, i] - R[j, j] - R[m, m])
+        v = [0.0, 0.0, 0.0]
+        v[i] = 0.5 * r
+        v[j] = 0.5 * (R[j, i] + R[i, j]) / r
+        v[m] = 0.5 * (R[m, i] + R[i, m]) / r
+        q = (*v, 0.5 * (R[m, j] - R[j, m]) / r)
+    q = np.array(q)
+    return tuple(map(float, q if q[3] >= 0.0 else -q))
 
 
 class Pose:
@@ -246,6 +270,7 @@ class MatrixPose(Pose):
 
     def right_multiply_exp(self, omega_step):
         """Move to g expm(sum_i omega_step_i E_i)."""
+        from scipy.linalg import expm  # here: scipy.linalg is 0.2 s of every node's start
         g = self.g @ expm(self.algebra.matrix(omega_step))
         if self.orthogonal:
             # one Newton step of the polar decomposition removes the rounding drift

@@ -25,8 +25,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.linalg import null_space
 
+from .subspace import null_space
 from .witness_sets import RANK_TOL, decompose, move
 
 #: The stability types of a family's point (see the module docstring).

@@ -17,10 +17,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.linalg import null_space
 
 from .homotopy import Tracking, normalized, real_lines, real_projective_solutions
 from .steady_families import everything, families
+from .subspace import null_space
 
 #: Eigenvalues with |Re| below this (relative to the spectrum's scale) count as neutral.
 NEUTRAL_TOL = 1e-8

@@ -35,9 +35,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.linalg import null_space
 
 from .homotopy import Segment, Tracking, track, track_all
+from .subspace import null_space
 
 #: Relative residual |P(y, y)| / |y|^2 below which a polished point is on V.
 ON_VARIETY = 1e-9

@@ -19,11 +19,10 @@ from collections import deque
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point
-from scipy.spatial.transform import Rotation
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
-from ..dynamics.group import quat_rotate
+from ..dynamics.group import quat_from_matrix, quat_rotate
 from ..scene import body_box, sleigh_outline
 
 #: Wall seconds between two MarkerArray messages (RViz redraws at ~30 Hz).
@@ -69,7 +68,7 @@ class MarkerScene:
         if self.group == "so3":
             half, axes, _ = body_box(doc["inertia"])
             body = _marker(0, Marker.CUBE, child_frame_id, BODY, tuple(2.0 * half))
-            qx, qy, qz, qw = Rotation.from_matrix(axes).as_quat()
+            qx, qy, qz, qw = quat_from_matrix(axes)
             o = body.pose.orientation
             o.x, o.y, o.z, o.w = float(qx), float(qy), float(qz), float(qw)
             self.fixed.append(body)
