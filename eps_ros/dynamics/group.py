@@ -267,11 +267,14 @@ class MatrixPose(Pose):
         self.g = np.eye(d) if g is None else np.asarray(g, dtype=float)
         self.columns = tuple(f"g{i + 1}{j + 1}" for i in range(d) for j in range(d))
         self.orthogonal = bool(np.allclose(algebra.basis + algebra.basis.transpose(0, 2, 1), 0))
+        # imported here, before the first step: scipy.linalg is 0.2 s of import that the
+        # systems without a matrix pose (most) should not pay at every start
+        from scipy.linalg import expm
+        self._expm = expm
 
     def right_multiply_exp(self, omega_step):
         """Move to g expm(sum_i omega_step_i E_i)."""
-        from scipy.linalg import expm  # here: scipy.linalg is 0.2 s of every node's start
-        g = self.g @ expm(self.algebra.matrix(omega_step))
+        g = self.g @ self._expm(self.algebra.matrix(omega_step))
         if self.orthogonal:
             # one Newton step of the polar decomposition removes the rounding drift
             g = 0.5 * g @ (3.0 * np.eye(g.shape[0]) - g.T @ g)
