@@ -47,16 +47,17 @@ tools:
 		(apt-get update -q && apt-get install -y -q iproute2)
 
 # The suite waits on DDS more than it computes: four workers on two cores (pytest-xdist;
-# each worker claims its own ROS domain), then alone the tests of wall-clock rates (and
-# the one whose probe must see every state) and those that start Dask worker processes
-# (they use every core).
+# each worker claims its own ROS domain); then the tests of wall-clock rates (and the one
+# whose probe must see every state) two at a time, hardened to hold beside two busy
+# processes; then alone those that start Dask worker processes (they use every core).
 # TEST_WORKERS=0 runs the first part in one process too.
 TEST_WORKERS ?= 4
 test: venv tools
 	$(PY) -m ruff check eps_ros test bench examples docs
 	$(PY) -m pytest -q --durations=15 -n $(TEST_WORKERS) --dist worksteal \
 		-m "not realtime and not cluster" test
-	$(PY) -m pytest -q --durations=15 -m "realtime or cluster" test
+	$(PY) -m pytest -q --durations=15 -n 2 -m "realtime" test
+	$(PY) -m pytest -q --durations=15 -m "cluster" test
 
 # the property-based tests with 20x the examples of make test
 fuzz: venv

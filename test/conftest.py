@@ -20,8 +20,8 @@ _POOLS = limit_thread_pools()
 def pytest_configure(config):
     config.addinivalue_line(
         "markers", "realtime: asserts a node's wall-clock rates or gaps, or needs its probe "
-        "to keep up with 1 kHz; `make test` runs these alone, after the parallel part, so "
-        "that other tests' load cannot fail them")
+        "to keep up with 1 kHz; `make test` runs these after the parallel part, two at a "
+        "time (each holds beside two busy processes), not beside the parallel part's load")
     config.addinivalue_line(
         "markers", "cluster: starts Dask worker processes that use every core; `make test` "
         "runs these alone too, so that they cannot starve the parallel part's DDS tests")
