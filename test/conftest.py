@@ -17,6 +17,19 @@ from eps_ros.host.thread_pools import limit_thread_pools
 _POOLS = limit_thread_pools()
 
 
+#: Modules whose tests wait longest (sim time at real-time rates, partitions): collected
+#: first, so that pytest-xdist hands them out at the start and the short ones fill the
+#: workers' gaps after, instead of one long test running alone at the end.
+LONGEST_FIRST = ("test_two_hosts.py", "test_monitor_node.py", "test_paper_figures.py",
+                 "test_rerun_mirror.py", "test_simulator_systems.py", "test_steady_families.py")
+
+
+def pytest_collection_modifyitems(items):
+    """Put the tests of LONGEST_FIRST first, in that order (stable: the same on every worker)."""
+    rank = {name: k for k, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))
+
+
 def pytest_configure(config):
     config.addinivalue_line(
         "markers", "realtime: asserts a node's wall-clock rates or gaps, or needs its probe "

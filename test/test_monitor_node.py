@@ -301,7 +301,12 @@ def test_on_the_symmetric_tops_family_the_angle_is_zero_and_off_it_the_closed_fo
 
 
 def test_suslov_son_reverses_with_p_3(probe, start_pair):
-    sim, mon, watch = start_pair({"system": "suslov_son"})
+    # the heaviest step of the catalog (an SO(4) matrix exponential per step): 100 Hz at
+    # rtf 5, so that a 50 ms stall of its process on a loaded machine is not yet a gap
+    rate, factor = 100.0, 5.0
+    spacing = factor / rate
+    sim, mon, watch = start_pair({"system": "suslov_son", "publish_rate": rate,
+                                  "real_time_factor": factor})
     doc0 = watch.description()
     assert (doc0["n"], doc0["p"]) == (6, 3)
     revision, doc = restart_at(probe, sim, watch, mon, doc0["initial_omega"])
@@ -315,7 +320,7 @@ def test_suslov_son_reverses_with_p_3(probe, start_pair):
     stable, inertia = np.array(doc["steady_motions"][0]["direction"]), np.array(doc["inertia"])
     while kinetic_angle(offline.omega, stable, inertia) >= TOL:
         offline.step()
-    assert abs(reversal.f("duration") - offline.t) <= SPACING + 1e-9
+    assert abs(reversal.f("duration") - offline.t) <= spacing + 1e-9
 
 
 def test_monitor_joins_late_follows_a_restarted_simulator_and_a_system_switch(

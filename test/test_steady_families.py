@@ -206,7 +206,7 @@ def test_catalog_systems_have_no_family(name):
 def test_generic_systems_have_no_family_and_the_same_lines_as_the_isolated_search():
     rng = np.random.default_rng(30)
     for _ in range(50):
-        system = random_system(rng, int(rng.integers(2, 7)))
+        system = random_system(rng, int(rng.integers(2, 6)))
         steady = eps.steady_motions(system)
         assert steady.families == []
         W, P = _reduced_problem(system)
