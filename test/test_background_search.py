@@ -124,8 +124,10 @@ def test_switching_systems_during_a_search(start_simulator, probe, tmp_path):
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_a_signal_during_the_search_exits_at_once(start_simulator, probe, tmp_path, sig):
-    # the longest thing a node does after it starts (a start-up build is < 0.5 s now)
-    path = so6_system_file(tmp_path / "so6_p11.yaml", 11)
+    # the longest thing a node does after it starts (a start-up build is < 0.5 s now); p = 13
+    # (~10 s of search) outlasts discovery and the first health report on a loaded machine,
+    # and costs no more than p = 11: the signal ends it after the first report
+    path = so6_system_file(tmp_path / "so6_p13.yaml", 13)
     sim = start_simulator(params={"system": "custom", "custom.file": str(path)})
     doc = probe.description(sim.namespace)
     assert doc["pending"] == ["steady_motions"]
