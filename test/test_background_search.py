@@ -2,7 +2,9 @@
 
 Real processes over DDS.  The system is so(6) (n = 15) with random SPD inertia and
 random constraints: p = 11 (1024 homotopy paths, seconds of search), so that what
-happens during the search can be seen; and p = 10, the size users start with.
+happens during the search can be seen; p = 13 where the search is ended by a switch or
+a signal (it must outlast discovery on a loaded machine); and p = 10, the size users
+start with.
 """
 
 import json
@@ -101,7 +103,9 @@ def test_p10_publishes_at_once(start_simulator, probe, tmp_path):
 
 def test_switching_systems_during_a_search(start_simulator, probe, tmp_path):
     """A switch cancels the running search; the new system's description is complete."""
-    path = so6_system_file(tmp_path / "so6_p11.yaml", 11)
+    # p = 13 (~10 s of search): the probe sees the pending description first even on a
+    # loaded machine (p = 11 once ended before the probe matched), and the switch ends it
+    path = so6_system_file(tmp_path / "so6_p13.yaml", 13)
     sim = start_simulator(params={"system": "custom", "custom.file": str(path)})
     doc = probe.description(sim.namespace)
     assert doc["pending"] == ["steady_motions"]
