@@ -99,6 +99,9 @@ def _analyze(args):
             print("  no real point found (a complex family)")
         for w, st, sr in zip(f["real_points"], f["stability"], f["stability_reversed"]):
             print(f"  point {[round(x, 6) for x in w]}: {st}, reversed {sr}")
+    if doc["undecomposed_points"]:
+        print(f"note: {doc['undecomposed_points']} singular witness points lie on no family "
+              "found (a multiple family is not decomposed: one may be missing)")
     if doc["theorem3"] is None:
         print(f"index sum {doc['index_sum']}, Euler characteristic of S^(p-1) "
               f"{doc['euler_characteristic']}")

@@ -302,7 +302,7 @@ def test_on_the_symmetric_tops_family_the_angle_is_zero_and_off_it_the_closed_fo
 
 def test_suslov_son_reverses_with_p_3(probe, start_pair):
     # the heaviest step of the catalog (an SO(4) matrix exponential per step): 100 Hz at
-    # rtf 5, so that a 50 ms stall of its process on a loaded machine is not yet a gap
+    # rtf 5 keeps its share of a loaded machine small
     rate, factor = 100.0, 5.0
     spacing = factor / rate
     sim, mon, watch = start_pair({"system": "suslov_son", "publish_rate": rate,

@@ -326,3 +326,30 @@ def test_a_new_publish_spacing_announced_by_a_revision_is_not_a_gap():
 def test_a_gap_before_anything_is_tracked_says_nothing():
     _, detector = suslov_detector()
     assert detector.gap(0.0) == []
+
+
+def test_states_stamped_close_together_do_not_make_the_next_ordinary_step_a_gap():
+    """A late timer that fires twice in a row stamps two states ~1 ms of sim time apart.
+
+    A run of such states pulls the running estimate of the spacing down; with the
+    spacing the description gives (real_time_factor / publish_rate) as its floor, the
+    next ordinary step is no gap, and a real hole still is.
+    """
+    sim = Simulation(catalog.build({"system": "suslov"}), dt=0.01)
+    doc = describe(sim, parameters={"publish_rate": 100.0, "real_time_factor": 1.0})
+    bare = {k: v for k, v in doc.items() if k != "parameters"}
+    stamps = [0.01 * k for k in range(20)]
+    stamps += [stamps[-1] + 0.001 * k for k in range(1, 13)]          # twelve bunched states
+    stamps += [stamps[-1] + 0.01 * k for k in range(1, 20)]           # the ordinary spacing
+    described, undescribed = (ReversalDetector(read_description(json.loads(json.dumps(d))),
+                                               TOL) for d in (doc, bare))
+    assert read_description(doc).state_spacing == 0.01
+    w = sim.omega
+    seen = {id(d): [] for d in (described, undescribed)}
+    for t in stamps:
+        for d in (described, undescribed):
+            seen[id(d)] += [e.kind for e in d.observe_state(t, w)]
+    assert "gap" not in seen[id(described)]
+    assert "gap" in seen[id(undescribed)]             # what a stream estimate alone says
+    hole = stamps[-1] + 0.2                           # 20 spacings: states were lost
+    assert "gap" in [e.kind for e in described.observe_state(hole, w)]

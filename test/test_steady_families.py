@@ -223,7 +223,7 @@ def test_description_carries_families_and_old_documents_still_read(tmp_path):
     assert doc["schema"] == "eps_ros/description/2"
     (entry,) = doc["families"]
     assert set(entry) >= {"dimension", "degree", "linear", "span", "real_points", "stability"}
-    assert doc["index_sum"] is None and doc["theorem3"]
+    assert doc["index_sum"] is None and doc["theorem3"] and doc["undecomposed_points"] == 0
     lines = read_description(doc)
     half, angle, _ = lines.nearest([0.3, 0.9, 0.0])       # on the plane: angle 0
     assert half.family == 0 and angle < 1e-15
@@ -285,3 +285,22 @@ def test_the_shipped_free_so4_config_starts_near_its_unstable_rotation():
     e13 = coordinate(pairs, (1, 0, 2))
     assert 0.005 < np.arccos(abs(w @ body.inertia @ e13) / np.sqrt(
         (w @ body.inertia @ w) * (e13 @ body.inertia @ e13))) < 0.02
+
+
+def test_a_multiple_component_is_counted_not_decomposed():
+    """y0^2 = 0 (twice): the line y0 = 0 of P^2 taken twice, whose witness point is singular.
+
+    A non-reduced component is not decomposed (that needs deflation); it is counted, and
+    steady_motions says so (``undecomposed``), rather than reporting nothing silently.
+    """
+    from eps_ros.dynamics.witness_sets import decompose
+    P = np.zeros((2, 3, 3))
+    P[0, 0, 0], P[1, 0, 0] = 1.0, 2.0
+    decomposition = decompose(P)
+    assert decomposition.components == [] and decomposition.singular_points == 1
+    reduced = np.zeros((2, 3, 3))
+    reduced[0, 0, 0], reduced[1, 0, 1] = 1.0, 1.0      # y0^2 = y0 y1 = 0: the line, reduced
+    # (decompose symmetrizes the quadrics: y0 y1 is given by one entry)
+    (line,) = decompose(reduced).components
+    assert (line.dimension, line.degree) == (1, 1)
+    np.testing.assert_allclose(np.abs(line.span[0]), 0.0, atol=1e-12)   # y0 = 0

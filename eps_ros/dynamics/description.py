@@ -95,7 +95,9 @@ def describe(simulation, parameters=None):
         ``group``, ``initial_omega``, ``energy`` [J], ``steady_motions`` (each with
         ``direction`` at T = 1, ``eigenvalues`` of (4.6), ``stability`` of both
         halves, ``index`` (4.7)), ``families`` of steady motions that are not
-        isolated (``family_entry``), ``index_sum``, ``euler_characteristic``
+        isolated (``family_entry``), ``undecomposed_points`` (singular witness
+        points no family holds: a non-reduced family may be missing where it is not
+        0), ``index_sum``, ``euler_characteristic``
         (Theorem 3) and ``theorem3`` (null when it applies, else why not).
 
     """
@@ -123,6 +125,7 @@ def describe(simulation, parameters=None):
         "all_steady": steady.all_steady,
         "steady_motions": [steady_motion_entry(line) for line in steady.lines],
         "families": [family_entry(f) for f in steady.families],
+        "undecomposed_points": steady.undecomposed,
         "index_sum": steady.index_sum,
         "theorem3": steady.theorem3,
         "euler_characteristic": steady.euler_characteristic,
@@ -207,8 +210,12 @@ class SteadyLines:
     """
 
     def __init__(self, system, halves, name, group, labels, revision=0, recording_id="",
-                 all_steady=False, trajectory_start=0.0, pending=False, families=()):
+                 all_steady=False, trajectory_start=0.0, pending=False, families=(),
+                 state_spacing=None):
         self.system = system
+        # sim seconds between published states, from the described publish_rate and
+        # real_time_factor (None when the document does not carry them)
+        self.state_spacing = state_spacing
         # each family: (span's I-orthonormal basis, n x k, or None; its real points, I-unit)
         self.families = tuple(families)
         self.pending = pending      # the simulator is still searching the lines
@@ -282,6 +289,13 @@ class SteadyLines:
         if isinstance(revision, bool) or not isinstance(revision, int):
             raise DescriptionError(f"revision must be an integer; got {revision!r}")
         pending = doc.get("pending", [])
+        params = doc.get("parameters") or {}
+        spacing = None
+        if isinstance(params, dict):
+            rate, factor = params.get("publish_rate"), params.get("real_time_factor")
+            if all(isinstance(x, (int, float)) and not isinstance(x, bool) and
+                   0.0 < x < math.inf for x in (rate, factor)):
+                spacing = float(factor) / float(rate)
         if not isinstance(pending, list):
             raise DescriptionError(f"pending must be a list of field names; got {pending!r}")
         return cls(system, halves, str(doc["system"]), str(doc.get("group", "none")),
@@ -289,7 +303,8 @@ class SteadyLines:
                    bool(doc.get("all_steady", False)), float(doc.get("trajectory_start", 0.0)),
                    pending="steady_motions" in pending,
                    families=[_read_family(k, entry, system.n)
-                             for k, entry in enumerate(doc.get("families", []))])
+                             for k, entry in enumerate(doc.get("families", []))],
+                   state_spacing=spacing)
 
     # -- geometry ------------------------------------------------------------
     @property
@@ -413,7 +428,7 @@ class SteadyLines:
             if member is not None and (found is None or angle < found[1]):
                 found = (FamilyMember(self, k, member), angle)
         if not self._lines:
-            return found[0], found[1], 0.5 * self._norm2(w)
+            return None if found is None else (found[0], found[1], 0.5 * self._norm2(w))
         best, along = None, 0.0
         for line in self._lines:
             c = _dot(self._metric[line.key], u)

@@ -35,7 +35,11 @@ from .group import quat_rotate
 POSE_GROUPS = ("se2", "so3")
 #: States after an arrival without a matching pose before it is reported without one.
 POSE_WAIT_STATES = 2
-#: A step of sim time more than this many times the usual spacing of states is a gap.
+#: A step of sim time more than this many times the usual spacing of states is a gap.  The
+#: usual spacing is the running estimate, but never less than the one the description's
+#: publish_rate and real_time_factor give: a publisher whose late timer fires twice in a
+#: row (a loaded machine) stamps two states close together, which must not make the next
+#: ordinary step look like a hole.
 GAP_SPACINGS = 5.0
 #: States seen before the usual spacing is trusted.
 SPACING_STATES = 8
@@ -192,7 +196,8 @@ class ReversalDetector:
             self._restart()
         elif self._last_t is not None:
             step = t - self._last_t
-            if self._spaced >= SPACING_STATES and step > GAP_SPACINGS * self._spacing:
+            usual = max(self._spacing or 0.0, self.lines.state_spacing or 0.0)
+            if self._spaced >= SPACING_STATES and step > GAP_SPACINGS * usual:
                 self._gap(self._last_t, t, "sim_time_jump")
             elif self._spacing is None:
                 self._spacing, self._spaced = step, 1

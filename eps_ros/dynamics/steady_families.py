@@ -202,14 +202,17 @@ def _tangent(P, W, y, component, span_z):
 
 
 def families(system, W, P, seed=0):
-    """Return the :class:`Family` list of the steady cone Q(z, z) = 0 on ker D = span W.
+    """Return the families of the steady cone Q(z, z) = 0 on ker D = span W, and a count.
 
-    ``P`` are the quadrics of Q on W (:func:`steady_motions._reduced_problem`).
-    Largest dimension first; within one dimension in the decomposition's order.
+    ``P`` are the quadrics of Q on W (``steady_motions._reduced_problem``).  The
+    :class:`Family` list comes largest dimension first; the count is of the
+    singular witness points left undecomposed (``Decomposition.singular_points``
+    and ``unsorted``): 0 unless a non-reduced family may be missing.
     """
     rng = np.random.default_rng(seed + 1)
     out = []
-    for component in decompose(P, seed=seed).components:
+    decomposition = decompose(P, seed=seed)
+    for component in decomposition.components:
         span_z = None
         if component.linear:
             real = _real_span(component.span)
@@ -237,7 +240,7 @@ def families(system, W, P, seed=0):
         out.append(fam)
     out.sort(key=lambda f: (-f.dimension, -f.degree,
                             tuple(np.round(-np.abs(f.points[0]), 9)) if len(f.points) else ()))
-    return out
+    return out, decomposition.singular_points + decomposition.unsorted
 
 
 def _span_full(system, span_z):

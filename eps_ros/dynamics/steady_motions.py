@@ -116,6 +116,10 @@ class SteadySet:
         The isolated lines, stable first.
     families : list of steady_families.Family
         The families of lines that are not isolated, largest dimension first.
+    undecomposed : int
+        Singular witness points of the decomposition that no family holds: a
+        non-reduced family (a multiple component) is not decomposed, so where this
+        is not 0 one may be missing from ``families``.
     all_steady : bool
         The reduced field vanishes identically (e.g. Suslov's top with Ia = rho a).
     pending : bool
@@ -134,6 +138,7 @@ class SteadySet:
     p: int
     lines: list = field(default_factory=list)
     families: list = field(default_factory=list)
+    undecomposed: int = 0             # singular witness points not decomposed (see below)
     all_steady: bool = False          # v = 0 identically (e.g. Suslov with Ia = rho a)
     pending: bool = False
 
@@ -227,13 +232,13 @@ def steady_motions(system, seed=0, progress=None, stats=None, run_chunks=None) -
     if W.shape[1] == 0:
         return result
     if W.shape[1] > 1 and not np.any(P):     # every direction in ker D is steady
-        result.families = families(system, W, P, seed=seed)
+        result.families, result.undecomposed = families(system, W, P, seed=seed)
         return result
     stats = stats if stats is not None else Tracking()
     ys = real_projective_solutions(P, seed=seed, progress=progress, stats=stats,
                                    run_chunks=run_chunks)
     if stats.endgame + stats.singular + stats.failed and W.shape[1] > 2:
-        result.families = families(system, W, normalized(P), seed=seed)
+        result.families, result.undecomposed = families(system, W, normalized(P), seed=seed)
         rng = np.random.default_rng(seed)
         cheap_first = sorted(result.families, key=lambda f: not f.linear)   # a projection
         ys = [y for y in ys if not any(f.contains(W @ y, rng) for f in cheap_first)]

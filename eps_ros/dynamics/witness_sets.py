@@ -194,23 +194,30 @@ def _residual(P, y):
     return np.abs(val).max(axis=1) / np.einsum("bi,bi->b", y.conj(), y).real
 
 
-def _polish(P, L, y, iters=8):
+def _polish(P, L, y, iters=40):
     """Newton (least squares) on [P(y, y) = 0, L y = 0, c.y = 1] from the rows y (complex).
 
     The chart c = conj(y0) / |y0|^2 is fixed per point, so every equation is
-    holomorphic and the convergence quadratic; the points come back unit.
+    holomorphic and the convergence quadratic at a regular point (3-4 steps); at a
+    point of a multiple component it is linear (the error halves per step), hence
+    the many steps allowed.  A point leaves once its residual is at rounding level
+    or its step is.  The points come back unit.
     """
     y = _unit(y)
     c = y.conj()
+    live = np.arange(len(y))
     for _ in range(iters):
-        r = np.concatenate([np.einsum("kij,bi,bj->bk", P, y, y), y @ L.T,
-                            (np.einsum("bi,bi->b", c, y) - 1.0)[:, None]], axis=1)
-        J = np.concatenate([2.0 * np.einsum("kij,bj->bki", P, y),
-                            np.broadcast_to(L, (len(y),) + L.shape), c[:, None, :]], axis=1)
-        dy = np.array([np.linalg.lstsq(j, -v, rcond=None)[0] for j, v in zip(J, r, strict=True)])
-        y = y + dy
-        if np.abs(dy).max(initial=0.0) < 1e-15:
+        if not live.size:
             break
+        yl, cl = y[live], c[live]
+        r = np.concatenate([np.einsum("kij,bi,bj->bk", P, yl, yl), yl @ L.T,
+                            (np.einsum("bi,bi->b", cl, yl) - 1.0)[:, None]], axis=1)
+        J = np.concatenate([2.0 * np.einsum("kij,bj->bki", P, yl),
+                            np.broadcast_to(L, (len(yl),) + L.shape), cl[:, None, :]], axis=1)
+        dy = np.array([np.linalg.lstsq(j, -v, rcond=None)[0] for j, v in zip(J, r, strict=True)])
+        y[live] = yl + dy
+        done = (np.abs(r).max(axis=1) < 1e-15) | (np.abs(dy).max(axis=1) < 1e-15)
+        live = live[~done]
     return _unit(y)
 
 
@@ -349,6 +356,7 @@ def decompose(P, seed=0, stats=None) -> Decomposition:
 
     """
     P = np.asarray(P, complex)
+    P = 0.5 * (P + P.transpose(0, 2, 1))      # the Jacobians below take P symmetric
     r, q, _ = P.shape
     rng = np.random.default_rng(seed)
     stats = stats if stats is not None else Tracking()
