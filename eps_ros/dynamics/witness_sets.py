@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .homotopy import Segment, Tracking, track, track_all
+from .homotopy import Segment, TotalDegreeHomotopy, Tracking, track, track_all
 from .subspace import null_space
 
 #: Relative residual |P(y, y)| / |y|^2 below which a polished point is on V.
@@ -107,11 +107,8 @@ class SliceHomotopy:
         Ht[:, nf:-1] = y @ (self.L1 - self.gamma * self.L0).T
         return H, Hy, Ht
 
-    def new_charts(self, y):
-        """Return a random chart for each point and the point rescaled into it."""
-        c = crandn(self._rng, *y.shape)
-        c /= np.linalg.norm(c, axis=1, keepdims=True)
-        return c, y / np.einsum("bi,bi->b", c, y)[:, None]
+    # the same random charts as the start homotopy's (its own rng: self._rng)
+    new_charts = TotalDegreeHomotopy.new_charts
 
 
 def move(F, L0, L1, points, rng, gamma=None, stats=None):
