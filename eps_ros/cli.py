@@ -5,7 +5,9 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import signal
 import sys
+import threading
 import time
 
 from .dynamics import catalog
@@ -14,6 +16,17 @@ from .dynamics.simulation import Simulation
 from .dynamics.steady_search import find_steady_motions, runs_in_background, search_paths
 from .host.parameter_policy import check
 from .params_file import load_params_file, parse_assignment
+
+#: Set by Ctrl-C.  SIGINT raises KeyboardInterrupt as Python's own handler does, and is
+#: remembered too: an interrupt that lands inside a library's callback can be swallowed
+#: there (a Dask search once ran on to its end, exit 0), so a long search's progress
+#: report and :func:`main` check the flag as well.
+INTERRUPTED = threading.Event()
+
+
+def _on_sigint(signum, frame):
+    INTERRUPTED.set()
+    raise KeyboardInterrupt
 
 
 def _parameters(args):
@@ -61,6 +74,8 @@ def _search(system, workers=0, scheduler=None):
                  desc=f"steady motions ({paths} paths)",
                  bar_format="{desc}: {percentage:3.0f}%|{bar}| {elapsed}") as bar:
         def progress(fraction):
+            if INTERRUPTED.is_set():
+                raise KeyboardInterrupt
             bar.update(round(100 * fraction) - bar.n)
         if runner is not None:
             bar.write(f"{system.name}: on {runner.workers} Dask workers (scheduler "
@@ -191,14 +206,20 @@ def main(argv=None):
     if args.workers < 0:
         print("eps-ros: error: --workers must be >= 0", file=sys.stderr)
         return 2
+    # a run started in the background inherits SIGINT ignored: it stays so
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        signal.signal(signal.SIGINT, _on_sigint)
     try:
-        return {"analyze": _analyze, "simulate": _simulate, "run": _run}[args.command](args)
+        status = {"analyze": _analyze, "simulate": _simulate, "run": _run}[args.command](args)
     except ModelError as exc:
         print(f"eps-ros: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
+        INTERRUPTED.set()
+    if INTERRUPTED.is_set():
         print("eps-ros: interrupted", file=sys.stderr)
         return 130
+    return status
 
 
 if __name__ == "__main__":

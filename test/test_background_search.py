@@ -1,10 +1,11 @@
 """A large custom system: the simulator runs at once and publishes its lines when found.
 
 Real processes over DDS.  The system is so(6) (n = 15) with random SPD inertia and
-random constraints: p = 11 (1024 homotopy paths, seconds of search), so that what
-happens during the search can be seen; p = 13 where the search is ended by a switch or
-a signal (it must outlast discovery on a loaded machine); and p = 10, the size users
-start with.
+random constraints: p = 11 (1024 homotopy paths), searched on a Dask scheduler that has
+no worker until the test has seen what happens during the search (a race with the
+search's speed would not hold on a fast machine); p = 13 where the search is ended by a
+switch or a signal (it must outlast discovery on a loaded machine); and p = 10, the size
+users start with.
 """
 
 import json
@@ -19,15 +20,28 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from std_srvs.srv import SetBool, Trigger
 
+from eps_ros.cluster import LOCAL_CONFIG
 from eps_ros.dynamics.custom_system import load_custom
 from eps_ros.host.stamps import sim_time
 
 
+@pytest.fixture
+def gate():
+    """A Dask scheduler on 127.0.0.1 with no worker: a search on it waits for ``scale(1)``."""
+    import dask
+    from distributed import LocalCluster
+    with dask.config.set(LOCAL_CONFIG), \
+            LocalCluster(n_workers=0, threads_per_worker=1, processes=True, host="127.0.0.1",
+                         dashboard_address=None, worker_dashboard_address=None) as cluster:
+        yield cluster
+
+
 def test_runs_during_the_search_and_publishes_the_lines_when_found(
-        start_simulator, start_monitor, probe, tmp_path):
+        start_simulator, start_monitor, probe, tmp_path, gate):
     path = so6_system_file(tmp_path / "so6_p11.yaml", 11)
     system = load_custom(str(path))
-    sim = start_simulator(params={"system": "custom", "custom.file": str(path)})
+    sim = start_simulator(params={"system": "custom", "custom.file": str(path),
+                                  "steady_search.scheduler": gate.scheduler_address})
     mon = start_monitor(namespace=sim.namespace)
     docs = probe.listen(String, sim.topic("eps/description"), LATCHED)
     states = probe.listen(JointState, sim.topic("eps/state"))
@@ -45,7 +59,8 @@ def test_runs_during_the_search_and_publishes_the_lines_when_found(
     answer = probe.call(SetBool, sim.topic("eps/pause"), SetBool.Request(data=False))
     assert answer.success
     assert probe.get(sim.node, "publish_rate") == [100.0]
-    assert all(d["pending"] for d in revisions()), "the search ended before the checks"
+    assert all(d["pending"] for d in revisions())      # no worker yet: it cannot have ended
+    gate.scale(1)
     probe.spin_until(lambda: any(not d["pending"] for d in revisions()), timeout=120,
                      what="the complete description")
     complete = [d for d in revisions() if not d["pending"]][0]
