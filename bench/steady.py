@@ -30,6 +30,7 @@ Usage: python bench/steady.py [--quick] [--no-bertini] [--no-reference] [--clust
 """
 
 import argparse
+import json
 import os
 import sys
 import time
@@ -386,7 +387,28 @@ def cluster(ps=(12, 13, 14, 15), big=17):
              "index_sum": found.index_sum, "euler_characteristic": found.euler_characteristic}
     one, two = plain_processes(ps[-1])
     ceiling = {"p": ps[-1], "one_process_s": one, "two_processes_s": two, "speedup": one / two}
-    return {"rows": rows, "end_to_end": whole, "overhead": overhead, "ceiling": ceiling}
+    return {"rows": rows, "end_to_end": whole, "overhead": overhead, "ceiling": ceiling,
+            "worker_memory": worker_memory()}
+
+
+def _peak_rss_bytes():
+    import resource
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024    # Linux: kB
+
+
+def worker_memory(p=13):
+    """Return a local worker's peak resident size while it tracks p's chunks (1024 paths each).
+
+    The figure behind ``eps_ros.cluster.WORKER_MEMORY``, the per-worker share of the
+    memory bound on ``--workers``.
+    """
+    from eps_ros.cluster import WORKER_MEMORY, chunk_runner
+    with chunk_runner(workers=1) as runner:
+        idle = max(runner.client.run(_peak_rss_bytes).values())
+        steady_motions(constrained(p, seed=p), run_chunks=runner)
+        peak = max(runner.client.run(_peak_rss_bytes).values())
+    return {"p": p, "idle_rss_mb": idle / 2 ** 20, "peak_rss_mb": peak / 2 ** 20,
+            "bound_mb": WORKER_MEMORY / 2 ** 20, "bound_over_peak": WORKER_MEMORY / peak}
 
 
 def _track_spans(args):
@@ -443,6 +465,11 @@ def cluster_markdown(doc):
         out.append(f"Two plain processes (no Dask) tracking the same chunks of p = {c['p']}: "
                    f"{c['one_process_s']:.1f} s in one, {c['two_processes_s']:.1f} s in two, "
                    f"{c['speedup']:.2f}x: what two cores give here.")
+    if "worker_memory" in doc:
+        m = doc["worker_memory"]
+        out.append(f"A local worker's resident size: {m['idle_rss_mb']:.0f} MB started, "
+                   f"{m['peak_rss_mb']:.0f} MB at its peak tracking p = {m['p']}; the --workers "
+                   f"bound counts {m['bound_mb']:.0f} MB each ({m['bound_over_peak']:.2f}x).")
     return "\n".join(out)
 
 
@@ -492,7 +519,12 @@ def main():
                     help="skip the common-step tracker at p = 10 (about a minute)")
     ap.add_argument("--cluster", action="store_true", help="only the Dask rows")
     ap.add_argument("--families", action="store_true", help="only the decomposition's rows")
+    ap.add_argument("--worker-memory", action="store_true",
+                    help="only a local worker's peak resident size (the --workers bound)")
     args = ap.parse_args()
+    if args.worker_memory:
+        print(json.dumps(worker_memory(), indent=2))
+        return
     if args.families:
         rows = families()
         write_results("families", {"families": rows})

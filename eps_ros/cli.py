@@ -3,19 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import csv
-import json
 import signal
 import sys
 import threading
-import time
-
-from .dynamics import catalog
-from .dynamics.errors import ModelError
-from .dynamics.simulation import Simulation
-from .dynamics.steady_search import find_steady_motions, runs_in_background, search_paths
-from .host.parameter_policy import check
-from .params_file import load_params_file, parse_assignment
 
 #: Set by Ctrl-C.  SIGINT raises KeyboardInterrupt as Python's own handler does, and is
 #: remembered too: an interrupt that lands inside a library's callback can be swallowed
@@ -27,142 +17,6 @@ INTERRUPTED = threading.Event()
 def _on_sigint(signum, frame):
     INTERRUPTED.set()
     raise KeyboardInterrupt
-
-
-def _parameters(args):
-    params = {}
-    if args.params_file:
-        params.update(load_params_file(args.params_file))
-    for text in args.set or []:
-        name, value = parse_assignment(text)
-        params[name] = value
-    known = set(catalog.PARAMETER_BY_NAME)
-    # node-only parameters (publish_rate, frame ids, ...) may share a params file
-    return {k: check(k, v) for k, v in params.items() if k in known}
-
-
-def simulation_from_args(args):
-    """Return (Simulation, flat parameters) for the parsed command line."""
-    params = catalog.defaults()
-    params.update(_parameters(args))
-    model = catalog.build(params)
-    sim = Simulation(model, method=params["integration.method"], dt=params["integration.dt"],
-                     initial_omega=params["initial.omega"],
-                     steady=_search(model.system, getattr(args, "workers", 0),
-                                    getattr(args, "scheduler", None)))
-    return sim, params
-
-
-def _search(system, workers=0, scheduler=None):
-    """Return the system's SteadySet; a long search reports its progress on stderr.
-
-    A long one runs on ``workers`` local processes or the cluster at ``scheduler``
-    when asked (:mod:`eps_ros.cluster`); a short one always here.
-    """
-    if not runs_in_background(system):
-        return find_steady_motions(system)
-    paths = search_paths(system)
-    from tqdm import tqdm
-    started = time.monotonic()
-    terminal = sys.stderr.isatty()
-    if not terminal:
-        print(f"{system.name}: p = {system.p}, tracking {paths} paths for its steady motions",
-              file=sys.stderr, flush=True)
-    from .cluster import chunk_runner
-    with chunk_runner(workers, scheduler) as runner, \
-            tqdm(total=100, file=sys.stderr, disable=not terminal, unit="%",
-                 desc=f"steady motions ({paths} paths)",
-                 bar_format="{desc}: {percentage:3.0f}%|{bar}| {elapsed}") as bar:
-        def progress(fraction):
-            if INTERRUPTED.is_set():
-                raise KeyboardInterrupt
-            bar.update(round(100 * fraction) - bar.n)
-        if runner is not None:
-            bar.write(f"{system.name}: on {runner.workers} Dask workers (scheduler "
-                      f"{runner.client.scheduler.address})", file=sys.stderr)
-        steady = find_steady_motions(system, progress=progress, run_chunks=runner)
-    if not terminal:
-        print(f"{system.name}: {len(steady.lines)} steady lines in "
-              f"{time.monotonic() - started:.3g} s", file=sys.stderr, flush=True)
-    return steady
-
-
-def _analyze(args):
-    from .dynamics.description import describe
-    sim, params = simulation_from_args(args)
-    doc = describe(sim, parameters=params)
-    if args.json:
-        json.dump(doc, sys.stdout, indent=2)
-        sys.stdout.write("\n")
-        return 0
-    print(f"system {doc['system']}: n = {doc['n']}, p = {doc['p']}, labels {doc['labels']}")
-    if doc["all_steady"]:
-        print("every motion is steady (the reduced field vanishes identically)")
-    for k, s in enumerate(doc["steady_motions"]):
-        eig = ", ".join(f"{re:+.6g}{im:+.6g}i" for re, im in s["eigenvalues"])
-        print(f"SLSM {k}: direction {[round(x, 9) for x in s['direction']]}")
-        print(f"  eigenvalues [{eig}]  u = {s['unstable']}  s = {s['stable']}  "
-              f"index {s['index']}  asymptotically stable: {s['asymptotically_stable']}"
-              + ("  DEGENERATE" if s["degenerate"] else ""))
-    for k, f in enumerate(doc["families"]):
-        kind = "linear" if f["linear"] else "not linear"
-        print(f"family {k}: dimension {f['dimension']} (as a set of lines), degree {f['degree']}, "
-              f"{kind}" + ("" if f["certified"] else " (trace test not passed)"))
-        for v in f["span"] or []:
-            print(f"  span {[round(x, 9) for x in v]}")
-        if not f["real_points"]:
-            print("  no real point found (a complex family)")
-        for w, st, sr in zip(f["real_points"], f["stability"], f["stability_reversed"]):
-            print(f"  point {[round(x, 6) for x in w]}: {st}, reversed {sr}")
-    if doc["undecomposed_points"]:
-        print(f"note: {doc['undecomposed_points']} singular witness points lie on no family "
-              "found (a multiple family is not decomposed: one may be missing)")
-    if doc["theorem3"] is None:
-        print(f"index sum {doc['index_sum']}, Euler characteristic of S^(p-1) "
-              f"{doc['euler_characteristic']}")
-    else:
-        print(f"Theorem 3 (index sum) does not apply: {doc['theorem3']}")
-    return 0
-
-
-def _simulate(args):
-    from .host.thread_pools import limit_thread_pools
-    pools = limit_thread_pools()  # noqa: F841 (one trajectory: small matrices, one thread)
-    sim, _ = simulation_from_args(args)
-    steps = int(round(args.duration / sim.dt))
-    every = max(1, int(round(1.0 / (args.output_rate * sim.dt)))) if args.output_rate else 1
-    out = open(args.output, "w", newline="", encoding="utf-8") if args.output else sys.stdout
-    try:
-        writer = csv.writer(out)
-        pose_cols = list(sim.pose.columns) if sim.pose is not None else []
-        writer.writerow(["t", *sim.system.labels, "energy", *pose_cols])
-
-        def row():
-            pose = list(sim.pose.values()) if sim.pose is not None else []
-            writer.writerow([repr(sim.t), *map(repr, sim.omega.tolist()), repr(sim.energy),
-                             *map(repr, pose)])
-        row()
-        done = 0
-        while done < steps:
-            k = min(every, steps - done)
-            sim.step(k)
-            done += k
-            if not sim.is_finite():
-                raise ModelError(f"the state became non-finite at t = {sim.t:g}; reduce dt")
-            row()
-    finally:
-        if out is not sys.stdout:
-            out.close()
-    return 0
-
-
-def _run(args):
-    from .launcher import run_nodes
-    if not args.params_file:
-        raise ModelError("eps-ros run needs --params-file (e.g. config/suslov.yaml)")
-    _analyze(args)
-    sys.stdout.flush()
-    return run_nodes(args.params_file, args.ros_args, args.recordings)
 
 
 def build_parser():
@@ -201,19 +55,13 @@ def build_parser():
 
 
 def main(argv=None):
-    """Run the command line; errors print one line and exit with status 2."""
+    """Run the command line; errors print one line and exit with status 2, Ctrl-C 130."""
     args = build_parser().parse_args(argv)
-    if args.workers < 0:
-        print("eps-ros: error: --workers must be >= 0", file=sys.stderr)
-        return 2
     # a run started in the background inherits SIGINT ignored: it stays so
     if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
         signal.signal(signal.SIGINT, _on_sigint)
     try:
-        status = {"analyze": _analyze, "simulate": _simulate, "run": _run}[args.command](args)
-    except ModelError as exc:
-        print(f"eps-ros: error: {exc}", file=sys.stderr)
-        return 2
+        status = _main(args)
     except KeyboardInterrupt:
         INTERRUPTED.set()
     if INTERRUPTED.is_set():
@@ -222,5 +70,19 @@ def main(argv=None):
     return status
 
 
+def _main(args):
+    # numpy and scipy load here, after the handler: Ctrl-C while they load is an interrupt
+    from .commands import COMMANDS, check_options
+    from .dynamics.errors import ModelError
+    try:
+        check_options(args)
+        return COMMANDS[args.command](args)
+    except ModelError as exc:
+        print(f"eps-ros: error: {exc}", file=sys.stderr)
+        return 2
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    # python -m eps_ros.cli: run the module eps_ros.commands imports (one INTERRUPTED flag)
+    from eps_ros.cli import main as _main_of_the_module
+    sys.exit(_main_of_the_module())

@@ -27,8 +27,12 @@ from __future__ import annotations
 
 import logging
 import math
+import os
+import re
+import socket
 from contextlib import contextmanager
 
+from .dynamics.arguments import available_memory
 from .dynamics.errors import ModelError
 from .dynamics.homotopy import chunk_spans
 
@@ -49,8 +53,17 @@ ARENAS = "distributed.nanny.pre-spawn-environ.MALLOC_ARENA_MAX"
 LOCAL_CONFIG = {TRIM: None, ARENAS: 1, "distributed.worker.profile.enabled": False,
                 "distributed.worker.memory.monitor-interval": "5s",
                 "distributed.scheduler.work-stealing": False}
-#: Seconds to reach a named scheduler before giving up.
+#: Seconds to reach a named scheduler, and for it to greet, before giving up.
 CONNECT_TIMEOUT = 10.0
+#: Local worker processes per CPU at most: the chunks are CPU-bound, more workers only wait.
+WORKERS_PER_CPU = 2
+#: Memory one local worker process holds while it tracks a chunk of 1024 paths [bytes]
+#: (its resident size, measured: docs/benchmarks.md); workers times this must fit in the
+#: memory the machine has available.
+WORKER_MEMORY = 400 * 2 ** 20
+#: A scheduler's address: tcp://HOST:PORT, HOST a name, an IPv4 address or [an IPv6 one].
+ADDRESS = re.compile(r"tcp://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9](?:[A-Za-z0-9.-]*[A-Za-z0-9])?)"
+                     r":([0-9]{1,5})", re.ASCII)
 #: Retries of a chunk whose worker was lost (Dask's ``retries``).
 RETRIES = 3
 #: Chunks per worker at least: two even out paths of different lengths.
@@ -95,6 +108,99 @@ class ChunkRunner:
         return results
 
 
+def scheduler_address(text):
+    """Return (host, port) of the scheduler address ``text``, or raise ModelError.
+
+    The one check of the CLI's ``--scheduler`` and the node's ``steady_search.scheduler``:
+    Dask's plain TCP transport, tcp://HOST:PORT (tls:// needs certificates that these
+    options do not carry).
+    """
+    match = ADDRESS.fullmatch(text) if isinstance(text, str) else None
+    if match is None or not 0 < int(match.group(2)) < 65536:
+        shown = repr(text) if len(repr(text)) <= 80 else repr(text)[:80] + "..."
+        raise ModelError(f"{shown} is not a Dask scheduler address: expected tcp://HOST:PORT "
+                         "with a port in 1..65535, e.g. tcp://127.0.0.1:8786")
+    return match.group(1).strip("[]"), int(match.group(2))
+
+
+def _what_answers(host, port, seconds=0.5):
+    """Return what the server at host:port is, in words: what it sends unasked, or to HTTP."""
+    try:
+        with socket.create_connection((host, port), timeout=seconds) as sock:
+            try:
+                return f"it sent {sock.recv(32)!r} unasked"
+            except TimeoutError:
+                pass
+            sock.sendall(b"GET / HTTP/1.0\r\n\r\n")
+            reply = sock.recv(32)
+    except OSError:
+        return "it sent nothing, even to an HTTP request"
+    if reply.startswith(b"HTTP/"):
+        return f"it answered an HTTP request with {reply.splitlines()[0]!r}: an HTTP server"
+    return f"it sent nothing unasked and {reply!r} to an HTTP request"
+
+
+def greet(address, timeout=CONNECT_TIMEOUT):
+    """Raise ModelError unless a Dask scheduler answers at ``address`` within ``timeout`` s.
+
+    A scheduler sends its handshake as soon as it accepts a connection.
+    ``distributed``'s own connect retries a refused connection until its timeout and
+    then waits for the handshake with no time limit, so an HTTP server or a socket
+    that accepts and never answers would hang it.  Here a plain TCP connect comes
+    first (a refusal is said at once), then distributed's handshake, given
+    ``timeout`` seconds; a failure says what was found at the address.
+    """
+    import asyncio
+
+    from distributed.comm import CommClosedError, connect
+    host, port = scheduler_address(address)
+    try:
+        socket.create_connection((host, port), timeout=timeout).close()
+    except OSError as exc:
+        raise ModelError(f"cannot reach the Dask scheduler at {address}: "
+                         f"{exc.strerror or exc}") from None
+
+    async def handshake():
+        comm = await asyncio.wait_for(connect(address, timeout=timeout), timeout)
+        await comm.close()
+
+    try:
+        asyncio.run(handshake())
+    except TimeoutError:            # asyncio's too: before OSError, whose subclass it is
+        raise ModelError(f"something at {address} accepts connections but did not greet as a "
+                         f"Dask scheduler within {timeout:g} s ({_what_answers(host, port)}): "
+                         "not a Dask scheduler") from None
+    except (CommClosedError, OSError) as exc:
+        raise ModelError(f"the server at {address} closed the connection instead of greeting "
+                         f"as a Dask scheduler ({exc}): not a Dask scheduler") from None
+    except Exception as exc:        # a reply distributed cannot read: not its protocol
+        raise ModelError(f"the server at {address} does not speak Dask's protocol "
+                         f"({type(exc).__name__}: {str(exc)[:120]}): not a Dask "
+                         "scheduler") from None
+
+
+def max_workers():
+    """Return (the most local workers this machine holds, the reason in words)."""
+    cpus = os.cpu_count() or 1
+    bound, why = WORKERS_PER_CPU * cpus, f"{WORKERS_PER_CPU} per CPU, {cpus} CPUs"
+    memory = available_memory()
+    if memory is not None and memory // WORKER_MEMORY < bound:
+        bound = max(1, memory // WORKER_MEMORY)
+        why = (f"{WORKER_MEMORY / 2 ** 20:.0f} MB each of the {memory / 2 ** 30:.1f} GB "
+               "available")
+    return int(bound), why
+
+
+def check_workers(workers, what="workers"):
+    """Raise ModelError unless ``workers`` (>= 0) local worker processes fit on this machine."""
+    if workers < 0:
+        raise ModelError(f"{what} must be >= 0 (0: search in this process)")
+    bound, why = max_workers()
+    if workers > bound:
+        raise ModelError(f"{what} {workers} is more than this machine can hold: at most "
+                         f"{bound} ({why})")
+
+
 @contextmanager
 def _sigint_ignored():
     """Ignore SIGINT while worker processes are started (they inherit it), then restore it."""
@@ -121,6 +227,8 @@ def chunk_runner(workers=0, scheduler=None, chunk=None):
     if not scheduler and not workers:
         yield None
         return
+    if not scheduler:
+        check_workers(int(workers))
     try:
         import dask
         from distributed import Client, LocalCluster
@@ -130,6 +238,7 @@ def chunk_runner(workers=0, scheduler=None, chunk=None):
     cluster = None
     try:
         if scheduler:
+            greet(scheduler)
             client = Client(scheduler, timeout=CONNECT_TIMEOUT)
         else:
             # the worker processes inherit an ignored SIGINT: a terminal's Ctrl-C reaches

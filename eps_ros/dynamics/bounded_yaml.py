@@ -11,6 +11,7 @@ nodes the aliases would expand to before anything is composed.
 from __future__ import annotations
 
 import os
+import stat
 
 import yaml
 
@@ -24,16 +25,52 @@ MAX_DEPTH = 32
 MAX_NODES = 200_000
 
 
+#: What a path is when it is not a regular file, for the refusal.
+_KINDS = ((stat.S_ISDIR, "a directory"), (stat.S_ISFIFO, "a FIFO (named pipe)"),
+          (stat.S_ISSOCK, "a socket"), (stat.S_ISCHR, "a character device"),
+          (stat.S_ISBLK, "a block device"))
+
+
+def _refuse_irregular(mode, path, what):
+    if not stat.S_ISREG(mode):
+        kind = next((name for test, name in _KINDS if test(mode)), "not a regular file")
+        raise ModelError(f"{what} {path!r} is {kind}; only a regular file is read")
+
+
+def _read_regular(path, what):
+    """Return at most MAX_BYTES + 1 bytes of the regular file ``path``.
+
+    Opening a FIFO waits for a writer and a device never ends, so the path is
+    checked before the open, and the opened file again (non-blocking, so that a
+    FIFO swapped in between cannot block either).
+    """
+    _refuse_irregular(os.stat(path).st_mode, path, what)
+    fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    with os.fdopen(fd, "rb") as fh:
+        info = os.fstat(fd)
+        _refuse_irregular(info.st_mode, path, what)
+        if info.st_size > MAX_BYTES:
+            raise ModelError(f"{what} {path!r} is {info.st_size} bytes; at most {MAX_BYTES} "
+                             "are read")
+        return fh.read(MAX_BYTES + 1)
+
+
 def load_yaml(path, what):
-    """Return the parsed document of the YAML file ``path``; ModelError names ``what`` and why."""
+    """Return the parsed document of the YAML file ``path``; ModelError names ``what`` and why.
+
+    Only a regular file is opened (not a FIFO, device, socket or directory).
+    """
     try:
-        size = os.path.getsize(path)
-        if size > MAX_BYTES:
-            raise ModelError(f"{what} {path!r} is {size} bytes; at most {MAX_BYTES} are read")
-        with open(path, "rb") as fh:
-            raw = fh.read(MAX_BYTES + 1)
+        raw = _read_regular(path, what)
+    except ModelError:
+        raise
     except OSError as exc:
         raise ModelError(f"{what} {path!r} cannot be read: {exc.strerror}") from None
+    except (TypeError, ValueError) as exc:      # a path with a NUL byte, not a str
+        raise ModelError(f"{what} {path!r} is not a file name: {exc}") from None
+    if len(raw) > MAX_BYTES:
+        raise ModelError(f"{what} {path!r} is more than {MAX_BYTES} bytes; at most "
+                         f"{MAX_BYTES} are read")
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:

@@ -8,10 +8,12 @@ missing names take their defaults) and returns a :class:`Model`.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
 
+from .arguments import instance, shown
 from .custom_system import load_custom
 from .eps_system import EPSSystem, check_spd
 from .errors import ModelError
@@ -269,6 +271,12 @@ def catalog_model(name="suslov", parameters=None) -> Model:
         A value that builds no valid system, with what is allowed.
 
     """
+    if not isinstance(name, str):
+        raise ModelError(f"name must be a system's name, one of {', '.join(SYSTEMS)}; got "
+                         f"{shown(name)}")
+    if parameters is not None and not isinstance(parameters, dict):
+        raise ModelError("parameters must be a dict of catalog parameters by their ROS names, "
+                         f"e.g. {{'sleigh.xi': 0.4}}; got {shown(parameters)}")
     return build({**(parameters or {}), "system": name})
 
 
@@ -289,6 +297,9 @@ def model_of(system, name=None) -> Model:
         (g moves by dg/dt = g sum omega_i E_i), no pose otherwise.
 
     """
+    instance("system", system, EPSSystem, "EPSSystem(LieAlgebra(...), inertia, constraints)")
+    if name is not None and not isinstance(name, str):
+        raise ModelError(f"name must be a str or None; got {shown(name)}")
     pose = MatrixPose if system.algebra.basis is not None else None
     return Model(name or system.name, system, pose)
 
@@ -313,7 +324,8 @@ def custom_model(path) -> Model:
         What is wrong with the file (antisymmetry, Jacobi identity, SPD inertia, rank).
 
     """
-    return model_of(load_custom(str(path)), name="custom")
+    instance("path", path, (str, os.PathLike), "a file name")
+    return model_of(load_custom(os.fspath(path)), name="custom")
 
 
 def _build(params) -> Model:

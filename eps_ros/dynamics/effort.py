@@ -57,6 +57,12 @@ def check_effort(system, u, maximum=MAX_EFFORT, what="effort", bound="the larges
     return u
 
 
+def _few(names, shown=5):
+    """Return the first ``shown`` names, each cut to 42 characters, and how many there are."""
+    text = ", ".join(repr(name)[:42] for name in names[:shown])
+    return text + (f", ... ({len(names)} in all)" if len(names) > shown else "")
+
+
 def labelled_effort(system, names, values, maximum=MAX_EFFORT, bound="the largest allowed"):
     """Return u (n values) from a labelled command, or raise ModelError saying what is wrong.
 
@@ -76,11 +82,11 @@ def labelled_effort(system, names, values, maximum=MAX_EFFORT, bound="the larges
                          "value per name")
     unknown = [name for name in names if name not in labels]
     if unknown:
-        raise ModelError(f"unknown name(s) {', '.join(map(repr, unknown))}; {system.name} has "
+        raise ModelError(f"unknown name(s) {_few(unknown)}; {system.name} has "
                          f"{', '.join(labels)}")
     if len(set(names)) != len(names):
         twice = sorted({name for name in names if names.count(name) > 1})
-        raise ModelError(f"name(s) {', '.join(map(repr, twice))} given twice")
+        raise ModelError(f"name(s) {_few(twice)} given twice")
     u = np.zeros(system.n)
     try:
         u[[labels.index(name) for name in names]] = np.asarray(values, dtype=float)

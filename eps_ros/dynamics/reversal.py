@@ -28,6 +28,7 @@ import math
 from collections import deque
 from dataclasses import dataclass, field
 
+from .arguments import instance, real
 from .description import HalfLine
 from .group import quat_rotate
 
@@ -43,6 +44,8 @@ POSE_WAIT_STATES = 2
 GAP_SPACINGS = 5.0
 #: States seen before the usual spacing is trusted.
 SPACING_STATES = 8
+#: The largest angle_tolerance [rad] and dwell_time [s]: the monitor's parameters' bounds.
+MAX_ANGLE_TOLERANCE, MAX_DWELL_TIME = 0.5, 3600.0
 
 
 #: Stabilities that the linearisation leaves open: no events are built on them.
@@ -420,6 +423,10 @@ def reversal_events(trajectory, angle_tolerance=0.05, dwell_time=0.0):
 
     """
     from .description import read_description
+    from .simulation import Trajectory
+    instance("trajectory", trajectory, Trajectory, "from eps.trajectory")
+    angle_tolerance = real("angle_tolerance", angle_tolerance, 0.0, MAX_ANGLE_TOLERANCE, True)
+    dwell_time = real("dwell_time", dwell_time, 0.0, MAX_DWELL_TIME)
     lines = read_description(trajectory.description)
     detector = ReversalDetector(lines, angle_tolerance, dwell_time)
     columns = trajectory.pose_columns

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import arguments
 from .effort import Effort
 from .errors import ModelError
 from .group import MagnusStep, MatrixPose, hermite
@@ -33,6 +34,23 @@ MAX_HALVINGS = 12
 #: A step is too large when it is not finite, its stage equations do not converge, or it
 #: changes the energy by more than this fraction (K = 0; with friction: raises it by more).
 ENERGY_JUMP = 1e-6
+
+
+def check_omega(system, omega, what):
+    """Return omega as an array of n finite values <= MAX_OMEGA, or raise ModelError."""
+    try:
+        w = np.asarray(omega, dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise ModelError(f"{what} must be a list of {system.n} numbers") from None
+    if w.size != system.n:
+        raise ModelError(f"{what} must have n = {system.n} values ({', '.join(system.labels)}); "
+                         f"got {w.size}")
+    if not np.all(np.isfinite(w)):
+        raise ModelError(f"{what} must be finite; it contains NaN or inf")
+    if np.abs(w).max() > MAX_OMEGA:
+        raise ModelError(f"{what} must have every |value| <= {MAX_OMEGA:g} rad/s; "
+                         f"got {float(np.abs(w).max())!r}")
+    return w
 
 
 def default_initial_z(system, steady):
@@ -200,14 +218,39 @@ class Simulation:
 
         It holds until the next command or for ``hold`` sim seconds (inf or 0:
         until the next command), after which u = 0 (:class:`Effort`).  ModelError
-        (nothing changes) if u has the wrong length or is not finite.
+        (nothing changes) if u has the wrong length or is not finite, or if the
+        state cannot take it: the step it first acts in fails even in
+        2^MAX_HALVINGS substeps (the rule every step is taken by), so an
+        accepted command never halts the integration at once.
         """
-        self.effort = self._pending = Effort.on(self.system, u, self.t, hold)
+        effort = Effort.on(self.system, u, self.t, hold)
+        try:
+            if self._next is None:
+                self._take_up(effort)           # it acts in the step from the grid point
+            else:
+                self._try_step(effort, self._next[0])   # in the step after the computed one
+                self._pending = effort
+        except (ModelError, ValueError, OverflowError, ZeroDivisionError):
+            raise ModelError(
+                f"the state cannot take this command: the step it acts in fails even in "
+                f"{1 << MAX_HALVINGS} substeps of dt = {self.dt!r} s from |omega| = "
+                f"{float(np.abs(self.omega).max()):.3g} (largest |u_i| "
+                f"{float(np.abs(effort.u).max()):.3g}); give a smaller command or lower "
+                "integration.dt") from None
+        self.effort = effort
 
     @property
     def applied_effort(self):
         """The command the current step integrates (an :class:`Effort`), or None (u = 0)."""
         return self._held
+
+    def clear_effort(self):
+        """Drop every command: u = 0 from the next step on (what eps/reset does after a halt)."""
+        self.effort = self._pending = None
+        if self._held is not None:
+            self._held, self._next = None, None
+            self.method.force(None)
+            self._f_grid = self.method.field_tuple(self._z_grid)
 
     def shift_time(self, seconds):
         """Move the clock on by ``seconds`` without integrating: the state stays as shown.
@@ -258,20 +301,7 @@ class Simulation:
 
     def check_omega(self, omega, what):
         """Return omega as an array of length n, or raise ModelError saying what is wrong."""
-        try:
-            w = np.asarray(omega, dtype=float).ravel()
-        except (TypeError, ValueError):
-            raise ModelError(f"{what} must be a list of {self.system.n} numbers") from None
-        if w.size != self.system.n:
-            raise ModelError(
-                f"{what} must have n = {self.system.n} values ({', '.join(self.system.labels)}); "
-                f"got {w.size}")
-        if not np.all(np.isfinite(w)):
-            raise ModelError(f"{what} must be finite; it contains NaN or inf")
-        if np.abs(w).max() > MAX_OMEGA:
-            raise ModelError(f"{what} must have every |value| <= {MAX_OMEGA:g} rad/s; "
-                             f"got {float(np.abs(w).max())!r}")
-        return w
+        return check_omega(self.system, omega, what)
 
     @property
     def z(self):
@@ -342,7 +372,33 @@ class Simulation:
             self.method.force(None if effort is None else effort.reduced)
             self._f_grid = self.method.field_tuple(self._z_grid)
 
-    def _grid_step(self, z0, f0):
+    def _take_up(self, effort):
+        """Compute the step from the grid point under ``effort`` (kept for the step), or raise.
+
+        The step it acts in is the next one: computed once here, it is the step the
+        integration then takes.  On an error nothing has changed.
+        """
+        saved = (self._pending, self._held, self._f_grid, self.substeps)
+        self._pending = effort
+        try:
+            self._lookahead()
+        except BaseException:
+            self._pending, self._held, self._f_grid, self.substeps = saved
+            self.method.force(None if self._held is None else self._held.reduced)
+            raise
+
+    def _try_step(self, effort, z0):
+        """Raise unless a step from z0 (where the step computed already ends) takes ``effort``."""
+        held, substeps = self._held, self.substeps
+        self._held = effort
+        self.method.force(effort.reduced)
+        try:
+            self._grid_step(z0, self.method.field_tuple(z0), posed=False)
+        finally:
+            self._held, self.substeps = held, substeps
+            self.method.force(None if held is None else held.reduced)
+
+    def _grid_step(self, z0, f0, posed=True):
         """Return (z1, f1, pose steps, substates) of one step of dt, split if it must be.
 
         ``substates`` is None for one step, else the (z, f) at every substep
@@ -354,7 +410,8 @@ class Simulation:
         so a state that one step cannot take (|omega| dt >> 1, or a Gauss stage
         iteration that does not converge) is still integrated on the same grid.
         """
-        method, magnus, posed = self.method, self._magnus, self._pose_grid is not None
+        method, magnus = self.method, self._magnus
+        posed = posed and self._pose_grid is not None
         for halvings in range(MAX_HALVINGS + 1):
             n = 1 << halvings
             h, z, f, steps, states = self.dt / n, z0, f0, [], [(z0, f0)]
@@ -645,9 +702,14 @@ def trajectory(model, duration, initial_omega=None, method="gauss4", dt=0.01, ev
         first at t = 0.
 
     """
+    from .catalog import Model
     from .description import describe
+    arguments.instance("model", model, Model, "from catalog_model, custom_model or model_of")
+    steps, every = arguments.grid(duration, dt, every)
+    n, k = model.system.n, len(model.pose.columns) if model.pose is not None else 0
+    # per kept sample: the row's tuple, its three arrays and floats, then the result's copy
+    arguments.fits(steps // every + 1, 600 + 8 * (6 * n + 2 * k), "trajectory")
     sim = Simulation(model, method=method, dt=dt, initial_omega=initial_omega)
-    steps, every = int(round(duration / dt)), max(1, int(every))
     feedback = effort if callable(effort) else None
     if effort is not None and feedback is None:
         sim.command(effort)
@@ -699,17 +761,43 @@ def ensemble(system, initial_omegas, duration, method="gauss4", dt=0.01, every=1
         Shape (N, B, n).
 
     """
+    from .eps_system import EPSSystem
+    arguments.instance("system", system, EPSSystem, "a model's .system")
+    steps, every = arguments.grid(duration, dt, every)
+    starts = starting_omegas(system, initial_omegas)
+    arguments.fits(steps // every + 1, 16 * starts.size + 8, "ensemble")
     stepper = make_method(method, system)
     if effort is not None:
         stepper.force(Effort.on(system, effort).reduced)
-    z = system.reduce_omega(np.atleast_2d(np.asarray(initial_omegas, dtype=float)))
-    steps, every = int(round(duration / dt)), max(1, int(every))
+    z = system.reduce_omega(starts)
     times, omegas = [0.0], [system.full_omega(z)]
     done = 0
     while done < steps:
         k = min(every, steps - done)
         z = stepper.integrate(z, dt, k)
         done += k
+        if not np.isfinite(z).all():
+            # an explicit method does not know it has left the solution: never return NaN
+            bad = np.flatnonzero(~np.isfinite(z).all(axis=1))
+            raise ModelError(f"member(s) {bad[:5].tolist()}{' ...' if bad.size > 5 else ''} of "
+                             f"the ensemble left the floats before t = {done * dt:.6g} s with "
+                             f"{stepper.name} at dt = {dt!r} s: lower dt, |omega| or the "
+                             "effort")
         times.append(done * dt)
         omegas.append(system.full_omega(z))
     return np.array(times), np.array(omegas)
+
+
+def starting_omegas(system, initial_omegas):
+    """Return ``initial_omegas`` as a (B, n) array of starts, each checked as initial.omega."""
+    try:
+        starts = np.atleast_2d(np.asarray(initial_omegas, dtype=float))
+    except (TypeError, ValueError):
+        raise ModelError(f"initial_omegas must be an array of shape (B, n = {system.n}) of "
+                         f"numbers; got {arguments.shown(initial_omegas)}") from None
+    if starts.ndim != 2 or starts.shape[0] == 0 or starts.shape[1] != system.n:
+        raise ModelError(f"initial_omegas must have shape (B, n = {system.n}) with B >= 1; got "
+                         f"shape {starts.shape}")
+    for k, omega in enumerate(starts):
+        check_omega(system, omega, f"initial_omegas[{k}]")
+    return starts

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .arguments import instance, whole
 from .homotopy import Tracking, normalized, real_lines, real_projective_solutions
 from .steady_families import everything, families
 from .subspace import null_space
@@ -221,6 +222,9 @@ def steady_motions(system, seed=0, progress=None, stats=None, run_chunks=None) -
         ``all_steady`` when the field vanishes identically.
 
     """
+    from .eps_system import EPSSystem
+    instance("system", system, EPSSystem, "a model's .system")
+    seed = whole("seed", seed, 0, 2 ** 32 - 1)
     result = SteadySet(p=system.p)
     problem = _reduced_problem(system)
     if problem is None:

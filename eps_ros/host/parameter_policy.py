@@ -15,10 +15,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..cluster import scheduler_address
 from ..dynamics import catalog
 from ..dynamics.catalog import Parameter, build, check_scalar, systems_using
 from ..dynamics.errors import ModelError
 from ..dynamics.integrators import METHODS
+from ..dynamics.reversal import MAX_ANGLE_TOLERANCE, MAX_DWELL_TIME
 from ..dynamics.simulation import Simulation
 from ..mirror.settings import DEFAULT_URL, MODES, viewer_address
 
@@ -67,10 +69,11 @@ NODE_PARAMETERS = (
 MONITOR_PARAMETERS = (
     Parameter("angle_tolerance", 0.05, "double",
               "a motion is near a steady half-line when its kinetic-energy angle to it is "
-              "below this [rad], in (0, 0.5]", 0.0, 0.5, True),
+              f"below this [rad], in (0, {MAX_ANGLE_TOLERANCE:g}]", 0.0, MAX_ANGLE_TOLERANCE,
+              True),
     Parameter("dwell_time", 0.0, "double",
-              "sim seconds a motion must stay near a half-line before it counts, in [0, 3600]",
-              0.0, 3600.0),
+              "sim seconds a motion must stay near a half-line before it counts, in "
+              f"[0, {MAX_DWELL_TIME:g}]", 0.0, MAX_DWELL_TIME),
 )
 
 #: Both nodes' Rerun mirror (README, "Rerun recordings"); set at start.
@@ -188,9 +191,12 @@ def check(name, value):
                                      f"{', '.join(allowed)}")
     if name in ("frame_id", "child_frame_id") and not value.strip():
         raise ParameterRefused(name, f"{name} must be a non-empty frame name")
-    if name == "steady_search.scheduler" and value and "://" not in value:
-        raise ParameterRefused(name, f"{name} {value!r} is not a scheduler address; expected "
-                                     "tcp://HOST:PORT (or empty: search in this process)")
+    if name == "steady_search.scheduler" and value:
+        try:
+            scheduler_address(value)
+        except ModelError as exc:
+            raise ParameterRefused(name, f"{name}: {exc} (or empty: search in this "
+                                         "process)") from None
     if name == "rerun.url":
         try:
             viewer_address(value)
@@ -208,6 +214,14 @@ def check_pacing(params, name="integration.dt"):
                   f"{params['real_time_factor']!r} needs {steps:.3g} steps per wall second; "
                   f"at most {MAX_STEPS_PER_SECOND:g} can run (one step costs at least ~3 us): "
                   "raise integration.dt or lower real_time_factor")
+
+
+def check_frames(params, name="child_frame_id"):
+    """Raise ParameterRefused if eps/odom and /tf would name one frame as its own child."""
+    if params["frame_id"] == params["child_frame_id"]:
+        raise ParameterRefused(
+            name, f"frame_id and child_frame_id are both {params['frame_id']!r}; /tf needs "
+                  "two frames (the world's, e.g. odom, and the body's, e.g. base_link)")
 
 
 def start_omega(model, params):
@@ -292,6 +306,7 @@ class ParameterPolicy:
         """
         params = {name: check(name, params[name]) for name in BY_NAME if name in params}
         check_pacing(params)
+        check_frames(params)
         try:
             model = self.build(params)
         except ModelError as exc:
@@ -329,6 +344,8 @@ class ParameterPolicy:
         # setting initial.omega restarts from it even when the value is the same
         changed = frozenset(k for k, v in checked.items()
                             if v != params.get(k) or k == "initial.omega")
+        if changed & {"frame_id", "child_frame_id"}:
+            check_frames(new, "child_frame_id" if "child_frame_id" in changed else "frame_id")
         if changed & {"integration.dt", "real_time_factor"}:
             check_pacing(new, "integration.dt" if "integration.dt" in changed
                          else "real_time_factor")

@@ -10,6 +10,16 @@ from __future__ import annotations
 
 import time
 
+#: Longest text of a log line that repeats what a user sent (names, values) [characters].
+MAX_TEXT = 300
+
+
+def clipped(text, limit=MAX_TEXT):
+    """Return ``text`` cut to ``limit`` characters, saying how long it was when cut."""
+    if len(text) <= limit:
+        return text
+    return f"{text[:limit]}... ({len(text)} characters in all)"
+
 
 class RepeatedLog:
     """Rate-limit log lines per kind: ``log(kind, line)`` writes at most one line per period."""

@@ -54,7 +54,7 @@ from ..dynamics.steady_search import (
 )
 from .pacing import Pacer
 from .parameter_policy import Change, ParameterRefused, start_omega
-from .repeated_log import RepeatedLog
+from .repeated_log import RepeatedLog, clipped
 
 #: While paused, each change of the state moves sim time on by this much [s], so that
 #: the changed state has a stamp of its own (one nanosecond: the stamps' resolution).
@@ -210,7 +210,11 @@ class SimulationHost:
             self._note(self.sim.t, text, level)
 
     def refused(self, kind, text):
-        """Log a refusal (once per LOG_INTERVAL per kind, with a count) and note it."""
+        """Log a refusal (once per LOG_INTERVAL per kind, with a count) and note it.
+
+        The text is clipped: it repeats what a user sent, which may be anything long.
+        """
+        text = clipped(text)
         self.refusals.log(kind, text)
         self.note(text, "WARN")
 
@@ -462,10 +466,19 @@ class SimulationHost:
         values.update(self._effort_values())
         return level, message, values
 
+    @property
+    def acting_effort(self):
+        """The command acting now (an Effort), or None: u = 0, or paused.
+
+        While paused nothing acts: a command taken then is held for the next step (the
+        Simulation has that step under it already) and acts once the run resumes.
+        """
+        return None if self.paused else self.sim.applied_effort
+
     def _effort_values(self):
         """Return the /diagnostics values of the command input: u applied, its age, its power."""
         sim = self.sim
-        applied = sim.applied_effort
+        applied = self.acting_effort
         u = applied.u if applied is not None else (0.0,) * sim.system.n
         return {
             "effort": _fmt(u),
@@ -476,7 +489,14 @@ class SimulationHost:
 
     # -- services and input ---------------------------------------------------
     def reset(self):
-        """Back to the initial condition (a new trajectory_start, a new revision)."""
+        """Back to the initial condition (a new trajectory_start, a new revision).
+
+        After a halt the command is dropped too (u = 0): it may be what the state
+        could not take, and sim time, which the effort.timeout watchdog counts, stood
+        still.
+        """
+        if self.halted:
+            self.sim.clear_effort()
         self.sim.reset()
         self.rng = np.random.default_rng(self.params["seed"])
         try:

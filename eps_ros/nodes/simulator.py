@@ -177,7 +177,7 @@ class SimulatorNode(Node):
         if self.pub_clock is not None:
             self.sender.send(self.pub_clock, msgs.clock)
         if self.mirror is not None:
-            applied = sim.applied_effort
+            applied = self.host.acting_effort
             self.mirror.state(sim.t, msgs.state.velocity, msgs.state.effort,
                               sim.pose.values() if msgs.odom is not None else None,
                               applied.u if applied is not None else None)

@@ -19,7 +19,9 @@ def make_method(name, system) -> FixedStepMethod:
     """Return the integrator ``name`` for ``system``; ModelError lists the allowed names."""
     from ..errors import ModelError
     try:
-        cls = METHODS[name]
+        cls = METHODS[name] if isinstance(name, str) else None
+        if cls is None:
+            raise KeyError(name)
     except KeyError:
         raise ModelError(
             f"unknown integration method {name!r}; allowed: {sorted(METHODS)}") from None

@@ -1,0 +1,108 @@
+"""The library's front door: the arguments of its public functions, checked before any work.
+
+A bad argument is a :class:`ModelError` (a ``ValueError``) that names the argument,
+says what is allowed and repeats what was given; it never surfaces as a numpy
+error deep inside, a silent NaN, or a call that runs until memory is gone.  The
+ranges are those of the nodes' parameters where there is one (``angle_tolerance``,
+``dwell_time``); a run's size is bounded by what the machine can hold.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+
+from .errors import ModelError
+
+#: Most integration steps one call takes: ~1 hour at the fastest step (~3 us).
+MAX_STEPS = 10 ** 9
+#: Share of the available memory a result may take.
+MEMORY_SHARE = 0.5
+
+
+def shown(value, limit=60):
+    """Return repr(value), cut to ``limit`` characters (a user's value may be anything)."""
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit] + "..."
+
+
+def real(name, value, low=None, high=None, low_open=False):
+    """Return ``value`` as a finite float in [low, high] ((low, high] if ``low_open``)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ModelError(f"{name} must be a number; got {shown(value)}")
+    x = float(value)
+    below = low is not None and (x <= low if low_open else x < low)
+    if not math.isfinite(x) or below or (high is not None and x > high):
+        if low is not None and high is not None:
+            allowed = f"in {'(' if low_open else '['}{low:g}, {high:g}]"
+        elif low is not None:
+            allowed = f"finite and {'>' if low_open else '>='} {low:g}"
+        else:
+            allowed = "finite"
+        raise ModelError(f"{name} must be {allowed}; got {shown(value)}")
+    return x
+
+
+def whole(name, value, low=None, high=None):
+    """Return ``value`` as an int in [low, high]; a float only when it is a whole number."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or \
+            not math.isfinite(float(value)) or float(value) != int(value):
+        raise ModelError(f"{name} must be a whole number; got {shown(value)}")
+    k = int(value)
+    if (low is not None and k < low) or (high is not None and k > high):
+        allowed = f">= {low}" if high is None else f"in [{low}, {high}]"
+        raise ModelError(f"{name} must be {allowed}; got {shown(value)}")
+    return k
+
+
+def grid(duration, dt, every):
+    """Return (steps, every) of a fixed-step run of ``duration`` s, or raise ModelError."""
+    duration = real("duration", duration, 0.0)
+    dt = real("dt", dt, 0.0, low_open=True)
+    every = whole("every", every, 1)
+    steps = duration / dt
+    if steps > MAX_STEPS:
+        raise ModelError(f"duration / dt = {steps:.3g} steps; one call takes at most "
+                         f"{MAX_STEPS:.0e}: raise dt or shorten duration")
+    steps = int(round(steps))
+    if steps == 0 and duration > 0.0:
+        raise ModelError(f"dt = {dt!r} s is longer than twice duration = {duration!r} s: not "
+                         "one step fits; lower dt")
+    return steps, every
+
+
+def available_memory():
+    """Return the memory this machine has available [bytes] (MemAvailable), or None."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return None
+
+
+def fits(samples, sample_bytes, what):
+    """Raise ModelError unless ``samples`` samples of ``sample_bytes`` fit in memory."""
+    memory = available_memory()
+    if memory is None:
+        return
+    need, room = samples * sample_bytes, MEMORY_SHARE * memory
+    if need > room:
+        raise ModelError(
+            f"{what} would keep {samples:.3g} samples (~{need / 2 ** 30:.3g} GB); "
+            f"{int(room // sample_bytes):.3g} fit in half the {memory / 2 ** 30:.3g} GB "
+            "available: raise every or dt, or shorten duration")
+
+
+def instance(name, value, kind, hint):
+    """Raise ModelError unless ``value`` is a ``kind``; ``hint`` says where one comes from."""
+    if not isinstance(value, kind):
+        kinds = " or ".join(k.__name__ for k in (kind if isinstance(kind, tuple) else (kind,)))
+        raise ModelError(f"{name} must be {_a(kinds)} {kinds} ({hint}); got "
+                         f"{_a(type(value).__name__)} {type(value).__name__}")
+
+
+def _a(word):
+    return "an" if word[:1].lower() in "aeiou" else "a"
