@@ -13,10 +13,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import arguments
-from .effort import Effort
+from .effort import MAX_EFFORT, Effort
 from .errors import ModelError
 from .group import MagnusStep, MatrixPose, hermite
 from .integrators import make_method
+from .noise import MAX_NOISE, MAX_SEED, ProcessNoise, chosen_seed, streams
 from .steady_motions import SteadySet, lines_by_newton
 from .steady_search import find_steady_motions
 
@@ -138,8 +139,12 @@ class Simulation:
         self._magnus = MagnusStep(self.system)
         self.method = make_method(method, self.system)
         self._steady = steady
-        # the last command given, the one the next step takes up, and the one the method holds
-        self.effort = self._pending = self._held = None
+        # the last command given, the one the next step takes up, the one held over the
+        # current step, and the force the method integrates (that command plus the noise)
+        self.effort = self._pending = self._command = self._held = None
+        self.noise = None       # a noise.ProcessNoise, drawn once per step, or None
+        self.noise_u = None     # the noise force held over the current step (n values)
+        self._noise_before = None   # the noise stream's state before the computed step
         self.set_initial(initial_omega)
         self.reset()
 
@@ -210,7 +215,8 @@ class Simulation:
         """Switch integrator and step; the state goes on from the current time."""
         self.method = make_method(method, self.system)
         self.dt = float(dt)
-        self._pending, self._held = self._pending or self._held, None   # held by the new one
+        # the command is held by the new method from the next step
+        self._pending, self._command, self._held = self._pending or self._command, None, None
         self._restart(self.z, self.pose)
 
     def command(self, u, hold=math.inf):
@@ -224,6 +230,8 @@ class Simulation:
         accepted command never halts the integration at once.
         """
         effort = Effort.on(self.system, u, self.t, hold)
+        if self._next is not None and self.t == self._grid_time(self._k):
+            self._drop_lookahead()          # at a grid point the next boundary is now
         try:
             if self._next is None:
                 self._take_up(effort)           # it acts in the step from the grid point
@@ -241,14 +249,18 @@ class Simulation:
 
     @property
     def applied_effort(self):
-        """The command the current step integrates (an :class:`Effort`), or None (u = 0)."""
-        return self._held
+        """The command the current step integrates (an :class:`Effort`), or None (u = 0).
+
+        The process noise acting beside it is :attr:`noise_u`.
+        """
+        return self._command
 
     def clear_effort(self):
         """Drop every command: u = 0 from the next step on (what eps/reset does after a halt)."""
-        self.effort = self._pending = None
+        self.effort = self._pending = self._command = None
         if self._held is not None:
-            self._held, self._next = None, None
+            self._held = None
+            self._drop_lookahead()
             self.method.force(None)
             self._f_grid = self.method.field_tuple(self._z_grid)
 
@@ -261,6 +273,14 @@ class Simulation:
         pose = self.pose
         self.t += float(seconds)
         self._restart(self._z_now, pose)
+
+    def align(self):
+        """Make the state shown a grid point, so that whole steps start from it (eps/step).
+
+        Nothing changes when it is one already (after :meth:`step`, or a paused change).
+        """
+        if self.t != self._grid_time(self._k):
+            self._restart(self._z_now, self.pose)
 
     def set_z(self, z):
         """Replace the reduced state at the current time (keeps t and pose)."""
@@ -276,7 +296,7 @@ class Simulation:
         zt = tuple(np.asarray(z, dtype=float).tolist())
         self._t0, self._k = self.t, 0
         self._z_grid, self._f_grid, self._pose_grid = zt, self.method.field_tuple(zt), pose
-        self._next = None
+        self._drop_lookahead()
         self._set_current(zt, pose)
 
     def _set_current(self, zt, pose, partial=None):
@@ -352,24 +372,50 @@ class Simulation:
         substep when the step had to be split (:meth:`_grid_step`).
         """
         if self._next is None:
+            self._noise_before = self.noise.saved() if self.noise is not None else None
             self._hold_effort()
             self._next = self._grid_step(self._z_grid, self._f_grid)
         return self._next
 
+    def set_noise(self, noise):
+        """Draw the process noise from ``noise`` (a :class:`~.noise.ProcessNoise`, or None) on.
+
+        One draw per step taken: a step computed ahead and then dropped (a command,
+        a reset) gives its draw back.
+        """
+        self._drop_lookahead()
+        self.noise, self._noise_before = noise, None
+
+    def _drop_lookahead(self):
+        """Forget the step computed from the grid point, and its noise draw (not taken)."""
+        self._next = None
+        if self._noise_before is not None:
+            self.noise.restore(self._noise_before)
+            self._noise_before = None
+
     def _hold_effort(self):
-        """Put the command that acts over the step from the grid point into the method.
+        """Put the force that acts over the step from the grid point into the method.
 
         Zero-order hold: a command given since the last grid point starts here, and
-        one whose time ran out (``expires``) stops here.  ``_held`` is always what
-        the method integrates.
+        one whose time ran out (``expires``) stops here.  The process noise is drawn
+        here, once per step, and added to the command.  ``_held`` is always what the
+        method integrates, ``_command`` the command part of it.
         """
-        effort = self._pending if self._pending is not None else self._held
+        command = self._pending if self._pending is not None else self._command
         self._pending = None
-        if effort is not None and self._grid_time(self._k) >= effort.expires - GRID_SNAP * self.dt:
-            effort = None
-        if effort is not self._held:
-            self._held = effort
-            self.method.force(None if effort is None else effort.reduced)
+        t = self._grid_time(self._k)
+        if command is not None and t >= command.expires - GRID_SNAP * self.dt:
+            command = None
+        self._command, acting, self.noise_u = command, command, None
+        if self.noise is not None and self.noise.sigma > 0.0:
+            self.noise_u = self.noise.draw(self.system.n, self.dt)
+            total = self.noise_u if command is None else self.noise_u + command.u
+            # a draw beyond the force bound (sigma / sqrt(dt) ~ 1e9 beside a 1e12 command) is
+            # held at the bound: what the floats of one step can take
+            acting = Effort.on(self.system, np.clip(total, -MAX_EFFORT, MAX_EFFORT), t)
+        if acting is not self._held:
+            self._held = acting
+            self.method.force(None if acting is None else acting.reduced)
             self._f_grid = self.method.field_tuple(self._z_grid)
 
     def _take_up(self, effort):
@@ -378,12 +424,17 @@ class Simulation:
         The step it acts in is the next one: computed once here, it is the step the
         integration then takes.  On an error nothing has changed.
         """
-        saved = (self._pending, self._held, self._f_grid, self.substeps)
+        saved = (self._pending, self._command, self._held, self.noise_u, self._f_grid,
+                 self.substeps)
+        drawn = self.noise.saved() if self.noise is not None else None
         self._pending = effort
         try:
             self._lookahead()
         except BaseException:
-            self._pending, self._held, self._f_grid, self.substeps = saved
+            (self._pending, self._command, self._held, self.noise_u, self._f_grid,
+             self.substeps) = saved
+            if drawn is not None:
+                self.noise.restore(drawn)       # the step was not taken: nor was its draw
             self.method.force(None if self._held is None else self._held.reduced)
             raise
 
@@ -648,6 +699,9 @@ class Trajectory:
     effort : numpy.ndarray
         The generalized force u acting from each sample time on (zero-order hold),
         shape (N, n); zeros without a command.
+    noise : numpy.ndarray
+        The process noise force acting over the step from each sample time, beside
+        the command (shape (N, n); zeros without noise and at the last sample).
     description : dict
         The system's description at the start (the document of
         ``eps-ros analyze --json``): its steady motions, for
@@ -663,11 +717,12 @@ class Trajectory:
     pose_columns: tuple
     labels: tuple
     effort: np.ndarray
+    noise: np.ndarray
     description: dict = field(repr=False)
 
 
 def trajectory(model, duration, initial_omega=None, method="gauss4", dt=0.01, every=1,
-               effort=None):
+               effort=None, process_noise=0.0, seed=0):
     """Integrate one model for ``duration`` seconds and sample it every ``every`` steps.
 
     The reduced equations (4.1) on a fixed grid with the chosen method, the pose
@@ -694,6 +749,11 @@ def trajectory(model, duration, initial_omega=None, method="gauss4", dt=0.01, ev
         A generalized force u on the right of the momentum equation (1.3): n
         values held throughout, or a feedback ``effort(t, omega) -> u`` called at
         every step and held over it (zero-order hold, :class:`Effort`).
+    process_noise : float
+        Intensity sigma of a white generalized force added to the command: one draw
+        N(0, sigma^2 / dt) per coordinate and step (:mod:`.noise`); 0: none.
+    seed : int
+        Seed of the noise (0: a fresh one; the same seed gives the same trajectory).
 
     Returns
     -------
@@ -709,25 +769,34 @@ def trajectory(model, duration, initial_omega=None, method="gauss4", dt=0.01, ev
     n, k = model.system.n, len(model.pose.columns) if model.pose is not None else 0
     # per kept sample: the row's tuple, its three arrays and floats, then the result's copy
     arguments.fits(steps // every + 1, 600 + 8 * (6 * n + 2 * k), "trajectory")
+    sigma = arguments.real("process_noise", process_noise, 0.0, MAX_NOISE)
+    seed = arguments.whole("seed", seed, 0, MAX_SEED)
     sim = Simulation(model, method=method, dt=dt, initial_omega=initial_omega)
+    if sigma > 0.0:
+        sim.set_noise(ProcessNoise(sigma, streams(chosen_seed(seed))[0]))
     feedback = effort if callable(effort) else None
     if effort is not None and feedback is None:
         sim.command(effort)
-    rows = []
+    rows, zero = [], np.zeros(sim.system.n)
     for k in range(steps + 1):
         if feedback is not None:
             sim.command(feedback(sim.t, sim.omega))
         if k % every == 0:
+            if k < steps:
+                sim._lookahead()        # the step from here, its noise drawn (then taken)
             pose = sim.pose.values() if sim.pose is not None else ()
-            u = sim.effort.u if sim.effort is not None else np.zeros(sim.system.n)
-            rows.append((sim.t, sim.omega, sim.reaction_under(u), sim.energy, pose, u))
+            u = np.asarray(sim.effort.u) if sim.effort is not None else zero
+            noise_u = sim.noise_u if sim.noise_u is not None and k < steps else zero
+            rows.append((sim.t, sim.omega, sim.reaction_under(u + noise_u), sim.energy, pose,
+                         u, noise_u))
         if k < steps:
             sim.step()
-    t, omega, reaction, energy, pose, u = zip(*rows)
+    t, omega, reaction, energy, pose, u, noise_u = zip(*rows)
     columns = tuple(sim.pose.columns) if sim.pose is not None else ()
     return Trajectory(np.array(t), np.array(omega), np.array(reaction), np.array(energy),
                       np.array(pose, dtype=float).reshape(len(rows), len(columns)), columns,
-                      tuple(model.system.labels), np.array(u, dtype=float), describe(sim))
+                      tuple(model.system.labels), np.array(u, dtype=float),
+                      np.array(noise_u, dtype=float), describe(sim))
 
 
 def ensemble(system, initial_omegas, duration, method="gauss4", dt=0.01, every=1, effort=None):

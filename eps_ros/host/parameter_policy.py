@@ -20,6 +20,7 @@ from ..dynamics import catalog
 from ..dynamics.catalog import Parameter, build, check_scalar, systems_using
 from ..dynamics.errors import ModelError
 from ..dynamics.integrators import METHODS
+from ..dynamics.noise import MAX_NOISE, MAX_SEED
 from ..dynamics.reversal import MAX_ANGLE_TOLERANCE, MAX_DWELL_TIME
 from ..dynamics.simulation import Simulation
 from ..mirror.settings import DEFAULT_URL, MODES, viewer_address
@@ -27,6 +28,8 @@ from ..mirror.settings import DEFAULT_URL, MODES, viewer_address
 #: More integration steps than this per wall second can never run in real time here:
 #: the cheapest step (rk4, p = 2) costs ~3 us on the CI kind of machine.
 MAX_STEPS_PER_SECOND = 2e5
+#: Most integration steps one eps/step call takes.
+MAX_LOCKSTEP = 10 ** 6
 #: Longest string value (frame ids, file paths).
 MAX_STRING = 4096
 #: Longest array value (the largest catalog array, suslov_son.mass_tensor, has 64).
@@ -57,6 +60,20 @@ NODE_PARAMETERS = (
               "the Dask scheduler (tcp://HOST:PORT) that searches the steady motions of a "
               "large system (p > 8) in the background; empty = in this process; checked at "
               "start (read-only)"),
+    Parameter("step.count", 1, "integer",
+              f"integration steps one eps/step call advances a paused simulation, in "
+              f"[1, {MAX_LOCKSTEP:g}]", 1, MAX_LOCKSTEP),
+    Parameter("noise.process", 0.0, "double",
+              "intensity sigma of a white generalized force added to the command (one draw "
+              f"N(0, sigma^2 / dt) per coordinate and step), in [0, {MAX_NOISE:g}]; 0 = none",
+              0.0, MAX_NOISE),
+    Parameter("noise.measurement", 0.0, "double",
+              "standard deviation of the Gaussian error eps/measurement adds to omega, in "
+              f"[0, {MAX_NOISE:g}]", 0.0, MAX_NOISE),
+    Parameter("noise.seed", 0, "integer",
+              "seed of both noise streams (restarted by eps/reset and by a change of it), in "
+              "[0, 2^63 - 1]; 0 = a fresh one from the OS, logged and put in eps/description",
+              0, MAX_SEED),
     Parameter("effort.timeout", 0.5, "double",
               "an eps/effort command acts for this many sim seconds unless a newer one comes, "
               "then u = 0 (the cmd_vel watchdog); 0 = until the next command; in [0, 3600]; "

@@ -44,6 +44,7 @@ import numpy as np
 from ..dynamics.description import describe
 from ..dynamics.effort import labelled_effort
 from ..dynamics.errors import ModelError
+from ..dynamics.noise import ProcessNoise, chosen_seed, measured, streams
 from ..dynamics.simulation import Simulation
 from ..dynamics.steady_motions import SteadySet
 from ..dynamics.steady_search import (
@@ -148,6 +149,8 @@ class SimulationHost:
             steady = find_steady_motions(start.model.system)   # a ModelError stops the start
         self.sim = new_simulation(start.model, start.params, steady)
         self.rng = np.random.default_rng(self.params["seed"])
+        self.noise_seed = None      # the seed both noise streams run from (chosen if 0)
+        self._reseed(start.params["noise.seed"])
         self.revision = -1                  # the first announcement is revision 0
         self.recording_id = str(uuid.uuid4())
         self.paused = False
@@ -162,6 +165,27 @@ class SimulationHost:
         self.refusals = RepeatedLog(lambda text: self.log("ERROR", text), LOG_INTERVAL)
         self._window = (clock(), self.sim.t, self.pacer.overruns)
         self._describe = self._note = self._restore_parameters = None
+
+    # -- noise --------------------------------------------------------------------
+    def _reseed(self, seed):
+        """Take the noise seed (0: a fresh one, logged) and start both streams from it."""
+        self.noise_seed = chosen_seed(seed)
+        if not seed:
+            self.log("INFO", f"noise.seed 0: the noise runs from seed {self.noise_seed} (set "
+                             "noise.seed to it to replay this run)")
+        self._restart_noise()
+
+    def _restart_noise(self):
+        """Start the process and measurement streams afresh from the seed."""
+        process, self._measurement_rng = streams(self.noise_seed)
+        self.sim.set_noise(ProcessNoise(self.params["noise.process"], process))
+
+    def measured(self, omega):
+        """Return ``omega`` (the state's) plus N(0, noise.measurement^2) per coordinate.
+
+        What eps/measurement carries: one draw per published state.
+        """
+        return measured(omega, self.params["noise.measurement"], self._measurement_rng)
 
     def listen(self, describe, note=None, restore=None):
         """Connect the outputs and announce the running system (revision 0).
@@ -193,7 +217,7 @@ class SimulationHost:
         """Return the eps/description document of the running system now."""
         doc = describe(self.sim, parameters=dict(self.params))
         doc.update(revision=self.revision, recording_id=self.recording_id,
-                   sim_time=self.sim.t, paused=self.paused)
+                   sim_time=self.sim.t, paused=self.paused, noise_seed=self.noise_seed)
         return doc
 
     def _announce(self, note=None, level="INFO"):
@@ -295,6 +319,10 @@ class SimulationHost:
         self.state_changed = True
         if change.touches("seed"):
             self.rng = np.random.default_rng(params["seed"])
+        if change.touches("noise.seed"):
+            self._reseed(params["noise.seed"])
+        elif change.touches("noise.process"):
+            sim.noise.sigma = params["noise.process"]
         self.pacer.real_time_factor = params["real_time_factor"]
         self.pacer.tick_period = self.period
         self.pacer.anchor(self.clock(), self.sim.t)
@@ -312,6 +340,9 @@ class SimulationHost:
             sim.continue_from(old)
         if not accepted.change.touches("system") and sim.system.n == old.system.n:
             sim.take_effort(old)        # a system switch clears u, other rebuilds keep it
+        noise = old.noise
+        old.set_noise(None)             # its step computed ahead gives its draw back
+        sim.set_noise(noise)            # the stream goes on
         self.sim, self.halted = sim, None
         self.log("INFO", f"{sim.model.name}: " + (
             "restarted from its initial condition" if accepted.restart
@@ -475,16 +506,24 @@ class SimulationHost:
         """
         return None if self.paused else self.sim.applied_effort
 
+    @property
+    def acting_noise(self):
+        """The process noise force acting now (n values), or None: no noise, or paused."""
+        return None if self.paused else self.sim.noise_u
+
     def _effort_values(self):
         """Return the /diagnostics values of the command input: u applied, its age, its power."""
         sim = self.sim
         applied = self.acting_effort
         u = applied.u if applied is not None else (0.0,) * sim.system.n
+        noise = self.acting_noise
         return {
             "effort": _fmt(u),
             "effort_age": sim.t - sim.effort.received if sim.effort is not None else math.nan,
             "effort_power": applied.power_at(sim.z) if applied is not None else 0.0,
             "effort_commands": self.commands,
+            "noise": _fmt(noise if noise is not None else (0.0,) * sim.system.n),
+            "noise_seed": self.noise_seed,
         }
 
     # -- services and input ---------------------------------------------------
@@ -499,6 +538,7 @@ class SimulationHost:
             self.sim.clear_effort()
         self.sim.reset()
         self.rng = np.random.default_rng(self.params["seed"])
+        self._restart_noise()       # a replay from the reset draws what this run drew
         try:
             self.sim.check_step()
         except ModelError as exc:
@@ -529,6 +569,33 @@ class SimulationHost:
             return Answer(False, f"eps/kick refused: {exc}")
         self.state_changed = True
         return Answer(True, f"kicked by delta omega = {_fmt(delta)} at t = {self.sim.t:.6g}")
+
+    def step(self):
+        """Advance a paused simulation by exactly ``step.count`` steps (eps/step, lockstep).
+
+        The steps start at the state shown (its time becomes a grid point), a
+        command taken before acts in them under the zero-order hold, and the
+        effort.timeout watchdog counts their sim time.  The node publishes the
+        state at the last step.
+        """
+        if not self.paused:
+            return Answer(False, "eps/step refused: it advances a paused simulation; call "
+                                 "eps/pause with data: true first")
+        if self.halted:
+            return Answer(False, self.halted)
+        count = self.params["step.count"]
+        self.sim.align()
+        try:
+            self.sim.step(count)
+        except ModelError as exc:
+            self._halt(str(exc))
+            return Answer(False, self.halted)
+        if not self.sim.is_finite():
+            self._halt(f"the state became non-finite near t = {self.sim.t:.6g} s")
+            return Answer(False, self.halted)
+        self._watch_effort()
+        self.published_t, self.state_changed = self.sim.t, False
+        return Answer(True, f"stepped {count} x dt = {self.sim.dt!r} s to t = {self.sim.t!r}")
 
     def pause(self, paused):
         """Stop (True) or resume (False) the integration; the description says which."""

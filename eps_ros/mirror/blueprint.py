@@ -77,6 +77,7 @@ def default_blueprint(views: Views):
             overrides=_trails(views.trajectory_start, CONTACT_TRAIL, MASS_TRAIL)))
     plots = [_series("/plots/omega", "quasi-velocities omega"),
              _series("/plots/effort", "command u on eps/effort (generalized force)"),
+             _series("/plots/noise", "process noise beside u (noise.process)"),
              _series("/plots/angle", "angle to the nearest steady half-line [rad], events")]
     if views.constrained:
         plots.append(_series("/plots/reaction", "constraint reaction A^T lambda"))

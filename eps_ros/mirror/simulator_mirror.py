@@ -77,14 +77,15 @@ class SimulatorMirror:
         if self.recording.live:
             self._draw(nanoseconds(doc["sim_time"]))
 
-    def state(self, t, omega, reaction, pose=None, effort=None):
+    def state(self, t, omega, reaction, pose=None, effort=None, noise=None):
         """Keep one published state (sim time [s], omega, A^T lambda, pose values or None).
 
-        ``effort`` is the command u acting on it (None: u = 0).  The vectors are kept
-        as given, not copied: the node hands over the arrays it has just published
-        and makes new ones for the next message.
+        ``effort`` is the command u acting on it (None: u = 0), ``noise`` the process
+        noise force beside it (None: none).  The vectors are kept as given, not
+        copied: the node hands over the arrays it has just published and makes new
+        ones for the next message.
         """
-        self.rows.append((nanoseconds(t), omega, reaction, pose, effort))
+        self.rows.append((nanoseconds(t), omega, reaction, pose, effort, noise))
         now = time.monotonic()
         if now - self._last_flush >= self.recording.batch_period:
             self.flush(now=now)
@@ -121,6 +122,9 @@ class SimulatorMirror:
         zero = (0.0,) * omega.shape[1]
         send("plots/effort", times, rr.Scalars.columns(
             scalars=np.array([zero if r[4] is None else r[4] for r in rows], dtype=float)))
+        if any(r[5] is not None for r in rows):
+            send("plots/noise", times, rr.Scalars.columns(
+                scalars=np.array([zero if r[5] is None else r[5] for r in rows], dtype=float)))
         if self.views.constrained:
             send("plots/reaction", times, rr.Scalars.columns(
                 scalars=np.array([r[2] for r in rows], dtype=float)))
@@ -174,6 +178,7 @@ class SimulatorMirror:
         stream.log("plots/omega", rr.SeriesLines(names=names, colors=colors))
         stream.log("plots/reaction", rr.SeriesLines(names=names, colors=colors))
         stream.log("plots/effort", rr.SeriesLines(names=names, colors=colors))
+        stream.log("plots/noise", rr.SeriesLines(names=names, colors=colors))
         stream.log("plots/energy", rr.SeriesLines(names="T"), static=True)
         stream.log("phase", rr.Clear(recursive=True))
         if space is not None:

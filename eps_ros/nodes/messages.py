@@ -43,6 +43,8 @@ class StateMessages:
         self.system = simulation.system
         self.state = JointState()
         self.state.name = list(simulation.system.labels)
+        self.measurement = JointState()       # eps/measurement: omega as a sensor sees it
+        self.measurement.name = self.state.name
         pose = simulation.pose
         self.odom = Odometry() if isinstance(pose, (Attitude, PlanarPose)) else None
         self.tf = None
@@ -63,11 +65,16 @@ class StateMessages:
             self._transform.header.frame_id = frame_id
             self._transform.child_frame_id = child_frame_id
 
+    def measure(self, omega):
+        """Put the measured omega (n values) into eps/measurement (stamped by :meth:`fill`)."""
+        self.measurement.velocity = array("d", omega)
+
     def fill(self, sim):
         """Refill every message from ``sim`` (stamp = sim time)."""
         t = stamp(sim.t)
         omega, reaction = sim.sample()
         self.state.header.stamp = t
+        self.measurement.header.stamp = t
         self.clock.clock = t
         # array('d') is taken as is; a list would be checked element by element
         self.state.velocity = array("d", omega)

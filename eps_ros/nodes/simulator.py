@@ -88,6 +88,7 @@ class SimulatorNode(Node):
         self._restoring = False
 
         self.pub_state = self.create_publisher(JointState, "eps/state", STATE_DEPTH)
+        self.pub_measurement = self.create_publisher(JointState, "eps/measurement", STATE_DEPTH)
         self.pub_odom = self.create_publisher(Odometry, "eps/odom", STATE_DEPTH)
         self.pub_description = self.create_publisher(String, "eps/description", LATCHED)
         self.pub_diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
@@ -105,7 +106,8 @@ class SimulatorNode(Node):
         for name, kind, call in (("eps/reset", Trigger, lambda request: host.reset()),
                                  ("eps/reverse", Trigger, lambda request: host.reverse()),
                                  ("eps/kick", Trigger, lambda request: host.kick()),
-                                 ("eps/pause", SetBool, lambda request: host.pause(request.data))):
+                                 ("eps/pause", SetBool, lambda request: host.pause(request.data)),
+                                 ("eps/step", Trigger, self._step)):
             self.create_service(kind, name, self._served(name, call), qos_profile=SERVICE_QOS)
         self.create_subscription(Float64MultiArray, "eps/perturb",
                                  lambda msg: host.perturb(msg.data), 10)
@@ -169,6 +171,8 @@ class SimulatorNode(Node):
         sim, msgs = self.host.sim, self.msgs
         msgs.fill(sim)
         self.sender.send(self.pub_state, msgs.state)
+        msgs.measure(self.host.measured(msgs.state.velocity))
+        self.sender.send(self.pub_measurement, msgs.measurement)
         if msgs.odom is not None:
             self.sender.send(self.pub_odom, msgs.odom)
             if self.pub_tf is not None and msgs.tf is not None:
@@ -180,7 +184,8 @@ class SimulatorNode(Node):
             applied = self.host.acting_effort
             self.mirror.state(sim.t, msgs.state.velocity, msgs.state.effort,
                               sim.pose.values() if msgs.odom is not None else None,
-                              applied.u if applied is not None else None)
+                              applied.u if applied is not None else None,
+                              self.host.acting_noise)
 
     def _mark(self, sim, omega):
         """Add the state to the markers' paths; send them every MARKER_PERIOD wall seconds."""
@@ -218,6 +223,13 @@ class SimulatorNode(Node):
     def _note(self, t, text, level):
         if self.mirror is not None:
             self.mirror.note(t, text, level)
+
+    def _step(self, request):
+        """eps/step: the host takes the steps, the state at the last one is published."""
+        answer = self.host.step()
+        if answer.success:
+            self._publish_state()
+        return answer
 
     def _served(self, name, call):
         """Return a service callback: the host answers, the answer goes into the recording."""
