@@ -71,6 +71,7 @@ bench: venv
 	$(PY) bench/monitor.py
 	$(PY) bench/mirror.py
 	$(PY) bench/hosts.py
+	$(PY) bench/lockstep.py
 
 # 10 minutes of mixed use of a running simulator: bench/results/soak.json
 soak: venv

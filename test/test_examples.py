@@ -218,3 +218,62 @@ def test_example_hold_unstable_holds_the_top_then_lets_it_reverse(probe, start_s
     reversal = after[1]
     assert abs(reversal.f("duration") - free.values["duration"]) <= 0.25
     assert abs(reversal.f("axis_turn") - free.values["axis_turn"]) <= 0.05
+
+
+def test_example_lockstep_damps_the_top_at_the_dampers_rate(start_simulator):
+    """examples/lockstep.py: 300 read-command-step rounds; T falls as exp(-2 c t).
+
+    The damper u = -c I omega under the zero-order hold: T_k = T_0 (1 - c dt)^(2k),
+    off the continuous law by ~c^2 dt t (test_effort derives both); sim time moved
+    by exactly 300 dt, whatever the round trip cost.
+    """
+    sim = start_simulator(params={"system": "euler_top"})
+    proc = subprocess.run([sys.executable, str(REPO / "examples" / "lockstep.py"), "--steps",
+                           "300", "--gain", "0.5", "--ros-args", "-r",
+                           f"__ns:={sim.namespace}"], capture_output=True, text=True,
+                          timeout=300)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    first, second = proc.stdout.splitlines()
+    assert first.startswith("lockstep: 300 steps, 3 sim s (dt 0.01 s per call) in "), first
+    t0, t1 = (float(x) for x in second.split("energy ", 1)[1].split(" J;")[0].split(" -> "))
+    assert t1 == pytest.approx(t0 * (1.0 - 0.5 * 0.01) ** 600, rel=1e-9)
+
+
+@pytest.mark.realtime
+def test_example_hold_unstable_stopped_with_ctrl_c_under_process_noise_falls_and_reverses(
+        probe, start_simulator, start_monitor):
+    """noise.process > 0: stopped, the held top is pushed off its unstable rotation.
+
+    Without noise a top held to the last bit would stay (nothing grows below the
+    floats' resolution); with a white force of 1e-4 it departs and reverses once
+    the command's watchdog (effort.timeout) has run out.  Realtime as the hold above.
+    """
+    from monitor_graph import Watch, events_of
+    sim = start_simulator(params={"real_time_factor": 10.0, "noise.process": 1e-4,
+                                  "noise.seed": 5})
+    mon = start_monitor(namespace=sim.namespace)
+    watch = Watch(probe, sim.namespace)
+    watch.wait_tracking(mon)
+    proc = subprocess.Popen([sys.executable, str(REPO / "examples" / "hold_unstable.py"),
+                             "--ros-args", "-r", f"__ns:={watch.ns}"],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            start_new_session=True)
+    out = Output(proc)
+    try:
+        out.wait_for("holding suslov on its unstable half-line from t = ", timeout=120)
+        start = float(out.text.split("from t = ", 1)[1].split()[0])
+        probe.spin_until(lambda: watch.state.messages() and
+                         sim_time(watch.state.messages()[-1]) > start + 10.0, timeout=60,
+                         what="10 sim seconds of the hold")
+        assert ctrl_c(proc) == 0, out.text
+        stopped = sim_time(watch.state.messages()[-1])
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    held = [e for e in events_of(watch.events) if start <= e.stamp <= stopped]
+    assert "departure" not in [e.kind for e in held], held
+    probe.spin_until(lambda: "reversal" in [e.kind for e in events_of(watch.events)
+                                            if e.stamp > stopped],
+                     timeout=120, what=f"the reversal after Ctrl-C ({mon.log()})")
+    after = [e.kind for e in events_of(watch.events) if e.stamp > stopped]
+    assert after[:2] == ["departure", "reversal"], after

@@ -15,7 +15,7 @@ import pytest
 from test_simulation_host import change, host_of, run_for
 
 from eps_ros import dynamics as eps
-from eps_ros.dynamics.noise import ito_heating
+from eps_ros.dynamics.noise import ProcessNoise, ito_heating, streams
 from eps_ros.host.parameter_policy import ParameterRefused
 
 
@@ -157,9 +157,18 @@ def test_the_energy_balance_holds_with_the_noise_in_u(name):
 
 @pytest.mark.parametrize("name", ["euler_top", "suslov", "chaplygin_sleigh"])
 def test_from_rest_the_noise_heats_the_body_at_itos_rate(name):
-    """E T(t) = sigma^2 / 2 tr(N^T N M^-1) t from rest (conservative): 200 seeds, 10 %."""
-    model, sigma, duration = eps.catalog_model(name), 0.05, 1.0
+    """E T(t) = sigma^2 / 2 tr(N^T N M^-1) t from rest (conservative): 200 seeds, 10 %.
+
+    The library's Simulation, as trajectory() runs it (which also describes each run's
+    steady motions: 200 times the same search).
+    """
+    model, sigma, steps = eps.catalog_model(name), 0.05, 100
     rest = [0.0] * model.system.n
-    gains = [eps.trajectory(model, duration, initial_omega=rest, process_noise=sigma,
-                            seed=seed, every=100).energy[-1] for seed in range(1, 201)]
-    assert np.mean(gains) / duration == pytest.approx(ito_heating(model.system, sigma), rel=0.1)
+    gains = []
+    for seed in range(1, 201):
+        sim = eps.Simulation(model, initial_omega=rest)
+        sim.set_noise(ProcessNoise(sigma, streams(seed)[0]))
+        sim.step(steps)
+        gains.append(sim.energy)
+    assert np.mean(gains) / (steps * sim.dt) == pytest.approx(ito_heating(model.system, sigma),
+                                                              rel=0.1)

@@ -251,7 +251,7 @@ class Simulation:
     def applied_effort(self):
         """The command the current step integrates (an :class:`Effort`), or None (u = 0).
 
-        The process noise acting beside it is :attr:`noise_u`.
+        The process noise acting beside it is ``noise_u``.
         """
         return self._command
 
@@ -378,7 +378,7 @@ class Simulation:
         return self._next
 
     def set_noise(self, noise):
-        """Draw the process noise from ``noise`` (a :class:`~.noise.ProcessNoise`, or None) on.
+        """Draw the process noise from ``noise`` (a ``noise.ProcessNoise``, or None) on.
 
         One draw per step taken: a step computed ahead and then dropped (a command,
         a reset) gives its draw back.
@@ -751,7 +751,7 @@ def trajectory(model, duration, initial_omega=None, method="gauss4", dt=0.01, ev
         every step and held over it (zero-order hold, :class:`Effort`).
     process_noise : float
         Intensity sigma of a white generalized force added to the command: one draw
-        N(0, sigma^2 / dt) per coordinate and step (:mod:`.noise`); 0: none.
+        N(0, sigma^2 / dt) per coordinate and step (``eps_ros.dynamics.noise``); 0: none.
     seed : int
         Seed of the noise (0: a fresh one; the same seed gives the same trajectory).
 
