@@ -30,6 +30,7 @@ import math
 import os
 import re
 import socket
+import time
 from contextlib import contextmanager
 
 from .dynamics.arguments import available_memory
@@ -140,6 +141,26 @@ def _what_answers(host, port, seconds=0.5):
     return f"it sent nothing unasked and {reply!r} to an HTTP request"
 
 
+def _reach(address, host, port, timeout):
+    """Connect to host:port, retrying a refusal until ``timeout`` s (a scheduler starting up).
+
+    As distributed's own connect does: a scheduler and its client are often started
+    together.  ModelError with the last reason when nothing accepted in time.
+    """
+    deadline, pause = time.monotonic() + timeout, 0.05
+    while True:
+        left = deadline - time.monotonic()
+        try:
+            socket.create_connection((host, port), timeout=max(left, 0.1)).close()
+            return
+        except OSError as exc:
+            if time.monotonic() + pause >= deadline:
+                raise ModelError(f"cannot reach the Dask scheduler at {address}: "
+                                 f"{exc.strerror or exc} (for {timeout:g} s)") from None
+        time.sleep(pause)
+        pause = min(2 * pause, 1.0)
+
+
 def greet(address, timeout=CONNECT_TIMEOUT):
     """Raise ModelError unless a Dask scheduler answers at ``address`` within ``timeout`` s.
 
@@ -147,18 +168,14 @@ def greet(address, timeout=CONNECT_TIMEOUT):
     ``distributed``'s own connect retries a refused connection until its timeout and
     then waits for the handshake with no time limit, so an HTTP server or a socket
     that accepts and never answers would hang it.  Here a plain TCP connect comes
-    first (a refusal is said at once), then distributed's handshake, given
+    first (retried as distributed does), then distributed's handshake, given
     ``timeout`` seconds; a failure says what was found at the address.
     """
     import asyncio
 
     from distributed.comm import CommClosedError, connect
     host, port = scheduler_address(address)
-    try:
-        socket.create_connection((host, port), timeout=timeout).close()
-    except OSError as exc:
-        raise ModelError(f"cannot reach the Dask scheduler at {address}: "
-                         f"{exc.strerror or exc}") from None
+    _reach(address, host, port, timeout)
 
     async def handshake():
         comm = await asyncio.wait_for(connect(address, timeout=timeout), timeout)

@@ -43,6 +43,14 @@ class Output:
         assert self.seen(needle, timeout, start), f"no {needle!r} after {timeout} s:\n{self.text}"
 
 
+def start_example(name, namespace, *args):
+    """Start examples/``name`` on ``namespace`` in its own process group; return it, its Output."""
+    proc = subprocess.Popen([sys.executable, str(REPO / "examples" / name), *args, "--ros-args",
+                             "-r", f"__ns:={namespace}"], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    return proc, Output(proc)
+
+
 def ctrl_c(proc, timeout=10.0):
     """Send SIGINT to the whole process group, as a terminal does; return the exit status."""
     os.killpg(proc.pid, signal.SIGINT)
@@ -111,11 +119,7 @@ def test_example_listener_prints_energy_and_events(probe, start_simulator, start
     # three processes at 500 Hz took a core of the suite's two
     sim = start_simulator(params={"publish_rate": 100.0, "real_time_factor": 10.0})
     mon = start_monitor(namespace=sim.namespace)
-    proc = subprocess.Popen([sys.executable, str(REPO / "examples" / "listener.py"),
-                             "--ros-args", "-r", f"__ns:={sim.namespace}"],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            start_new_session=True)
-    out = Output(proc)
+    proc, out = start_example("listener.py", sim.namespace)
     try:
         out.wait_for("system suslov (revision 0)", 30)
         # the monitor's events and the listener must have found each other (a loaded
@@ -153,11 +157,7 @@ def test_example_listener_prints_energy_and_events(probe, start_simulator, start
 
 def hold(probe, watch, monitor):
     """Run examples/hold_unstable.py --hold 60; return the sim times it held from and let go."""
-    proc = subprocess.Popen([sys.executable, str(REPO / "examples" / "hold_unstable.py"),
-                             "--hold", "60", "--ros-args", "-r", f"__ns:={watch.ns}"],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            start_new_session=True)
-    out = Output(proc)
+    proc, out = start_example("hold_unstable.py", watch.ns, "--hold", "60")
     try:
         probe.spin_until(lambda: "released at t = " in out.text, timeout=120,
                          what=f"the release ({out.text})")
@@ -254,11 +254,7 @@ def test_example_hold_unstable_stopped_with_ctrl_c_under_process_noise_falls_and
     mon = start_monitor(namespace=sim.namespace)
     watch = Watch(probe, sim.namespace)
     watch.wait_tracking(mon)
-    proc = subprocess.Popen([sys.executable, str(REPO / "examples" / "hold_unstable.py"),
-                             "--ros-args", "-r", f"__ns:={watch.ns}"],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            start_new_session=True)
-    out = Output(proc)
+    proc, out = start_example("hold_unstable.py", watch.ns)
     try:
         out.wait_for("holding suslov on its unstable half-line from t = ", timeout=120)
         start = float(out.text.split("from t = ", 1)[1].split()[0])

@@ -157,3 +157,26 @@ def test_a_family_is_drawn_on_the_energy_level_in_its_plane_with_its_stability(t
     (page,) = recorded.rows["/description"][0][1]["TextDocument:text"]
     assert "## Families of steady motions" in page and "Theorem 3 (the index sum) does " \
         "not apply" in page and "Index sum" not in page
+
+
+def test_the_process_noise_is_recorded_beside_the_command(tmp_path):
+    """plots/noise holds the noise force of each state as given, plots/effort the command."""
+    from recordings import Recording as Recorded
+
+    from eps_ros import dynamics as eps
+    from eps_ros.mirror.recording import Recording
+    from eps_ros.mirror.simulator_mirror import SimulatorMirror
+    path = eps.trajectory(eps.catalog_model("euler_top"), 0.05, process_noise=0.3, seed=9,
+                          effort=[0.1, 0.0, 0.0])
+    file = tmp_path / "noise.rrd"
+    mirror = SimulatorMirror(Recording("save", "noise", path=str(file), log=lambda *a: None))
+    mirror.describe({**describe(Simulation(eps.catalog_model("euler_top"))),
+                     "revision": 0, "recording_id": "r", "sim_time": 0.0, "paused": False})
+    for t, omega, u, noise in zip(path.t, path.omega, path.effort, path.noise):
+        mirror.state(t, omega, np.zeros(3), None, tuple(u), noise)
+    mirror.close()
+    recorded = Recorded(file)
+    noise = recorded.series("/plots/noise")
+    assert [t for t, _ in noise] == [nanoseconds(t) for t in path.t]
+    np.testing.assert_allclose([v for _, v in noise], path.noise, rtol=1e-15)
+    np.testing.assert_allclose([v for _, v in recorded.series("/plots/effort")], path.effort)

@@ -26,21 +26,48 @@ def shown(value, limit=60):
     return text if len(text) <= limit else text[:limit] + "..."
 
 
-def real(name, value, low=None, high=None, low_open=False):
-    """Return ``value`` as a finite float in [low, high] ((low, high] if ``low_open``)."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+def limit(x):
+    """Return a range limit as people write it: 0.1, 100, 1e6."""
+    return f"{x:.0e}".replace("e+0", "e").replace("e+", "e") if abs(x) >= 1e5 else f"{x:g}"
+
+
+def real(name, value, low=None, high=None, low_open=False, numbers_only=True):
+    """Return ``value`` as a finite float in [low, high] ((low, high] if ``low_open``).
+
+    The one range check of a number, for the library's arguments and the parameters
+    (``catalog.check_scalar``).  ``numbers_only``: a string such as '0.5' is refused
+    (a parameter's value from YAML may be one and is converted).
+    """
+    if numbers_only and (isinstance(value, bool) or not isinstance(value, numbers.Real)):
         raise ModelError(f"{name} must be a number; got {shown(value)}")
-    x = float(value)
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ModelError(f"{name} must be a number; got {shown(value)}") from None
     below = low is not None and (x <= low if low_open else x < low)
     if not math.isfinite(x) or below or (high is not None and x > high):
         if low is not None and high is not None:
-            allowed = f"in {'(' if low_open else '['}{low:g}, {high:g}]"
+            allowed = f"in {'(' if low_open else '['}{limit(low)}, {limit(high)}]"
         elif low is not None:
-            allowed = f"finite and {'>' if low_open else '>='} {low:g}"
+            allowed = f"finite and {'>' if low_open else '>='} {limit(low)}"
         else:
             allowed = "finite"
+        # the value as given: 0.1000001 must not read "got 0.1"
         raise ModelError(f"{name} must be {allowed}; got {shown(value)}")
     return x
+
+
+def vector(system, values, what):
+    """Return ``values`` as a float array of the system's n values, or raise ModelError."""
+    import numpy as np
+    try:
+        v = np.asarray(values, dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise ModelError(f"{what} must be a list of {system.n} numbers") from None
+    if v.size != system.n:
+        raise ModelError(f"{what} must have n = {system.n} values ({', '.join(system.labels)}); "
+                         f"got {v.size}")
+    return v
 
 
 def whole(name, value, low=None, high=None):

@@ -7,13 +7,12 @@ missing names take their defaults) and returns a :class:`Model`.
 
 from __future__ import annotations
 
-import math
 import os
 from dataclasses import dataclass
 
 import numpy as np
 
-from .arguments import instance, shown
+from .arguments import instance, real, shown
 from .custom_system import load_custom
 from .eps_system import EPSSystem, check_spd
 from .errors import ModelError
@@ -127,29 +126,7 @@ def _vector(params, name, length):
 
 def check_scalar(spec, value):
     """Return ``value`` as a float, or raise ModelError saying which range it must be in."""
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ModelError(f"{spec.name} must be a number; got {value!r}") from None
-    low, high = spec.minimum, spec.maximum
-    bad = not math.isfinite(x)
-    bad = bad or (low is not None and (x < low or (spec.positive and x <= low)))
-    bad = bad or (high is not None and x > high)
-    if bad:
-        if low is not None and high is not None:
-            allowed = f"in {'(' if spec.positive else '['}{_limit(low)}, {_limit(high)}]"
-        elif low is not None:
-            allowed = f"{'>' if spec.positive else '>='} {_limit(low)}"
-        else:
-            allowed = "finite"
-        # the value as given: 0.1000001 must not read "got 0.1"
-        raise ModelError(f"{spec.name} must be {allowed}; got {value!r}")
-    return x
-
-
-def _limit(x):
-    """Return a range limit as people write it: 0.1, 100, 1e6."""
-    return f"{x:.0e}".replace("e+0", "e").replace("e+", "e") if abs(x) >= 1e5 else f"{x:g}"
+    return real(spec.name, value, spec.minimum, spec.maximum, spec.positive, numbers_only=False)
 
 
 def _scalar(params, name):

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .arguments import vector
 from .errors import ModelError
 
 #: Largest |u_i| any command may have: with the model's bounded inertia (entries <= 1e12)
@@ -39,13 +40,7 @@ def check_effort(system, u, maximum=MAX_EFFORT, what="effort", bound="the larges
 
     ``bound`` names the bound in the message (a parameter's name).
     """
-    try:
-        u = np.asarray(u, dtype=float).ravel()
-    except (TypeError, ValueError):
-        raise ModelError(f"{what} must be a list of {system.n} numbers") from None
-    if u.size != system.n:
-        raise ModelError(f"{what} must have n = {system.n} values ({', '.join(system.labels)}); "
-                         f"got {u.size}")
+    u = vector(system, u, what)
     if not np.all(np.isfinite(u)):
         bad = ", ".join(f"{label} = {x!r}" for label, x in zip(system.labels, u.tolist())
                         if not math.isfinite(x))

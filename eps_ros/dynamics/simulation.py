@@ -39,13 +39,7 @@ ENERGY_JUMP = 1e-6
 
 def check_omega(system, omega, what):
     """Return omega as an array of n finite values <= MAX_OMEGA, or raise ModelError."""
-    try:
-        w = np.asarray(omega, dtype=float).ravel()
-    except (TypeError, ValueError):
-        raise ModelError(f"{what} must be a list of {system.n} numbers") from None
-    if w.size != system.n:
-        raise ModelError(f"{what} must have n = {system.n} values ({', '.join(system.labels)}); "
-                         f"got {w.size}")
+    w = arguments.vector(system, omega, what)
     if not np.all(np.isfinite(w)):
         raise ModelError(f"{what} must be finite; it contains NaN or inf")
     if np.abs(w).max() > MAX_OMEGA:
@@ -372,7 +366,8 @@ class Simulation:
         substep when the step had to be split (:meth:`_grid_step`).
         """
         if self._next is None:
-            self._noise_before = self.noise.saved() if self.noise is not None else None
+            if self.noise is not None:
+                self._noise_before = self.noise.saved()
             self._hold_effort()
             self._next = self._grid_step(self._z_grid, self._f_grid)
         return self._next
@@ -403,16 +398,19 @@ class Simulation:
         """
         command = self._pending if self._pending is not None else self._command
         self._pending = None
-        t = self._grid_time(self._k)
-        if command is not None and t >= command.expires - GRID_SNAP * self.dt:
+        if command is not None and \
+                self._grid_time(self._k) >= command.expires - GRID_SNAP * self.dt:
             command = None
-        self._command, acting, self.noise_u = command, command, None
+        self._command = acting = command
         if self.noise is not None and self.noise.sigma > 0.0:
             self.noise_u = self.noise.draw(self.system.n, self.dt)
             total = self.noise_u if command is None else self.noise_u + command.u
             # a draw beyond the force bound (sigma / sqrt(dt) ~ 1e9 beside a 1e12 command) is
             # held at the bound: what the floats of one step can take
-            acting = Effort.on(self.system, np.clip(total, -MAX_EFFORT, MAX_EFFORT), t)
+            acting = Effort.on(self.system, np.clip(total, -MAX_EFFORT, MAX_EFFORT),
+                               self._grid_time(self._k))
+        elif self.noise_u is not None:
+            self.noise_u = None
         if acting is not self._held:
             self._held = acting
             self.method.force(None if acting is None else acting.reduced)
