@@ -52,6 +52,31 @@ def test_tf_carries_the_pose_of_eps_odom_at_its_stamps(probe, start_simulator, s
     assert matched > 40
 
 
+def check_path(found, stamps, min_points):
+    """Check a marker path against the probe's eps/odom: ``found`` the stamp of each point.
+
+    The path began before the probe listened: from its first named point on, every
+    point is a state, in order, PATH_SPACING apart, but for states the probe itself
+    missed (the simulator's writer keeps 10 for a reader that falls behind): a point
+    it cannot name lies in a hole of its own stream (two of its states more than 1.5
+    publishing intervals apart), or after the newest state it has.
+    """
+    first = next(k for k, t in enumerate(found) if t is not None)
+    found = found[first:]
+    named = [t for t in found if t is not None]
+    assert len(named) > min_points and named == sorted(named), found
+    assert min(np.diff(named)) >= PATH_SPACING - 1e-9
+    stamps = sorted(stamps)
+    interval = float(np.median(np.diff(stamps)))
+    holes = {(a, b) for a, b in zip(stamps, stamps[1:]) if b - a > 1.5 * interval}
+    for k, t in enumerate(found):
+        if t is None:
+            before = max(x for x in found[:k] if x is not None)
+            after = next((x for x in found[k + 1:] if x is not None), None)
+            assert (before, after) in holes or (after is None and before == stamps[-1]), \
+                (k, found, stamps)
+
+
 def test_markers_draw_the_body_in_its_frame_and_the_axis_path_of_eps_odom(probe,
                                                                         start_simulator):
     sim = start_simulator(params={"real_time_factor": 4.0, **FRAMES})
@@ -91,25 +116,7 @@ def test_markers_draw_the_body_in_its_frame_and_the_axis_path_of_eps_odom(probe,
     for p in trail.points:
         hits = [t for t, a in axes_of if np.max(np.abs(a - [p.x, p.y, p.z])) < 1e-12]
         found.append(hits[0] if hits else None)
-    # the path began before the probe listened: from its first state on, every point is one
-    first = next(k for k, t in enumerate(found) if t is not None)
-    found = found[first:]
-    named = [t for t in found if t is not None]
-    assert len(named) > 50 and named == sorted(named), found
-    assert min(np.diff(named)) >= PATH_SPACING - 1e-9
-    # ... but for states the probe itself missed (the simulator's writer keeps 10 for a
-    # reader that falls behind): a point it cannot name lies in a hole of its own stream,
-    # between two states it has that are more than 1.5 publishing intervals apart, or
-    # after the newest state it has
-    stamps = sorted(t for t, _ in axes_of)
-    interval = float(np.median(np.diff(stamps)))
-    holes = {(a, b) for a, b in zip(stamps, stamps[1:]) if b - a > 1.5 * interval}
-    for k, t in enumerate(found):
-        if t is None:
-            before = max(x for x in found[:k] if x is not None)
-            after = next((x for x in found[k + 1:] if x is not None), None)
-            assert (before, after) in holes or (after is None and before == stamps[-1]), \
-                (k, found, stamps)
+    check_path(found, [t for t, _ in axes_of], min_points=50)
     # a late subscriber gets the whole picture (latched)
     late = probe.listen(MarkerArray, sim.topic("eps/markers"), LATCHED)
     probe.spin_until(lambda: len(late) > 0, what="the latched markers")
@@ -145,17 +152,17 @@ def test_markers_draw_the_sleigh_and_the_paths_of_its_blade_and_centre_of_mass(
     assert [(p.x, p.y) for p in fixed[0].points] == [tuple(p) for p in hull]
     assert [(p.x, p.y) for p in fixed[1].points] == [tuple(p) for p in blade]
     assert (fixed[2].pose.position.x, fixed[2].pose.position.y) == (xi, eta)
-    poses = {}
+    poses, stamps = {}, {}
     for m in odom.messages():
         (x, y, _), q = pose_of(m)
         yaw = 2.0 * math.atan2(q[2], q[3])
         poses[(x, y)] = (x + math.cos(yaw) * xi - math.sin(yaw) * eta,
                          y + math.sin(yaw) * xi + math.cos(yaw) * eta)
+        stamps[(x, y)] = sim_time(m)
     contact, mass = paths()[10], paths()[11]
     assert contact.header.frame_id == mass.header.frame_id == "world"
-    # the paths began before the probe listened: from its first state on, every point is one
-    on_odom = [(p.x, p.y) in poses for p in contact.points]
-    assert sum(on_odom) > 40 and all(on_odom[on_odom.index(True):])
+    check_path([stamps.get((p.x, p.y)) for p in contact.points], sorted(stamps.values()),
+               min_points=40)
     for p, c in zip(contact.points, mass.points):
         if (p.x, p.y) in poses:
             assert poses[(p.x, p.y)] == pytest.approx((c.x, c.y), abs=1e-12)
