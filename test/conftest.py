@@ -17,11 +17,14 @@ from eps_ros.host.thread_pools import limit_thread_pools
 _POOLS = limit_thread_pools()
 
 
-#: Modules whose tests wait longest (sim time at real-time rates, partitions): collected
-#: first, so that pytest-xdist hands them out at the start and the short ones fill the
-#: workers' gaps after, instead of one long test running alone at the end.
-LONGEST_FIRST = ("test_two_hosts.py", "test_monitor_node.py", "test_paper_figures.py",
-                 "test_rerun_mirror.py", "test_simulator_systems.py", "test_steady_families.py")
+#: Modules whose tests wait longest (sim time at real-time rates, partitions, a scheduler
+#: that never greets): collected first, so that pytest-xdist hands them out at the start
+#: and the short ones fill the workers' gaps after, instead of one long test running
+#: alone at the end (a test that sleeps costs nothing while the others keep both cores busy).
+LONGEST_FIRST = ("test_two_hosts.py", "test_hostile_input.py", "test_cluster.py",
+                 "test_monitor_node.py", "test_paper_figures.py", "test_integrators.py",
+                 "test_rerun_mirror.py", "test_simulator_systems.py", "test_steady_families.py",
+                 "test_background_search.py")
 
 
 def pytest_collection_modifyitems(items):

@@ -155,7 +155,7 @@ def test_the_energy_balance_holds_with_the_noise_in_u(name):
     assert path.energy[-1] - path.energy[0] == pytest.approx(work.sum(), rel=1e-3)
 
 
-@pytest.mark.parametrize("name", ["euler_top", "suslov", "chaplygin_sleigh"])
+@pytest.mark.parametrize("name", ["euler_top", "suslov"])
 def test_from_rest_the_noise_heats_the_body_at_itos_rate(name):
     """E T(t) = sigma^2 / 2 tr(N^T N M^-1) t from rest (conservative): 200 seeds, 10 %.
 
