@@ -24,7 +24,7 @@ _POOLS = limit_thread_pools()
 LONGEST_FIRST = ("test_two_hosts.py", "test_hostile_input.py", "test_cluster.py",
                  "test_monitor_node.py", "test_paper_figures.py", "test_integrators.py",
                  "test_rerun_mirror.py", "test_simulator_systems.py", "test_steady_families.py",
-                 "test_background_search.py")
+                 "test_background_search.py", "test_examples.py")
 
 
 def pytest_collection_modifyitems(items):

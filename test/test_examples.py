@@ -239,17 +239,18 @@ def test_example_lockstep_damps_the_top_at_the_dampers_rate(start_simulator):
     assert t1 == pytest.approx(t0 * (1.0 - 0.5 * 0.01) ** 600, rel=1e-9)
 
 
-@pytest.mark.realtime
 def test_example_hold_unstable_stopped_with_ctrl_c_under_process_noise_falls_and_reverses(
         probe, start_simulator, start_monitor):
     """noise.process > 0: stopped, the held top is pushed off its unstable rotation.
 
     Without noise a top held to the last bit would stay (nothing grows below the
     floats' resolution); with a white force of 1e-4 it departs and reverses once
-    the command's watchdog (effort.timeout) has run out.  Realtime as the hold above.
+    the command's watchdog (effort.timeout) has run out.  At 2 x real time the loop's
+    delay on a loaded machine is far from a departure (0.05 rad; the hold above, at
+    10 x, stays within 0.01 rad), so it runs with the parallel part.
     """
     from monitor_graph import Watch, events_of
-    sim = start_simulator(params={"real_time_factor": 10.0, "noise.process": 1e-4,
+    sim = start_simulator(params={"real_time_factor": 2.0, "noise.process": 1e-4,
                                   "noise.seed": 5})
     mon = start_monitor(namespace=sim.namespace)
     watch = Watch(probe, sim.namespace)
