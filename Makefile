@@ -46,12 +46,12 @@ tools:
 	@command -v tc >/dev/null && command -v ip >/dev/null || [ "$$(id -u)" != 0 ] || \
 		(apt-get update -q && apt-get install -y -q iproute2)
 
-# The suite waits on DDS more than it computes: five workers on two cores (pytest-xdist;
+# The suite waits on DDS more than it computes: four workers on two cores (pytest-xdist;
 # each worker claims its own ROS domain); then the tests of wall-clock rates (and the one
 # whose probe must see every state) two at a time, hardened to hold beside two busy
 # processes; then alone those that start Dask worker processes (they use every core).
 # TEST_WORKERS=0 runs the first part in one process too.
-TEST_WORKERS ?= 5
+TEST_WORKERS ?= 4
 test: venv tools
 	$(PY) -m ruff check eps_ros test bench examples docs
 	$(PY) -m pytest -q --durations=15 -n $(TEST_WORKERS) --dist worksteal \
