@@ -68,14 +68,29 @@ class Lockstep(Node):
                 sys.exit(f"lockstep: no {what} after {timeout:g} s (is the simulator running?)")
             rclpy.spin_once(self, timeout_sec=0.05)
 
-    def call(self, name, request):
-        """Call service ``name`` and return its answer; exit if it refuses."""
+    def call(self, name, request, repeatable=False, refusal_ok=False):
+        """Call service ``name`` and return its answer; exit if it refuses (unless ``refusal_ok``).
+
+        A new client's first answer can be lost (its reader is not matched yet when
+        the server answers); a ``repeatable`` call (one whose repetition changes
+        nothing that matters) is sent again until an answer comes.
+        """
         client = self.services_used[name]
         self.spin_until(client.service_is_ready, 30.0, f"{name} service")
-        future = client.call_async(request)
-        self.spin_until(future.done, 30.0, f"answer from {name}")
+        end = time.monotonic() + 30.0
+        while True:
+            future = client.call_async(request)
+            wait = 1.0 if repeatable else 30.0
+            deadline = time.monotonic() + wait
+            while not future.done() and time.monotonic() < deadline:
+                rclpy.spin_once(self, timeout_sec=0.05)
+            if future.done():
+                break
+            client.remove_pending_request(future)
+            if not repeatable or time.monotonic() > end:
+                sys.exit(f"lockstep: no answer from {name} (is the simulator running?)")
         answer = future.result()
-        if not answer.success:
+        if not answer.success and not refusal_ok:
             sys.exit(f"lockstep: {name} refused: {answer.message}")
         return answer
 
@@ -83,9 +98,12 @@ class Lockstep(Node):
 def run(node, steps, gain):
     """Run the loop; return (sim seconds, wall seconds, T at start, T at end, dt)."""
     node.spin_until(lambda: node.doc is not None, 30.0, "eps/description")
-    node.call("eps/pause", SetBool.Request(data=True))
+    # each service answers once before the loop: eps/step while running is refused (and a
+    # step taken while already paused is undone by the reset), so its first answer may be lost
+    node.call("eps/step", Trigger.Request(), repeatable=True, refusal_ok=True)
+    node.call("eps/pause", SetBool.Request(data=True), repeatable=True)
     node.state = None
-    node.call("eps/reset", Trigger.Request())
+    node.call("eps/reset", Trigger.Request(), repeatable=True)    # twice: the same start
     node.spin_until(lambda: node.state is not None, 30.0, "state after the reset")
     inertia = np.array(node.doc["inertia"], dtype=float)
     dt = float(node.doc["parameters"]["integration.dt"]) * int(

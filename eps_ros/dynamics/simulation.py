@@ -424,15 +424,13 @@ class Simulation:
         """
         saved = (self._pending, self._command, self._held, self.noise_u, self._f_grid,
                  self.substeps)
-        drawn = self.noise.saved() if self.noise is not None else None
         self._pending = effort
         try:
             self._lookahead()
         except BaseException:
             (self._pending, self._command, self._held, self.noise_u, self._f_grid,
              self.substeps) = saved
-            if drawn is not None:
-                self.noise.restore(drawn)       # the step was not taken: nor was its draw
+            self._drop_lookahead()              # the step was not taken: nor was its draw
             self.method.force(None if self._held is None else self._held.reduced)
             raise
 

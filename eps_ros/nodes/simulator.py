@@ -171,8 +171,12 @@ class SimulatorNode(Node):
         sim, msgs = self.host.sim, self.msgs
         msgs.fill(sim)
         self.sender.send(self.pub_state, msgs.state)
-        msgs.measure(self.host.measured(msgs.state.velocity))
-        self.sender.send(self.pub_measurement, msgs.measurement)
+        # drawn whether or not anyone listens (a replay must not depend on it), sent only
+        # to a subscriber: a second message per tick is not free at 1 kHz
+        measured = self.host.measured(msgs.state.velocity)
+        if self.pub_measurement.get_subscription_count():
+            msgs.measure(measured)
+            self.sender.send(self.pub_measurement, msgs.measurement)
         if msgs.odom is not None:
             self.sender.send(self.pub_odom, msgs.odom)
             if self.pub_tf is not None and msgs.tf is not None:
