@@ -86,11 +86,11 @@ figures: venv
 screenshots: venv
 	$(PY) docs/screenshots.py
 
-# build/docs/index.html: the reference of the library's front door (eps_ros.dynamics);
-# nitpicky, warnings are errors (test/test_api_reference.py builds it too)
+# build/docs/index.html: the manual (docs/*.md) and the library's reference (docs/api);
+# nitpicky, warnings are errors (test/test_docs.py builds it too)
 docs: venv
 	$(PY) -m pip install -q -e '.[docs]'
-	$(PY) -m sphinx -W -n -q -b html docs/api build/docs
+	$(PY) -m sphinx -W -n -q -b html docs build/docs
 	@echo "build/docs/index.html"
 
 lint: venv

@@ -59,11 +59,11 @@ setup(
         "test": ["pytest>=9,<10", "pytest-xdist>=3.9,<4", "hypothesis>=6.100,<7",
                  "ruff>=0.17,<0.18", "colcon-core>=0.21,<0.22", "colcon-ros<0.6",
                  "colcon-python-setup-py<0.3", "matplotlib>=3.8,<4", "numba>=0.60,<0.69",
-                 "sphinx>=9.0.4,<10", "rosdep>=0.27,<0.28", *CLUSTER],
+                 "sphinx>=9.0.4,<10", "myst-parser>=5.2,<6", "rosdep>=0.27,<0.28", *CLUSTER],
         # the steady-motion search on more than one process (eps_ros/cluster.py)
         "cluster": CLUSTER,
-        # make docs: the library's reference (Sphinx autodoc + napoleon)
-        "docs": ["sphinx>=9.0.4,<10"],
+        # make docs: the manual (Sphinx, MyST-Parser for the Markdown pages, autodoc + napoleon)
+        "docs": ["sphinx>=9.0.4,<10", "myst-parser>=5.2,<6"],
         # ensembles of the explicit methods as one compiled loop (integrators/compiled.py)
         "fast": ["numba"],
         # make figures: the paper's figures (eps_ros/paper)

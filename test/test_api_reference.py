@@ -1,20 +1,18 @@
 """The library's front door: every public name documented, the reference builds clean.
 
-``make docs`` is Sphinx (autodoc + napoleon) in nitpicky mode with warnings as
-errors: a reference that does not resolve, or a docstring Sphinx cannot parse,
-fails it, and so this test.
+The reference is built with the rest of the manual by ``test_docs.py`` (Sphinx in
+nitpicky mode with warnings as errors), which also checks that every name here has
+its entry.
 """
 
 import inspect
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 
 from eps_ros import dynamics as eps
 
-ROOT = Path(__file__).resolve().parents[1]
 #: Where a front-door name has an equation of the paper, its docstring cites it.
 CITES = {"EPSSystem": "(1.3)", "LieAlgebra": "(1.1)", "trajectory": "(4.1)",
          "ensemble": "(4.1)", "steady_motions": "(4.3)", "SLSM": "(4.7)",
@@ -50,13 +48,3 @@ def test_the_library_imports_neither_ros_nor_rerun():
                           "('rclpy', 'rerun', 'matplotlib')))"],
                          capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
-
-
-def test_the_reference_builds_without_a_warning(tmp_path):
-    out = subprocess.run([sys.executable, "-m", "sphinx", "-W", "-n", "-q", "-b", "html",
-                          str(ROOT / "docs" / "api"), str(tmp_path / "html")],
-                         capture_output=True, text=True, timeout=300)
-    assert out.returncode == 0, out.stderr
-    page = (tmp_path / "html" / "index.html").read_text(encoding="utf-8")
-    for name in eps.__all__:
-        assert f'id="eps_ros.dynamics.{name}"' in page, f"{name} is not in the reference"

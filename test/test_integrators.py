@@ -66,11 +66,11 @@ def test_convergence_order(method, order):
 
 
 def test_every_method_is_documented_and_an_unknown_one_is_refused_with_the_list():
-    # the parameter's description and the README's table name exactly the methods there are
+    # the parameter's description and the manual's table name exactly the methods there are
     described = catalog.PARAMETER_BY_NAME["integration.method"].description
-    readme = next(line for line in (REPO / "README.md").read_text().splitlines()
+    manual = next(line for line in (REPO / "docs" / "ros.md").read_text().splitlines()
                   if line.startswith("| `integration.method`"))
-    for text in (described, readme):
+    for text in (described, manual):
         assert set(re.findall(r"\b(?:gauss|rk)\d\b", text)) == set(METHODS), text
     with pytest.raises(ModelError) as info:
         make_method("rk45", model("suslov").system)

@@ -233,7 +233,7 @@ def catalog_model(name="suslov", parameters=None) -> Model:
         (Section 1) or ``custom`` (with ``custom.file``).
     parameters : dict, optional
         Catalog parameters by their ROS names, e.g. ``{"sleigh.xi": 0.4}``;
-        missing ones take their defaults (README, "Parameters"; inertia in
+        missing ones take their defaults (docs/ros.md, "Parameters"; inertia in
         kg m^2, masses in kg, lengths in m, friction k in kg/s).
 
     Returns

@@ -93,7 +93,7 @@ MONITOR_PARAMETERS = (
               f"[0, {MAX_DWELL_TIME:g}]", 0.0, MAX_DWELL_TIME),
 )
 
-#: Both nodes' Rerun mirror (README, "Rerun recordings"); set at start.
+#: Both nodes' Rerun mirror (docs/rerun.md); set at start.
 RERUN_PARAMETERS = (
     Parameter("rerun.mode", "off", "string",
               "mirror into Rerun: off, save (a file at rerun.path), connect (a viewer at "

@@ -14,7 +14,7 @@ Every change of what eps/description says goes through one place,
 which publishes it.  That is also where the recording's note of a change is
 written, so a change is logged, noted and described at one sim time.
 
-When a change takes effect (the contract the README states):
+When a change takes effect (the contract docs/ros.md states):
 
 - a change that keeps the model takes effect in the call;
 - a switch to a system of at most ``SYNC_PATHS`` homotopy paths (p <= 8) waits

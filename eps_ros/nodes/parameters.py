@@ -1,7 +1,7 @@
 """The parameter tables of :mod:`eps_ros.host.parameter_policy` as declared ROS parameters.
 
 :func:`declare_all` gives every parameter a descriptor (so ``ros2 param
-describe`` shows the README's text and range) and a value (so ``ros2 param
+describe`` shows the manual's text and range) and a value (so ``ros2 param
 dump`` and GetParameters work for every name, the empty arrays included).
 Start values are read untyped first and checked by the policy, so
 ``-p publish_rate:=100`` is the double 100.0 and a string where a number

@@ -1,6 +1,6 @@
 """The ``eps_simulator`` node: one EPS system integrated in real time on the ROS graph.
 
-Interface (README, "Topics and services"): publishes ``eps/state``, ``eps/odom``,
+Interface (docs/ros.md, "Topics and services"): publishes ``eps/state``, ``eps/odom``,
 ``eps/description`` (transient_local), ``eps/markers`` (transient_local),
 ``/diagnostics``, ``/tf`` and ``/clock`` (both optional); serves
 ``eps/reset``, ``eps/reverse``, ``eps/kick``, ``eps/pause``; listens on

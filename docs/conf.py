@@ -1,16 +1,23 @@
-"""Sphinx configuration of the library reference (``make docs``: build/docs/index.html).
+"""Sphinx configuration of the manual (``make docs``: build/docs/index.html).
 
-autodoc reads the docstrings of the front door, ``eps_ros.dynamics.__all__``;
-napoleon reads their numpy-style sections.  Nitpicky: a reference that does not
-resolve is a warning, and ``make docs`` turns warnings into errors.
+The pages are Markdown, read by MyST-Parser; the library reference
+(``api/index.rst``) is autodoc of the front door, ``eps_ros.dynamics.__all__``,
+with napoleon for the numpy-style sections.  Nitpicky, and ``make docs`` turns
+warnings into errors: a link to a page or heading that does not exist, or a
+reference that does not resolve, fails the build.
 """
 
 project = "eps_ros"
 author = "eps_ros maintainers"
-extensions = ["sphinx.ext.autodoc", "sphinx.ext.napoleon"]
+extensions = ["myst_parser", "sphinx.ext.autodoc", "sphinx.ext.napoleon"]
 root_doc = "index"
+source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
 exclude_patterns = ["_build"]
 html_theme = "alabaster"
+# GitHub's heading anchors (docs/paper.md links to #the-friction-sleighs-polynomial-34),
+# so a link works on GitHub and in the site alike
+myst_heading_anchors = 3
+suppress_warnings = []
 autodoc_member_order = "bysource"
 autodoc_typehints = "none"          # the docstrings say the types, with units
 napoleon_google_docstring = False
