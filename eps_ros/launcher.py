@@ -10,15 +10,14 @@ the command exits 0.  The terminal is handed back on exit.
 from __future__ import annotations
 
 import os
-import shlex
 import shutil
 import signal
 import subprocess
 import sys
 from contextlib import contextmanager
-from datetime import datetime, timezone
 from pathlib import Path
 
+from .mirror.settings import default_path, open_command, start_stamp
 from .params_file import load_params_file
 
 #: Seconds a node may take to exit after SIGINT before it is killed.
@@ -86,8 +85,8 @@ def recording_paths(params_file, folder, ros_args=(), when=None):
     if not folder or any("rerun.mode" in arg for arg in ros_args):
         return {}
     system = load_params_file(params_file).get("system", "suslov")
-    when = when or datetime.now(timezone.utc)
-    return {node: os.path.join(folder, f"{system}-{when:%Y%m%dT%H%M%SZ}-{node}.rrd")
+    started = start_stamp(when)
+    return {node: os.path.join(folder, os.path.basename(default_path(system, node, started)))
             for node in ("eps_simulator", "eps_monitor")}
 
 
@@ -123,6 +122,5 @@ def run_nodes(params_file, ros_args=(), recordings="recordings"):
           file=sys.stderr)
     saved = [path for path in paths.values() if os.path.isfile(path)]
     if saved:
-        print("Rerun recordings: " + ", ".join(saved) + "\nopen them together with: rerun " +
-              " ".join(shlex.quote(path) for path in saved), file=sys.stderr)
+        print(open_command(saved), file=sys.stderr)
     return 0 if all(rc == 0 for rc in statuses.values()) else 1

@@ -10,7 +10,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 
-from eps_ros.host.stamps import sim_time
+from eps_ros.host.stamps import seconds, sim_time
 from eps_ros.nodes.graph import STREAM  # noqa: F401 (eps/events and eps/state as the monitor has them)
 
 
@@ -67,6 +67,7 @@ class Watch:
             for s in msg.status:
                 if s.name == f"{monitor.status_name}: tracking":
                     return dict(level=s.level[0], message=s.message,
+                                stamp=seconds(msg.header.stamp),
                                 **{kv.key: kv.value for kv in s.values})
         return None
 

@@ -97,3 +97,43 @@ def test_the_tutorial_has_about_sixty_lines_of_python_and_shows_its_output():
     lines = sum(len([x for x in c.splitlines() if x.strip()]) for c, _ in found)
     assert 40 <= lines <= 90, lines
     assert sum(expected is not None for _, expected in found) >= 4
+
+
+def commands(prefix):
+    """Return every shell line of the README and the pages that starts with ``prefix``."""
+    found = []
+    for page in PAGES:
+        for body in re.findall(r"^```sh\n(.*?)^```", page.read_text(encoding="utf-8"),
+                               re.S | re.M):
+            found += [(page.name, line.split("#")[0].split()) for line in body.splitlines()
+                      if line.startswith(prefix)]
+    return found
+
+
+def test_every_launch_line_passes_arguments_the_launch_file_declares_and_uses():
+    """No argument of the monitor beside monitor:=false, none the file does not declare."""
+    import xml.etree.ElementTree as ET
+    launch = ET.parse(ROOT / "launch" / "eps.launch.xml").getroot()
+    declared = {arg.get("name") for arg in launch.iter("arg")}
+    monitor = next(node for node in launch.iter("node") if node.get("exec") == "monitor")
+    monitor_only = {re.search(r"\$\(var (\w+)\)", p.get("value")).group(1)
+                    for p in monitor.iter("param")} - {
+        re.search(r"\$\(var (\w+)\)", p.get("value") or p.get("from")).group(1)
+        for node in launch.iter("node") if node is not monitor for p in node.iter("param")}
+    assert monitor_only == {"angle_tolerance"}
+    lines = commands("ros2 launch eps_ros eps.launch.xml")
+    assert len(lines) >= 3
+    for page, words in lines:
+        given = dict(word.split(":=", 1) for word in words[4:])
+        assert set(given) <= declared, (page, words)
+        if given.get("monitor") == "false":
+            assert not set(given) & monitor_only, (page, words)
+
+
+def test_every_echo_of_the_description_asks_for_the_whole_string():
+    """ros2 topic echo cuts strings at 128 characters unless given --full-length."""
+    lines = [(page, words) for page, words in commands("ros2 topic echo")
+             if "/eps/description" in words]
+    assert lines
+    for page, words in lines:
+        assert "--full-length" in words, (page, words)

@@ -292,6 +292,9 @@ def test_on_the_symmetric_tops_family_the_angle_is_zero_and_off_it_the_closed_fo
     status = watch.wait_monitored(mon, 5.0)
     assert status["family"] == "0" and float(status["angle"]) < 1e-12
     assert status["message"] == "tracking: on steady family 0"
+    # /diagnostics is stamped with the sim time of the state it reports on, as the
+    # simulator's is (the one clock), not with the monitor's wall clock
+    assert status["stamp"] == float(status["sim_time"]) >= 5.0
     revision, doc = restart_at(probe, sim, watch, mon, [1.0, 0.0, 0.3])
     status = watch.wait_monitored(mon, doc["trajectory_start"] + 20.0)
     assert int(status["revision"]) == revision and status["message"] == "tracking"

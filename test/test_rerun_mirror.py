@@ -38,12 +38,17 @@ def save(path):
 
 def test_simulator_and_monitor_files_are_one_recording_of_what_was_published(
         probe, start_simulator, start_monitor, tmp_path):
-    sim_file, mon_file = tmp_path / "sim.rrd", tmp_path / "mon.rrd"
-    sim = start_simulator(params={"real_time_factor": 4.0, **save(sim_file)})
-    mon = start_monitor(namespace=sim.namespace, params=save(mon_file))
+    """Both nodes save under their default names, as in a launch with rerun_mode:=save."""
+    sim = start_simulator(params={"real_time_factor": 4.0, "rerun.mode": "save"}, cwd=tmp_path)
+    mon = start_monitor(namespace=sim.namespace, params={"rerun.mode": "save"}, cwd=tmp_path)
     watch = Watch(probe, sim.namespace, state=False)
     states, events = probe.listen(JointState, sim.topic("eps/state"), STREAM), watch.events
     doc = probe.description(sim.namespace)
+    # one name stem, the simulator's start (the description carries it): one glob opens both
+    stem = f"recordings/suslov-{doc['recording_started']}-"
+    sim_name, mon_name = stem + "eps_simulator.rrd", stem + "eps_monitor.rrd"
+    assert doc["recording_file"] == sim_name
+    sim_file, mon_file = tmp_path / sim_name, tmp_path / mon_name
     # on a loaded machine the monitor may join after the start has left the unstable half
     # (then it sees no departure, so no reversal): once it tracks, the run starts again
     watch.wait_tracking(mon)
@@ -58,6 +63,11 @@ def test_simulator_and_monitor_files_are_one_recording_of_what_was_published(
     states.close()
     assert sim.stop(signal.SIGINT)[0] == 0
     assert mon.stop(signal.SIGINT)[0] == 0
+    assert sorted(tmp_path.glob(stem + "*.rrd")) == sorted([mon_file, sim_file])
+    # at exit each says where its file is; the monitor gives the command that opens both
+    assert f"Rerun recording: {sim_name}" in sim.log()
+    assert f"Rerun recordings: {sim_name}, {mon_name}; open them together with: rerun " \
+           f"{sim_name} {mon_name}" in mon.log(), mon.log()
     verify(sim_file, mon_file)
     recorded, monitored = Recording(sim_file), Recording(mon_file)
     assert recorded.stores == monitored.stores == [("eps_ros", doc["recording_id"])]

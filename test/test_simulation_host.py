@@ -516,3 +516,20 @@ def test_a_bad_start_value_is_refused_by_the_host(params, expected):
     """The node turns this refusal into its one `cannot start` line (test_simulator_hardening)."""
     with pytest.raises(ParameterRefused, match=re.escape(expected)):
         host_of(**params)
+
+
+def test_a_lapse_is_logged_once_across_a_rebuild_that_keeps_the_command():
+    """A constraint change moves the lapsed command to the new system: no second line."""
+    host, out, wall = host_of(**{"effort.timeout": 0.2})
+    assert host.effort([], [0.1, 0.2, 0.3])
+    run_for(host, wall, 0.5)
+    change(host, suslov__constraint=[0.0, 0.6, 0.8])
+    settle(host, wall)
+    run_for(host, wall, 0.5)
+    lapses = [text for _, text in out.lines if "no command for effort.timeout" in text]
+    assert lapses == ["eps/effort: no command for effort.timeout = 0.2 s; u = 0 from t = "
+                      "0.2 s"]
+    assert sum(n[1] == lapses[0] for n in out.notes) == 1
+    assert host.effort([], [0.1, 0.2, 0.3])             # a new command lapses on its own
+    run_for(host, wall, 0.5)
+    assert sum("no command for effort.timeout" in text for _, text in out.lines) == 2

@@ -53,6 +53,7 @@ from ..dynamics.steady_search import (
     runs_in_background,
     search_paths,
 )
+from ..mirror.settings import start_stamp
 from .pacing import Pacer
 from .parameter_policy import Change, ParameterRefused, start_omega
 from .repeated_log import RepeatedLog, clipped
@@ -153,11 +154,13 @@ class SimulationHost:
         self._reseed(start.params["noise.seed"])
         self.revision = -1                  # the first announcement is revision 0
         self.recording_id = str(uuid.uuid4())
+        self.recording_started = start_stamp()  # names the run's recordings (both nodes')
+        self.recording_file = ""   # the simulator's own .rrd, set by a node that saves one
         self.paused = False
         self.halted = None      # why integration stopped on its own, or None
         self.building = None    # an Accepted switch waiting for its steady motions
         self._superseded = []   # cancelled searches of earlier switches, until they end
-        self._lapsed = None         # the command whose watchdog lapse was logged
+        self._lapsed = None         # (received, expires) of the command whose lapse was logged
         self.commands = 0           # eps/effort commands taken
         self.published_t = None     # sim time of the last state published
         self.state_changed = False  # by a user since then (shown even while paused)
@@ -217,6 +220,8 @@ class SimulationHost:
         """Return the eps/description document of the running system now."""
         doc = describe(self.sim, parameters=dict(self.params))
         doc.update(revision=self.revision, recording_id=self.recording_id,
+                   recording_started=self.recording_started,
+                   recording_file=self.recording_file,
                    sim_time=self.sim.t, paused=self.paused, noise_seed=self.noise_seed)
         return doc
 
@@ -433,10 +438,13 @@ class SimulationHost:
     def _watch_effort(self):
         """Log once when the last command's time ran out (it no longer acts: u = 0)."""
         effort = self.sim.effort
-        if effort is None or effort is self._lapsed or self.sim.applied_effort is not None:
+        if effort is None or self.sim.applied_effort is not None:
             return
-        if self.sim.t >= effort.expires:
-            self._lapsed = effort
+        # by when it was taken and when it ran out, not by identity: a rebuild (a
+        # constraint change) moves the command to the new system as a new object
+        lapse = (effort.received, effort.expires)
+        if self.sim.t >= effort.expires and lapse != self._lapsed:
+            self._lapsed = lapse
             text = (f"eps/effort: no command for effort.timeout = "
                     f"{effort.expires - effort.received:g} s; u = 0 from t = "
                     f"{effort.expires:.6g} s")

@@ -19,7 +19,7 @@ from ..host.stamps import nanoseconds
 from ..scene import phase_space
 from .blueprint import default_blueprint, views_of
 from .recording import LEVELS, Recording, set_time, time_column
-from .settings import default_path
+from .settings import default_path, open_command
 
 #: Marker shape of each event kind on the angle plot.
 MARKERS = {"unstable_steady": "Cross", "departure": "Down", "reversal": "Up", "flip": "Diamond",
@@ -40,6 +40,7 @@ class MonitorMirror:
         self.recording_id = None
         self.views = None
         self.files = []         # every file written, in order
+        self.simulator_file = ""    # the simulator's file of the current recording
         self.rows = []          # (t_ns, angle)
         self._last_flush = time.monotonic()
 
@@ -61,11 +62,13 @@ class MonitorMirror:
         self.recording_id = recording_id
         path = ""
         if self.mode == "save":
-            path = self.path or default_path(system, self.node)
+            # the simulator's start in the name: one glob opens the run's two files
+            path = self.path or default_path(system, self.node, doc.get("recording_started"))
             if self.files:      # a given path holds the first run; later runs go beside it
                 stem, ext = os.path.splitext(path)
                 path = f"{stem}-{len(self.files) + 1}{ext}"
             self.files.append(path)
+        self.simulator_file = doc.get("recording_file", "")
         self.recording = Recording(self.mode, recording_id, path=path, url=self.url,
                                    log=self.log)
         self.recording.send_blueprint(default_blueprint(views))
@@ -119,3 +122,15 @@ class MonitorMirror:
             self.flush(force=True)
             self.recording.close()
             self.recording = None
+
+    def saved(self):
+        """Return the line naming this run's files and the command that opens them, or None.
+
+        Only when the monitor named its files itself (no ``rerun.path``); the
+        simulator's file is the one its description names, where it exists here.
+        """
+        if self.path or not self.files:
+            return None
+        paths = [path for path in (self.simulator_file, self.files[-1]) if path and
+                 os.path.isfile(path)]
+        return open_command(paths) if paths else None

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import shlex
 from datetime import datetime, timezone
 from urllib.parse import urlparse
 
@@ -13,10 +14,24 @@ MODES = ("off", "save", "connect", "spawn")
 DEFAULT_URL = "rerun+http://127.0.0.1:9876/proxy"
 
 
-def default_path(system, node, when=None):
-    """Return ``recordings/<system>-<UTC time>-<node>.rrd``."""
-    when = when or datetime.now(timezone.utc)
-    return os.path.join("recordings", f"{system}-{when:%Y%m%dT%H%M%SZ}-{node}.rrd")
+def start_stamp(when=None):
+    """Return the UTC time of a recording's start as its file names carry it (20261218T095133Z)."""
+    return f"{when or datetime.now(timezone.utc):%Y%m%dT%H%M%SZ}"
+
+
+def default_path(system, node, started=None):
+    """Return ``recordings/<system>-<started>-<node>.rrd`` (``started``: a :func:`start_stamp`).
+
+    Both nodes of one run name their files with the simulator's start (the
+    description carries it), so one glob, ``<system>-<started>-*.rrd``, opens the pair.
+    """
+    return os.path.join("recordings", f"{system}-{started or start_stamp()}-{node}.rrd")
+
+
+def open_command(paths):
+    """Return the line that names a run's saved recordings and the command that opens them."""
+    return ("Rerun recordings: " + ", ".join(paths) + "; open them together with: rerun " +
+            " ".join(shlex.quote(path) for path in paths))
 
 
 def viewer_address(url):

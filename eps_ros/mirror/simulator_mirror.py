@@ -10,6 +10,7 @@ sleigh) is thinned to GEOMETRY_RATE rows per wall second.
 from __future__ import annotations
 
 import math
+import os
 import time
 
 import numpy as np
@@ -45,19 +46,22 @@ class SimulatorMirror:
     """Mirror what the simulator publishes into a Recording."""
 
     @classmethod
-    def open(cls, params, recording_id, system, node, log):
+    def open(cls, params, recording_id, system, node, log, started=None):
         """Return the mirror the ``rerun.*`` parameters ask for, or None when it is off.
 
-        Raises OSError or RuntimeError when the file cannot be written.
+        ``started`` (:func:`settings.start_stamp`) names the default file.  Raises
+        OSError or RuntimeError when the file cannot be written.
         """
         mode = params["rerun.mode"]
         if mode == "off":
             return None
-        path = params["rerun.path"] or default_path(system, node)
-        return cls(Recording(mode, recording_id, path=path, url=params["rerun.url"], log=log))
+        path = params["rerun.path"] or default_path(system, node, started)
+        return cls(Recording(mode, recording_id, path=path, url=params["rerun.url"], log=log),
+                   named=not params["rerun.path"])
 
-    def __init__(self, recording: Recording):
+    def __init__(self, recording: Recording, named=False):
         self.recording = recording
+        self.named = named      # the file name is the default one (not a rerun.path)
         self.stream = recording.stream
         self.rows = []          # (t_ns, omega, reaction, pose values) as published
         self.doc = self.lines = self.space = self.views = None
@@ -100,6 +104,17 @@ class SimulatorMirror:
         """Send what is kept and close the recording."""
         self.flush(force=True)
         self.recording.close()
+
+    @property
+    def file(self):
+        """Return the file this mirror saves to, or "" when it does not save."""
+        return self.recording.path if self.recording.mode == "save" else ""
+
+    def saved(self):
+        """Return the line naming the file saved under its default name, or None."""
+        if self.named and self.file and os.path.isfile(self.file):
+            return f"Rerun recording: {self.file}"
+        return None
 
     # -- output ---------------------------------------------------------------
     def flush(self, now=None, force=False):

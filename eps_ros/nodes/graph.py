@@ -90,8 +90,16 @@ def open_mirror(node_kind, params, node_name, log, **context):
     return Mirror.open(params, node=node_name, log=log, **context)
 
 
-def close_mirror(mirror):
-    """Close a node's mirror (a file gets its footer) if there is one; return None."""
+def close_mirror(mirror, log=None):
+    """Close a node's mirror (a file gets its footer) if there is one; return None.
+
+    A mirror that named its files itself (no ``rerun.path``, as in a launch with
+    ``rerun_mode:=save``) says where they are with ``log``; a caller that chose the
+    paths (``eps-ros run``) prints them itself.
+    """
     if mirror is not None:
         mirror.close()
+        line = mirror.saved()
+        if line and log is not None:
+            log("INFO", line)
     return None

@@ -17,6 +17,7 @@ import sys
 import time
 from collections import Counter, deque
 
+from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
@@ -134,6 +135,7 @@ class MonitorNode(Node):
         self._ignored_log = RepeatedLog(self.get_logger().warning, LOG_INTERVAL)
         self._last_state_wall = None
         self._last_state_t = None   # sim time of the last state tracked
+        self._last_stamp = Time()   # its stamp: /diagnostics is on sim time, as the simulator's
         self._period = None         # wall seconds between states, smoothed
         self._silence_reported = False
         self._started = time.monotonic()
@@ -270,7 +272,7 @@ class MonitorNode(Node):
         if not all(map(math.isfinite, omega)):
             return self._ignore("state", "eps/state velocity contains NaN or inf")
         t = sim_time(msg)
-        self._last_state_t = t
+        self._last_state_t, self._last_stamp = t, msg.header.stamp
         self._publish(self.detector.observe_state(t, omega), msg.header.stamp)
         if self.mirror is not None and self.detector.last is not None:
             self.mirror.angle(t, self.detector.last[1])
@@ -311,7 +313,7 @@ class MonitorNode(Node):
     def destroy_node(self):
         """Write the event lines still queued, then destroy the node."""
         self._flush_log()
-        self.mirror = close_mirror(self.mirror)
+        self.mirror = close_mirror(self.mirror, self.log)
         super().destroy_node()
 
     def _check_silence(self):
@@ -374,8 +376,10 @@ class MonitorNode(Node):
                       angle_tolerance=self.params["angle_tolerance"],
                       dwell_time=self.params["dwell_time"])
         values["dropped_messages"] = self.sender.dropped
+        # stamped with the sim time of the last state tracked (0 before any), so every
+        # stamp of both nodes is on the one clock, with or without use_sim_time
         self.sender.send(self.pub_diagnostics, diagnostics(
-            self.get_clock().now().to_msg(),
+            self._last_stamp,
             diagnostic_status(f"{status_name(self)}: tracking", level, message,
                               values["system"], values)))
 

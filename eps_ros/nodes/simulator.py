@@ -68,19 +68,22 @@ class SimulatorNode(Node):
     """Integrate the selected system in real time and publish it (the host does the work)."""
 
     def __init__(self):
-        self.mirror = None      # first: destroy_node may run if construction fails
+        self.mirror = self._log = None  # first: destroy_node may run if construction fails
         super().__init__(NODE_NAME)
         declare_all(self, SIMULATOR_PARAMETERS)
-        log = leveled(self.get_logger())
+        log = self._log = leveled(self.get_logger())
         host = self.host = SimulationHost(
             ParameterPolicy(resolve_custom_file),
             {spec.name: parameter_value(self, spec.name) for spec in SIMULATOR_PARAMETERS},
             log=log)
         try:
             self.mirror = open_mirror("simulator", host.params, NODE_NAME, log,
-                                      recording_id=host.recording_id, system=host.model.name)
+                                      recording_id=host.recording_id, system=host.model.name,
+                                      started=host.recording_started)
         except (OSError, RuntimeError) as exc:
             raise ParameterRefused("rerun.path", f"cannot mirror into Rerun: {exc}") from None
+        if self.mirror is not None:     # the monitor names its file after it, and says so
+            host.recording_file = self.mirror.file
         self.sender = Sender(self.get_logger())
         self.msgs = None
         self.name_taken = False
@@ -273,7 +276,7 @@ class SimulatorNode(Node):
 
     def destroy_node(self):
         """Close the recording (a file gets its footer), then destroy the node."""
-        self.mirror = close_mirror(self.mirror)
+        self.mirror = close_mirror(self.mirror, self._log)
         super().destroy_node()
 
 
