@@ -138,8 +138,8 @@ def test_description_matches_eps_ros_analyze(probe, node, tmp_path):
     cli = subprocess.run([sys.executable, "-m", "eps_ros.cli", "analyze", "--json"],
                          capture_output=True, text=True, check=True)
     offline = json.loads(cli.stdout)
-    assert set(doc) == set(offline) | {"revision", "recording_id", "sim_time", "paused",
-                                       "noise_seed"}
+    assert set(doc) == set(offline) | {"revision", "recording_id", "recording_started",
+                                       "recording_file", "sim_time", "paused", "noise_seed"}
     for key in ("system", "n", "p", "labels", "structure_constants", "inertia", "constraints",
                 "dissipation", "index_sum", "euler_characteristic"):
         assert doc[key] == offline[key], key

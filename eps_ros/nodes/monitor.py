@@ -121,7 +121,7 @@ class MonitorNode(Node):
 
     def __init__(self):
         self._log_lines = deque()   # first: destroy_node may run if construction fails
-        self.mirror = None
+        self.mirror = self.log = None
         super().__init__(NODE_NAME)
         declare_all(self, MONITOR_PARAMETERS)
         self.params = {spec.name: parameter_value(self, spec.name) for spec in MONITOR_PARAMETERS}
