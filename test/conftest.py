@@ -13,7 +13,8 @@ from eps_ros.host.thread_pools import limit_thread_pools
 
 #: One BLAS thread per test process, as in the nodes: the suite's matrices are small, and
 #: OpenBLAS's spinning second thread in each of the parallel workers costs a core for nothing.
-#: threadpoolctl limits the libraries loaded so far: numpy's and scipy's are, above.
+#: threadpoolctl limits numpy's pool, loaded above; scipy's own OpenBLAS (scipy.linalg,
+#: loaded later) and the node processes the tests start read the variables it also sets.
 _POOLS = limit_thread_pools()
 
 

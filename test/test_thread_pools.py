@@ -7,18 +7,26 @@ import sys
 
 import pytest
 
+from eps_ros.host.thread_pools import LOAD_TIME
+
 PROBE = """
 import json, numpy
 from threadpoolctl import threadpool_info
 from eps_ros.host.thread_pools import limit_thread_pools
 before = [p["num_threads"] for p in threadpool_info()]
 held = limit_thread_pools()
-print(json.dumps({"before": before, "after": [p["num_threads"] for p in threadpool_info()]}))
+after = [p["num_threads"] for p in threadpool_info()]
+loaded = {p["filepath"] for p in threadpool_info()}
+import scipy.linalg         # scipy's own OpenBLAS, loaded after the limit (as in a node)
+later = [p["num_threads"] for p in threadpool_info() if p["filepath"] not in loaded]
+print(json.dumps({"before": before, "after": after, "later": later}))
 """
 
 
 def pools(value):
-    env = {k: v for k, v in os.environ.items() if k != "EPS_ROS_BLAS_THREADS"}
+    # as a user's shell starts a node: none of the variables the limit sets (this test
+    # process has them, from conftest's own limit)
+    env = {k: v for k, v in os.environ.items() if k not in ("EPS_ROS_BLAS_THREADS", *LOAD_TIME)}
     if value is not None:
         env["EPS_ROS_BLAS_THREADS"] = value
     out = subprocess.run([sys.executable, "-c", PROBE], env=env, capture_output=True,
@@ -31,6 +39,8 @@ def test_every_pool_is_limited(value, expected):
     seen = pools(value)
     assert seen["after"], "numpy's BLAS pool is visible to threadpoolctl"
     assert all(n == min(expected, b) for n, b in zip(seen["after"], seen["before"]))
+    # a pool loaded after the limit (scipy's OpenBLAS) is held to it as well
+    assert seen["later"] and all(n == min(expected, os.cpu_count()) for n in seen["later"])
 
 
 def test_zero_leaves_the_pools_alone():

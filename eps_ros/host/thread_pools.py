@@ -5,8 +5,12 @@ spin after each one; on the SO(n) steps of one trajectory (n <= 8) that cost mor
 than a core for nothing (suslov_son at 1 kHz: 129-146 % of a core, 30-41 % with one
 thread).  The nodes and ``eps-ros simulate`` therefore limit every pool to
 ``EPS_ROS_BLAS_THREADS`` threads (default 1; 0 leaves the pools alone) with
-threadpoolctl.  The batch paths (ensembles in ``bench/run.py``) do not call this and
-keep every core.
+threadpoolctl.  threadpoolctl reaches only the libraries loaded so far, and scipy
+brings its own OpenBLAS, loaded with ``scipy.linalg`` (in a node: when an SO(n) pose
+first moves, after the limit): so the standard variables those libraries read when
+they load (``OPENBLAS_NUM_THREADS``, ``OMP_NUM_THREADS``, ``MKL_NUM_THREADS``) are set
+to the same number too, which the node's own processes inherit as well.  The batch
+paths (ensembles in ``bench/run.py``) do not call this and keep every core.
 """
 
 from __future__ import annotations
@@ -15,6 +19,8 @@ import os
 
 #: Environment variable: threads per BLAS/OpenMP pool in a node (0 = no limit).
 ENV = "EPS_ROS_BLAS_THREADS"
+#: What a BLAS or OpenMP library reads when it loads: a pool loaded after the limit.
+LOAD_TIME = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
 
 def limit_thread_pools():
@@ -30,5 +36,7 @@ def limit_thread_pools():
                          f"got {text!r}") from None
     if threads <= 0:
         return None
+    for name in LOAD_TIME:          # the pools loaded from now on
+        os.environ[name] = str(threads)
     from threadpoolctl import threadpool_limits
     return threadpool_limits(limits=threads)
