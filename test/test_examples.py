@@ -269,6 +269,8 @@ def test_example_hold_unstable_stopped_with_ctrl_c_under_process_noise_falls_and
             proc.kill()
     held = [e for e in events_of(watch.events) if start <= e.stamp <= stopped]
     assert "departure" not in [e.kind for e in held], held
+    # no loop to keep up with now: the ~30 sim s of the fall and the reversal at 5 x
+    assert probe.set_one(sim.node, "real_time_factor", 5.0).successful
     probe.spin_until(lambda: "reversal" in [e.kind for e in events_of(watch.events)
                                             if e.stamp > stopped],
                      timeout=120, what=f"the reversal after Ctrl-C ({mon.log()})")

@@ -6,6 +6,7 @@ functions, ``eps_ros.cli.main`` in process for its one-line refusals and a real
 ``eps-ros`` process where signals and exit statuses are the point.
 """
 
+import concurrent.futures
 import math
 import os
 import re
@@ -199,14 +200,20 @@ def http_server():
 
 def test_an_http_server_at_the_address_stops_the_cli_and_the_simulator_start(http_server,
                                                                               capsys):
-    assert cli.main(["analyze", "--scheduler", http_server]) == 2
+    def simulator_start():
+        with pytest.raises(ParameterRefused, match="steady_search.scheduler: something at .* "
+                                                   "an HTTP server"):
+            host_of(**{"steady_search.scheduler": http_server})
+
+    # each waits out the 10 s greeting: side by side, not one after the other
+    with concurrent.futures.ThreadPoolExecutor(1) as pool:
+        simulator = pool.submit(simulator_start)
+        assert cli.main(["analyze", "--scheduler", http_server]) == 2
+        simulator.result()
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and f"--scheduler: something at {http_server} accepts " \
         "connections but did not greet as a Dask scheduler within 10 s (it answered an HTTP " \
         "request with b'HTTP/1.0 " in err and "an HTTP server): not a Dask scheduler" in err, err
-    with pytest.raises(ParameterRefused, match="steady_search.scheduler: something at .* an "
-                                               "HTTP server"):
-        host_of(**{"steady_search.scheduler": http_server})
 
 
 # -- 6. the library's front door -----------------------------------------------------
