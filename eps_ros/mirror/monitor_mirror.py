@@ -64,8 +64,8 @@ class MonitorMirror:
         if self.mode == "save":
             # the simulator's start in the name: one glob opens the run's two files
             path = self.path or default_path(system, self.node, doc.get("recording_started"))
-            if self.files:      # a given path holds the first run; later runs go beside it
-                stem, ext = os.path.splitext(path)
+            if path in self.files:      # a given path holds the first run; later runs
+                stem, ext = os.path.splitext(path)     # (or two in one second) go beside it
                 path = f"{stem}-{len(self.files) + 1}{ext}"
             self.files.append(path)
         self.simulator_file = doc.get("recording_file", "")
