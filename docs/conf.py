@@ -14,6 +14,8 @@ root_doc = "index"
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
 exclude_patterns = ["_build"]
 html_theme = "alabaster"
+# the interface tables have long cells: a wider page than the theme's 940 px
+html_theme_options = {"page_width": "1280px", "body_max_width": "none"}
 # GitHub's heading anchors (docs/paper.md links to #the-friction-sleighs-polynomial-34),
 # so a link works on GitHub and in the site alike
 myst_heading_anchors = 3
