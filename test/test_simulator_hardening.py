@@ -146,10 +146,15 @@ def test_work_that_cannot_run_in_real_time_is_refused_or_degrades_visibly(probe,
     # here): ~12 core-seconds per second, more than any laptop has by far
     diags = probe.listen(DiagnosticArray, "/diagnostics")
     assert probe.set_one(sim.node, "real_time_factor", 20.0).successful
-    probe.spin_until(lambda: any(s.level == b"\x01" for s, _ in sim.statuses(diags)),
-                     timeout=20, what="WARN with the achieved factor")
-    status, values = [(s, v) for s, v in sim.statuses(diags) if s.level == b"\x01"][-1]
-    assert "x real time instead of 20" in status.message
+
+    # a WARN about the new target: on a loaded machine a report from before the change
+    # can warn too ("running at 0.938 x real time instead of 1")
+    def warned():
+        return [(s, v) for s, v in sim.statuses(diags)
+                if s.level == b"\x01" and "x real time instead of 20" in s.message]
+
+    probe.spin_until(warned, timeout=20, what="WARN with the achieved factor")
+    status, values = warned()[-1]
     assert float(values["real_time_factor"]) < 0.95 * 20.0
     # the state still comes at its rate: overloaded integration does not slow publishing
     # by more than the machine's own noise (a generous factor of the baseline)
