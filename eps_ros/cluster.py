@@ -33,7 +33,7 @@ import socket
 import time
 from contextlib import contextmanager
 
-from .dynamics.arguments import available_memory
+from .dynamics.arguments import available_memory, shown
 from .dynamics.errors import ModelError
 from .dynamics.homotopy import chunk_spans
 
@@ -118,9 +118,8 @@ def scheduler_address(text):
     """
     match = ADDRESS.fullmatch(text) if isinstance(text, str) else None
     if match is None or not 0 < int(match.group(2)) < 65536:
-        shown = repr(text) if len(repr(text)) <= 80 else repr(text)[:80] + "..."
-        raise ModelError(f"{shown} is not a Dask scheduler address: expected tcp://HOST:PORT "
-                         "with a port in 1..65535, e.g. tcp://127.0.0.1:8786")
+        raise ModelError(f"{shown(text, 80)} is not a Dask scheduler address: expected "
+                         "tcp://HOST:PORT with a port in 1..65535, e.g. tcp://127.0.0.1:8786")
     return match.group(1).strip("[]"), int(match.group(2))
 
 

@@ -409,7 +409,7 @@ class Simulation:
             # held at the bound: what the floats of one step can take
             acting = Effort.on(self.system, np.clip(total, -MAX_EFFORT, MAX_EFFORT),
                                self._grid_time(self._k))
-        elif self.noise_u is not None:
+        else:
             self.noise_u = None
         if acting is not self._held:
             self._held = acting

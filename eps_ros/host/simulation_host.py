@@ -424,16 +424,30 @@ class SimulationHost:
             return self._published_if(self.state_changed)
         target = self.pacer.target(wall, self.sim.t)
         deadline = None if share is None else time.monotonic() + share * self.period
-        try:
+
+        def run():
             if not self.sim.advance_to(target, latest_step=True, deadline=deadline):
                 self.pacer.fell_behind(wall, target, self.sim.t)
+
+        if not self._integrated(run):
+            return False
+        # a stamp is never published twice by the clock
+        return self._published_if(self.published_t is None or self.sim.t > self.published_t)
+
+    def _integrated(self, run):
+        """Call ``run`` (it integrates); return True, or False after halting on its failure.
+
+        The one place a failed step or a non-finite state halts the integration, for
+        the paced run and for eps/step alike; the watchdog is checked after either.
+        """
+        try:
+            run()
         except ModelError as exc:
             return self._halt(str(exc))
         if not self.sim.is_finite():
             return self._halt(f"the state became non-finite near t = {self.sim.t:.6g} s")
         self._watch_effort()
-        # a stamp is never published twice by the clock
-        return self._published_if(self.published_t is None or self.sim.t > self.published_t)
+        return True
 
     def _watch_effort(self):
         """Log once when the last command's time ran out (it no longer acts: u = 0)."""
@@ -593,16 +607,9 @@ class SimulationHost:
             return Answer(False, self.halted)
         count = self.params["step.count"]
         self.sim.align()
-        try:
-            self.sim.step(count)
-        except ModelError as exc:
-            self._halt(str(exc))
+        if not self._integrated(lambda: self.sim.step(count)):
             return Answer(False, self.halted)
-        if not self.sim.is_finite():
-            self._halt(f"the state became non-finite near t = {self.sim.t:.6g} s")
-            return Answer(False, self.halted)
-        self._watch_effort()
-        self.published_t, self.state_changed = self.sim.t, False
+        self._published_if(True)        # the node publishes the state at the last step
         return Answer(True, f"stepped {count} x dt = {self.sim.dt!r} s to t = {self.sim.t!r}")
 
     def pause(self, paused):
