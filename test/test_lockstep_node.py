@@ -36,13 +36,15 @@ def lockstep_run(start_simulator, probe, seed):
     probe.spin_until(lambda: any(v["effort_commands"] == "1" for _, v in
                                  sim.statuses(diagnostics)), timeout=30,
                      what="the command taken")
-    answers, first = [], len(states)
+    # each stream counted from its own start: eps/measurement is sent only once it has a
+    # subscriber, so it may have matched later and hold fewer of the states before
+    answers, first, first_measured = [], len(states), len(measured)
     for _ in range(STEPS):
         answer = probe.call(Trigger, sim.topic("eps/step"))
         assert answer.success, answer.message
         answers.append(answer.message)
-    probe.spin_until(lambda: len(states) >= first + STEPS and len(measured) >= first + STEPS,
-                     what="the stepped states")
+    probe.spin_until(lambda: len(states) >= first + STEPS and
+                     len(measured) >= first_measured + STEPS, what="the stepped states")
     steps = states.messages()[-STEPS:]
     sensed = measured.messages()[-STEPS:]
     ticks = [seconds(m.clock) for m in clock.messages()]
