@@ -367,6 +367,19 @@ class SteadyLines:
         perp = tuple(x - along * d for x, d in zip(w, self._unit[half.key]))
         return math.atan2(math.sqrt(max(self._norm2(perp), 0.0)), along)
 
+    def cosine(self, omega, half):
+        """Return w.I.d / (|w|_I |d|_I) for a half-line d: its side of the hyperplane.
+
+        Positive on the half's side of the hyperplane kinetically orthogonal to its
+        line, negative on the opposite half's side; 0 at rest.
+        """
+        u = _unit_max(tuple(map(float, omega)))
+        if u is None:
+            return 0.0
+        metric = self._metric[half.key] if half.family is None else \
+            tuple(map(float, self.inertia @ np.asarray(self.unit(half))))
+        return _dot(metric, u) / math.sqrt(self._norm2(u))
+
     def family_geometry(self, k):
         """Return (U, points) of family k: U I-orthonormal on its span (or None), I-unit points."""
         return self._families[k]

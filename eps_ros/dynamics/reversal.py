@@ -15,6 +15,18 @@ follows a stream of states (and poses) of one described system and reports
 - ``gap``: states are missing (sim time jumped, or the node saw none for a while):
   tracking restarts, and a departure under way is never completed across the gap.
 
+A real body (a tossed phone, a robot's IMU) wobbles 0.1-0.3 rad about its steady
+motion and never comes within ``angle_tolerance`` of it.  Such a motion is *held*
+by the half-line nearest it while that is within :data:`HOLD_ANGLE`; the closest
+approach stands in for "near": once the angle has grown :data:`PASS_RISE` above
+its least value in the hold (or the hold ends) the motion has come as close as it
+will, which departs from an unstable half, and completes a turn onto the opposite
+half of the line it left.  A transition to another line still needs the
+tolerance: a wobbly flip of the Euler top about its middle axis passes within 0.35 rad
+of the near-equal long axis without arriving there.  Each turn carries
+``crossing_time``, when the state crossed the hyperplane kinetically orthogonal to
+the line (w.I.d = 0, interpolated between states).
+
 Distances are angles in the kinetic-energy metric,
 ``angle(w, d) = arccos(w.I.d / sqrt(w.I.w d.I.d))``, so they do not depend on the
 energy and, for the Suslov top and the Chaplygin sleigh, equal the phase of the
@@ -46,6 +58,16 @@ GAP_SPACINGS = 5.0
 SPACING_STATES = 8
 #: The largest angle_tolerance [rad] and dwell_time [s]: the monitor's parameters' bounds.
 MAX_ANGLE_TOLERANCE, MAX_DWELL_TIME = 0.5, 3600.0
+#: A motion within this kinetic angle of its nearest half-line is held by it [rad]: wide
+#: enough for a hand toss's wobble (0.1-0.3 rad) with a sensor a few degrees off, narrow
+#: enough that a toss about one axis is never held by another (they are pi/2 apart).
+HOLD_ANGLE = 0.5
+#: A held motion has passed its closest approach once its angle is this much above the
+#: least it reached [rad]: several times a gyroscope's angle noise (0.03 rad/s on
+#: 8 rad/s is 0.004 rad), and early enough to see within a short flight.  Seen early by
+#: noise, it only moves a departure or an arrival earlier; a turn still needs the
+#: hyperplane crossed and the opposite half holding the motion.
+PASS_RISE = 0.02
 
 
 #: Stabilities that the linearisation leaves open: no events are built on them.
@@ -99,6 +121,19 @@ class _Origin:
     half: HalfLine
     t: float
     pose: object = None      # the pose at t, once its eps/odom message is in
+    side: tuple = None       # (t, w.I.d / |w|_I |d|_I) of the latest state, d the half
+    crossing: float = math.nan   # the latest time the state crossed w.I.d = 0 to the far side
+
+
+@dataclass
+class _Hold:
+    """The isolated half nearest the motion, within HOLD_ANGLE: a wobbly 'near'."""
+
+    half: HalfLine
+    angle: float             # the latest state's angle to it [rad]
+    least: float             # the least angle to it so far [rad]
+    tight: bool = False      # it came within angle_tolerance: the tolerance decides
+    passed: bool = False     # the closest approach is behind
 
 
 @dataclass
@@ -158,6 +193,8 @@ class ReversalDetector:
         self.origin = None         # _Origin after a departure, until an arrival
         self._changed_from = None  # stability of the half near before a physics change
         self.last = None           # (half, angle, energy) of the latest state
+        self.hold = None           # _Hold of the latest state, if any
+        self._line = None          # (key of the nearest line, since when, latest t, omega)
         self._yaw = self._yaw_t = None   # E(2): yaw unwrapped since the departure, and when
 
     # -- input ----------------------------------------------------------------
@@ -186,10 +223,12 @@ class ReversalDetector:
                 self.near = lines.half(*self.near.key)
             if self.origin is not None and self.origin.half.family is None:
                 self.origin.half = lines.half(*self.origin.half.key)
+            if self.hold is not None:
+                self.hold.half = lines.half(*self.hold.half.key)
             self._candidate = None
         else:
             self._changed_from = self.near.stability if self.near is not None else None
-            self.near, self._candidate, self.origin = None, None, None
+            self.near, self._candidate, self.origin, self.hold = None, None, None, None
             self._queue.clear()
 
     def observe_state(self, t, omega):
@@ -224,6 +263,14 @@ class ReversalDetector:
         if found is None:
             return
         half, angle, energy = found
+        self._follow_side(t, omega)
+        self._follow_line(t, omega, half)
+        self._leave_hold(t, omega, half, angle, energy)
+        self._track_near(t, omega, half, angle, energy, changed_from)
+        self._pass_hold(t, omega, energy)
+
+    def _track_near(self, t, omega, half, angle, energy, changed_from):
+        """Follow the motion within ``angle_tolerance`` of a half (clean states)."""
         tol = self.angle_tolerance
         if changed_from is not None and angle < tol and half.stability != changed_from:
             self._emit("stability_changed", t, half, angle, energy,
@@ -233,11 +280,7 @@ class ReversalDetector:
             if away < tol:
                 return
             if self.near.stability == "unstable":
-                self._emit("departure", t, self.near, away, energy)
-                self.origin = _Origin(self.near, t)
-                entry = self._entry_at(t)
-                if entry is not None:
-                    self._set_origin_pose(self.origin, entry)
+                self._depart(t, omega, self.near, away, energy)
             self.near = None
         if angle >= tol or half.stability in UNDECIDED:
             self._candidate = None
@@ -252,6 +295,90 @@ class ReversalDetector:
         if half.stability == "unstable":
             self._emit("unstable_steady", t, half, angle, energy,
                        e_folding_time=self.lines.e_folding_time(half, energy))
+
+    def _depart(self, t, omega, half, angle, energy):
+        self._emit("departure", t, half, angle, energy)
+        self.origin = _Origin(half, t, side=(t, self.lines.cosine(omega, half)))
+        entry = self._entry_at(t)
+        if entry is not None:
+            self._set_origin_pose(self.origin, entry)
+
+    def _follow_side(self, t, omega):
+        """Keep the latest time the state crossed to the far side of the origin's hyperplane."""
+        origin = self.origin
+        if origin is None:
+            return
+        c = self.lines.cosine(omega, origin.half)
+        t0, c0 = origin.side
+        if c0 > 0.0 >= c:
+            origin.crossing = t0 + (t - t0) * c0 / (c0 - c)
+        origin.side = (t, c)
+
+    def _follow_line(self, t, omega, half):
+        """Keep when the nearest line last changed (a transition's ``crossing_time``).
+
+        Between the two states the time is interpolated where the state is equally
+        near both lines (|cosine| equal); for a family, the state's own time.
+        """
+        key = ("family", half.family) if half.family is not None else half.line
+        line = self._line
+        since = t
+        if line is not None and line[0] != key:
+            old_key, _, t0, w0, old = line
+            if half.family is None and old is not None and old.family is None:
+                g0 = abs(self.lines.cosine(w0, half)) - abs(self.lines.cosine(w0, old))
+                g1 = abs(self.lines.cosine(omega, half)) - abs(self.lines.cosine(omega, old))
+                if g0 < 0.0 <= g1:
+                    since = t0 + (t - t0) * g0 / (g0 - g1)
+        elif line is not None:
+            since = line[1]
+        self._line = (key, since, t, omega, half)
+
+    def _leave_hold(self, t, omega, half, angle, energy):
+        """Hold the motion by the nearest half within HOLD_ANGLE, until it is that far from it.
+
+        The end of a hold whose closest approach was not found yet is that approach.
+        Another half growing nearer does not end it (lines of a random system can be
+        closer than 2 HOLD_ANGLE): only the tolerance decides between close halves.
+        """
+        limit = max(HOLD_ANGLE, self.angle_tolerance)
+        hold = self.hold
+        if hold is not None:
+            hold.angle = angle if half.key == hold.half.key else \
+                self.lines.angle(omega, hold.half)
+            if hold.angle < limit:
+                return
+            self.hold = None
+            if not (hold.tight or hold.passed):
+                self._passed(t, omega, hold.half, hold.angle, energy)
+        if half.family is None and angle < limit and half.stability not in UNDECIDED:
+            self.hold = _Hold(half, angle, angle)
+
+    def _pass_hold(self, t, omega, energy):
+        """Find the closest approach of a held motion that never comes within the tolerance."""
+        hold = self.hold
+        if hold is None or hold.tight or hold.passed:
+            return
+        angle = hold.angle
+        if angle < self.angle_tolerance:
+            hold.tight = True          # the tolerance has it (_track_near)
+            return
+        hold.least = min(hold.least, angle)
+        if angle >= hold.least + PASS_RISE:
+            hold.passed = True
+            self._passed(t, omega, hold.half, angle, energy)
+
+    def _passed(self, t, omega, half, angle, energy):
+        """Depart from or arrive at ``half``: the motion passed its closest approach to it."""
+        if self.origin is not None:
+            kind = self._turn(self.origin.half, half)
+            if kind in ("transition", None):
+                # passing by another line is not arriving there; passing by the half
+                # it left (never within the tolerance) does not restart the transit
+                return
+            self._arrive(t, half, angle, energy)
+        if half.stability == "unstable" and self.origin is None:
+            self._depart(t, omega, half, angle, energy)
 
     def gap(self, last_t, next_t=math.nan, reason="silence"):
         """Report that states between sim times ``last_t`` and ``next_t`` are missing.
@@ -356,6 +483,7 @@ class ReversalDetector:
             return           # back where it left from: no turn to report
         values = dict(duration=t - origin.t, from_line=origin.half.line,
                       from_half=origin.half.half)
+        values["crossing_time"] = self._line[1] if kind == "transition" else origin.crossing
         if origin.half.family is not None:
             values["from_family"] = origin.half.family
         if self.lines.group not in POSE_GROUPS:
