@@ -51,7 +51,8 @@ setup(
     # upper bounds at what the suite passed on (2026-12: numpy 2.4, scipy 1.17, rerun-sdk
     # 0.46.1, whose API and file format change with each minor release)
     install_requires=["setuptools", "numpy>=1.26,<3", "scipy>=1.11,<2", "pyyaml>=6,<7",
-                      "rerun-sdk>=0.46.1,<0.47", "threadpoolctl>=3.1,<4", "tqdm>=4.60,<5"],
+                      "rerun-sdk>=0.46.1,<0.47", "threadpoolctl>=3.1,<4", "tqdm>=4.60,<5",
+                      "rosbags>=0.11.9,<0.12"],
     extras_require={
         # a real ROS 2 install already provides these: never install them twice
         "ros": ROS_WHEELS,

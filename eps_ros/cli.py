@@ -46,6 +46,30 @@ def build_parser():
                                     dest="ros_args",
                                     help="ROS arguments for both nodes, e.g. -p "
                                          "real_time_factor:=5.0 -r __ns:=/robot1")
+    for name, helptext in (("monitor", "the monitor's events on recordings (bags, phyphox, "
+                                       "CSV)"),
+                           ("fit", "identify the inertia from recordings of the motion")):
+        p = sub.add_parser(name, help=helptext)
+        p.add_argument("recordings", nargs="+", metavar="RECORDING",
+                       help="a rosbag2 bag (sqlite3 or MCAP), a phyphox export or a CSV file")
+        p.add_argument("--params-file", help="the system, when a recording carries none")
+        p.add_argument("--set", action="append", metavar="NAME=VALUE",
+                       help="override a parameter; VALUE is YAML")
+        p.add_argument("--topic", help="the bag topic of the motion (JointState, Imu, "
+                                       "TwistStamped or Odometry); default eps/state")
+        p.add_argument("--window", action="append", metavar="START:END",
+                       help="only this time span of the recording's clock [s], tracked on its "
+                            "own (a toss's flight); repeatable")
+        p.add_argument("--sensor-rotation", metavar="X,Y,Z,W",
+                       help="unit quaternion from the sensor's frame to the model's body frame "
+                            "(default: the params file's sensor.rotation, else none)")
+        p.add_argument("--json", action="store_true",
+                       help="one JSON object per event (monitor) or the fit as JSON")
+        p.set_defaults(workers=0, scheduler=None)
+    sub.choices["monitor"].add_argument("--rerun", metavar="FILE.rrd",
+                                        help="also write the monitor's Rerun recording")
+    sub.choices["fit"].add_argument("--output", metavar="FITTED.yaml",
+                                    help="write a params file with the fitted inertia")
     sim = sub.choices["simulate"]
     sim.add_argument("--duration", type=float, required=True, help="simulated seconds")
     sim.add_argument("--output", help="CSV file (default: standard output)")

@@ -170,5 +170,16 @@ def _run(args):
     return run_nodes(args.params_file, args.ros_args, args.recordings)
 
 
+def _monitor(args):
+    from .recording_commands import monitor
+    return monitor(args)
+
+
+def _fit(args):
+    from .recording_commands import fit
+    return fit(args)
+
+
 #: What each command runs.
-COMMANDS = {"analyze": _analyze, "simulate": _simulate, "run": _run}
+COMMANDS = {"analyze": _analyze, "simulate": _simulate, "run": _run, "monitor": _monitor,
+            "fit": _fit}

@@ -18,6 +18,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from ..dynamics.group import Attitude, PlanarPose
+from ..event_report import value_text
 from ..host.stamps import split
 
 try:    # a ROS install has tf2_msgs; `make venv` builds it (there is no wheel)
@@ -123,7 +124,7 @@ def diagnostic_status(name, level, message, hardware_id, values):
     """
     status = DiagnosticStatus(level=LEVELS[level], name=name, message=message,
                               hardware_id=hardware_id)
-    status.values = [KeyValue(key=k, value=_text(v)) for k, v in values.items()]
+    status.values = [KeyValue(key=k, value=value_text(v)) for k, v in values.items()]
     return status
 
 
@@ -132,14 +133,6 @@ def diagnostics(stamp_msg, *statuses):
     array = DiagnosticArray(status=list(statuses))
     array.header.stamp = stamp_msg
     return array
-
-
-def _text(value):
-    if isinstance(value, float):
-        return repr(value)
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    return str(value)
 
 
 LEVELS = {"OK": DiagnosticStatus.OK, "WARN": DiagnosticStatus.WARN,

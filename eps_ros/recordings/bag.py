@@ -1,0 +1,152 @@
+"""rosbag2 bags (sqlite3 or MCAP storage), read through the ``rosbags`` library without ROS.
+
+A bag of a simulator run holds ``eps/state`` (sensor_msgs/JointState), ``eps/odom`` and
+``eps/description``: the recorded description is the system, the odometry the pose.
+Any other motion comes from one topic (``--topic``) of a sensor's own type:
+
+- sensor_msgs/msg/JointState: ``velocity``, by ``name`` when the names are the labels;
+- sensor_msgs/msg/Imu: ``angular_velocity``, and ``orientation`` as the pose unless
+  ``orientation_covariance[0]`` is -1 (REP-145: no orientation estimate);
+- geometry_msgs/msg/TwistStamped: ``twist.angular`` (SO(3)), or ``linear.x``,
+  ``linear.y``, ``angular.z`` (E(2));
+- nav_msgs/msg/Odometry: ``twist.twist`` likewise, and ``pose.pose.orientation``.
+
+Times are the messages' header stamps.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+
+from . import RecordingError
+
+JOINT_STATE = "sensor_msgs/msg/JointState"
+IMU = "sensor_msgs/msg/Imu"
+TWIST = "geometry_msgs/msg/TwistStamped"
+ODOMETRY = "nav_msgs/msg/Odometry"
+STRING = "std_msgs/msg/String"
+SENSOR_TYPES = (JOINT_STATE, IMU, TWIST, ODOMETRY)
+
+
+def is_bag(path):
+    """Return True for a rosbag2 folder (metadata.yaml) or a bag's .db3 / .mcap file."""
+    return os.path.isfile(os.path.join(path, "metadata.yaml")) or \
+        str(path).endswith((".db3", ".mcap"))
+
+
+def _seconds(stamp):
+    return stamp.sec + 1e-9 * stamp.nanosec
+
+
+class BagRecording:
+    """The states (and poses, descriptions) of one topic of a bag, streamed."""
+
+    def __init__(self, path, labels=None, topic=None, group=None):
+        from rosbags.highlevel import AnyReader, AnyReaderError
+        from rosbags.typesys import Stores, get_typestore
+        self.path, self.labels, self.group = path, labels, group
+        self._reader_errors = (AnyReaderError,)
+        try:
+            self._reader = AnyReader([Path(path)],
+                                     default_typestore=get_typestore(Stores.ROS2_KILTED))
+            self._reader.open()
+        except Exception as exc:     # rosbags raises its own errors and those of sqlite/mcap
+            raise RecordingError(f"{path}: not a readable rosbag2 bag ({exc})") from None
+        topics = {c.topic: c.msgtype for c in self._reader.connections}
+        if topic is None:
+            topic = next((t for t in topics if t.split("/")[-2:] == ["eps", "state"]), None)
+            if topic is None:
+                usable = [t for t, kind in topics.items() if kind in SENSOR_TYPES]
+                if len(usable) != 1:
+                    raise RecordingError(
+                        f"{path}: no eps/state topic; name one with --topic (of a "
+                        f"supported type: {', '.join(sorted(usable)) or 'none here'})")
+                topic = usable[0]
+        elif topic not in topics:
+            raise RecordingError(f"{path}: no topic {topic!r}; the bag has "
+                                 f"{', '.join(sorted(topics)) or 'none'}")
+        self.topic, self.msgtype = topic, topics[topic]
+        if self.msgtype not in SENSOR_TYPES:
+            raise RecordingError(f"{path}: {topic} is {self.msgtype}; a motion is read from "
+                                 f"{', '.join(SENSOR_TYPES)}")
+        namespace = topic[:-len("eps/state")] if topic.endswith("eps/state") else None
+        self._odom = self._description = None
+        if namespace is not None:
+            self._odom = namespace + "eps/odom" if namespace + "eps/odom" in topics else None
+            if namespace + "eps/description" in topics:
+                self._description = namespace + "eps/description"
+        self.description = self._first_description()
+
+    def _connections(self, *topics):
+        return [c for c in self._reader.connections if c.topic in topics]
+
+    def _first_description(self):
+        """Return the first recorded eps/description (the system of the run), or None."""
+        if self._description is None:
+            return None
+        import json
+        for connection, _, raw in self._reader.messages(self._connections(self._description)):
+            return self._document(json.loads, connection, raw)
+        return None
+
+    def _document(self, loads, connection, raw):
+        text = self._reader.deserialize(raw, connection.msgtype).data
+        try:
+            return loads(text)
+        except ValueError as exc:
+            raise RecordingError(f"{self.path}: {connection.topic} is not JSON ({exc})") from None
+
+    def items(self):
+        """Yield the bag's descriptions, states and poses in the order they were recorded."""
+        import json
+        wanted = [t for t in (self.topic, self._odom, self._description) if t is not None]
+        first = True
+        try:
+            for connection, _, raw in self._reader.messages(self._connections(*wanted)):
+                if connection.topic == self._description:
+                    doc = self._document(json.loads, connection, raw)
+                    if not first:
+                        yield "description", None, doc
+                    first = False
+                    continue
+                msg = self._reader.deserialize(raw, connection.msgtype)
+                t = _seconds(msg.header.stamp)
+                if connection.topic == self._odom:
+                    yield "pose", t, self._orientation(msg.pose.pose.orientation)
+                    continue
+                yield "state", t, self._omega(msg)
+                if self.msgtype == IMU and msg.orientation_covariance[0] != -1.0:
+                    yield "pose", t, self._orientation(msg.orientation)
+                elif self.msgtype == ODOMETRY:
+                    yield "pose", t, self._orientation(msg.pose.pose.orientation)
+        except RecordingError:
+            raise
+        except Exception as exc:
+            raise RecordingError(f"{self.path}: cannot read {self.topic} ({exc})") from None
+
+    def _orientation(self, q):
+        quaternion = (q.x, q.y, q.z, q.w)
+        if self.group == "se2":
+            return 2.0 * math.atan2(q.z, q.w)
+        return quaternion
+
+    def _omega(self, msg):
+        if self.msgtype == JOINT_STATE:
+            names, velocity = list(msg.name), list(msg.velocity)
+            if self.labels is not None and sorted(names) == sorted(self.labels):
+                return [velocity[names.index(x)] for x in self.labels]
+            return velocity
+        if self.msgtype == IMU:
+            return self._twist(msg.angular_velocity, None)
+        twist = msg.twist if self.msgtype == TWIST else msg.twist.twist
+        return self._twist(twist.angular, twist.linear)
+
+    def _twist(self, angular, linear):
+        if self.group == "se2":
+            if linear is None:
+                raise RecordingError(f"{self.path}: {self.topic} ({self.msgtype}) has no "
+                                     "linear velocity; an E(2) system needs u, v, omega")
+            return [linear.x, linear.y, angular.z]
+        return [angular.x, angular.y, angular.z]

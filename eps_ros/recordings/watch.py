@@ -1,0 +1,128 @@
+"""The monitor on a recording: the same :class:`ReversalDetector`, fed the recorded stream.
+
+Each time window (``--window A:B``, on the recording's own clock) and each segment
+of a recording (a phyphox START after a PAUSE) is tracked on its own, by a detector
+of its own: a toss's flight is free motion, the hand before and after is not.  A
+sensor frame other than the model's body frame is undone by ``rotation`` (the
+rotation from the sensor's frame to the body frame): omega_body = R omega_sensor,
+and an attitude R_body = R_sensor R^T.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..dynamics.description import read_description
+from ..dynamics.reversal import ReversalDetector
+from . import RecordingError
+
+
+def parse_window(text):
+    """Return (start, end) [s] of 'START:END' (either may be empty: open)."""
+    start, sep, end = str(text).partition(":")
+    try:
+        a = float(start) if start.strip() else -math.inf
+        b = float(end) if end.strip() else math.inf
+    except ValueError:
+        a = b = math.nan
+    if not sep or math.isnan(a) or math.isnan(b) or not a < b:
+        raise RecordingError(f"--window expects START:END in seconds of the recording's "
+                             f"clock with START < END (either may be left out); got {text!r}")
+    return a, b
+
+
+def window_text(window):
+    """Return 'START:END' as given back in the events ('' for an open end)."""
+    return ":".join("" if math.isinf(x) else repr(float(x)) for x in window)
+
+
+def check_rotation(values):
+    """Return the 3x3 matrix of a unit quaternion (x, y, z, w), or raise RecordingError.
+
+    The quaternion is the rotation from the sensor's frame to the body frame of the
+    model; four finite numbers whose norm is 1 to within 1e-6 (a typed-in quaternion
+    is rounded, a wrong one is not).
+    """
+    from scipy.spatial.transform import Rotation
+    q = np.asarray(values, dtype=float) if values is not None else None
+    if q is None or q.shape != (4,) or not np.all(np.isfinite(q)):
+        raise RecordingError(f"the sensor rotation must be a quaternion x, y, z, w (4 finite "
+                             f"numbers); got {values!r}")
+    norm = float(np.linalg.norm(q))
+    if abs(norm - 1.0) > 1e-6:
+        raise RecordingError(f"the sensor rotation {list(q)} has norm {norm:.9g}; a rotation "
+                             "is a unit quaternion (norm 1 within 1e-6)")
+    return Rotation.from_quat(q / norm).as_matrix()
+
+
+class _Track:
+    """One window's detector, made at its first state (after each segment border)."""
+
+    def __init__(self, window):
+        self.window, self.detector = window, None
+
+
+def watch(recording, description=None, windows=(), rotation=None, angle_tolerance=0.05,
+          dwell_time=0.0):
+    """Yield (window, Event, SteadyLines) for every event of ``recording``, in time order.
+
+    Parameters
+    ----------
+    recording : a reader of :mod:`eps_ros.recordings`
+        Its ``description`` (a simulator run's) is the system when it has one.
+    description : dict, optional
+        The system otherwise (the document of a params file's system, :func:`describe`).
+    windows : sequence of (start, end)
+        Only states within one are tracked, each window on its own; none: all of it.
+    rotation : 3x3 array, optional
+        From the sensor's frame to the body frame (:func:`check_rotation`).
+    angle_tolerance, dwell_time : float
+        The detector's (:class:`ReversalDetector`).
+
+    """
+    doc = recording.description if recording.description is not None else description
+    if doc is None:
+        raise RecordingError(f"{recording.path}: the recording carries no eps/description; "
+                             "give the system with --params-file (and --set)")
+    lines = read_description(doc)
+    tracks = [_Track(w) for w in (windows or [(-math.inf, math.inf)])]
+    R = None if rotation is None else np.asarray(rotation, float)
+    q_body = None
+    if R is not None:
+        from scipy.spatial.transform import Rotation
+        q_body = Rotation.from_matrix(R.T)      # body -> sensor
+    for kind, t, value in recording.items():
+        if kind == "segment":
+            for track in tracks:
+                track.detector = None
+            continue
+        if kind == "description":
+            lines = read_description(value)
+            for track in tracks:
+                if track.detector is not None:
+                    track.detector.set_lines(lines)
+            continue
+        if kind == "state":
+            omega = value if R is None else R @ np.asarray(value, float)
+            if len(omega) != lines.n:
+                raise RecordingError(f"{recording.path}: a state of {len(omega)} components at "
+                                     f"t = {t!r} s; {lines.name} has n = {lines.n}")
+        elif R is not None and lines.group == "so3":
+            from scipy.spatial.transform import Rotation
+            value = tuple((Rotation.from_quat(value) * q_body).as_quat())
+        for track in tracks:
+            a, b = track.window
+            if not a <= t <= b:
+                continue
+            if kind == "state":
+                if track.detector is None:
+                    track.detector = ReversalDetector(lines, angle_tolerance, dwell_time)
+                events = track.detector.observe_state(t, omega)
+            elif track.detector is not None:
+                events = track.detector.observe_pose(t, value)
+            else:
+                continue
+            for event in events:
+                yield track.window, event, lines
