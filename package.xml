@@ -27,6 +27,8 @@
   <exec_depend>python3-tqdm</exec_depend>
   <!-- the Rerun mirror; rerun-sdk is on PyPI only, hence its pip key -->
   <exec_depend>python3-rerun-sdk-pip</exec_depend>
+  <!-- bags read without ROS (eps-ros monitor, eps-ros fit); PyPI only -->
+  <exec_depend>python3-rosbags-pip</exec_depend>
   <!-- launch/eps.launch.xml -->
   <exec_depend>ros2launch</exec_depend>
 

@@ -25,3 +25,16 @@ python3-rerun-sdk-pip:
   ubuntu:
     pip:
       packages: [rerun-sdk]
+python3-rosbags-pip:
+  debian:
+    pip:
+      packages: [rosbags]
+  fedora:
+    pip:
+      packages: [rosbags]
+  osx:
+    pip:
+      packages: [rosbags]
+  ubuntu:
+    pip:
+      packages: [rosbags]

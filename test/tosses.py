@@ -42,12 +42,13 @@ def euler_field(_, w, moments=MOMENTS, drag=DRAG):
                      (i1 - i2) * w[0] * w[1] / i3]) - drag * w
 
 
-def toss(rng, axis=1, rate=100.0, noise=0.03, misalignment_deg=3.0):
+def toss(rng, axis=1, rate=100.0, noise=0.03, misalignment_deg=3.0, sensor=None):
     """Return a :class:`Toss` about principal ``axis`` (0, 1, 2), drawn from ``rng``.
 
     |omega| 8-15 rad/s, the start 0.1-0.3 rad (kinetic angle) off the axis in a
     random direction, a flight of 0.8-1.2 s sampled at ``rate``, the sensor turned
-    ``misalignment_deg`` about a random axis, gyroscope noise of std ``noise``.
+    ``misalignment_deg`` about a random axis (or the rotation matrix ``sensor``: one
+    body, one sensor), gyroscope noise of std ``noise``.
     """
     speed = rng.uniform(8.0, 15.0)
     off = rng.uniform(0.1, 0.3)
@@ -64,8 +65,9 @@ def toss(rng, axis=1, rate=100.0, noise=0.03, misalignment_deg=3.0):
     sol = solve_ivp(euler_field, (0.0, t[-1]), w0, method="DOP853", rtol=1e-12,
                     atol=1e-12, dense_output=True)
     exact = sol.sol(t).T
-    sensor = Rotation.from_rotvec(
-        math.radians(misalignment_deg) * _unit(rng.normal(size=3))).as_matrix()
+    if sensor is None:
+        sensor = Rotation.from_rotvec(
+            math.radians(misalignment_deg) * _unit(rng.normal(size=3))).as_matrix()
     omega = exact @ sensor.T + rng.normal(scale=noise, size=exact.shape)
     return Toss(t, omega, exact, sensor, axis, sol.sol)
 

@@ -108,26 +108,37 @@ def fit_inertia(system, runs, interval=INTERVAL):
                          "(record a longer motion)")
     B = np.vstack(rows)
     unknowns = len(inertia_basis) + len(damping_basis)
-    # the scale: the trace of the fitted inertia is the model's
-    trace = np.zeros(unknowns)
-    trace[[k for k, E in enumerate(inertia_basis) if np.trace(E) == 1.0]] = 1.0
-    target = float(np.trace(system.inertia))
-    theta_p = trace * target / trace.sum()
+    # the model's entries (E holds a 1 at (k, m) and at (m, k))
+    model = np.array([float(np.sum(E * system.inertia) / np.sum(E)) for E in inertia_basis] +
+                     [float(np.sum(E * K) / np.sum(E)) for E in damping_basis])
+    # an entry that no motion within the constraints can feel (the Suslov top's I33 when
+    # w3 = 0) keeps the model's value: its column vanishes identically
+    size = np.linalg.norm(B, axis=0)
+    free = size > 1e-12 * size.max()
+    diagonal = np.array([np.trace(E) == 1.0 for E in inertia_basis] +
+                        [False] * len(damping_basis))
+    target = float(np.trace(system.inertia))     # the scale: the model's trace
+    rest = target - float(model[diagonal & ~free].sum())
+    trace = (diagonal & free)[free].astype(float)
+    if not trace.any():
+        raise ModelError("the motion shows no principal moment: nothing sets the scale")
+    theta_p = trace * rest / trace.sum()
     Z = np.linalg.svd(trace[None, :])[2][1:].T          # basis of trace^T phi = 0
-    A = B @ Z
-    phi, *_ = np.linalg.lstsq(A, -B @ theta_p, rcond=None)
-    theta = theta_p + Z @ phi
+    Bf = B[:, free]
+    A = Bf @ Z
+    phi, *_ = np.linalg.lstsq(A, -Bf @ theta_p, rcond=None)
+    theta = model.copy()
+    theta[free] = theta_p + Z @ phi
     r = B @ theta
     dof = max(len(r) - A.shape[1], 1)
     s2 = float(r @ r) / dof
     gram = A.T @ A
-    try:
+    std = np.zeros(unknowns)
+    if np.linalg.cond(gram) > 1e14:
+        std[free] = np.inf
+    else:
         cov = Z @ (s2 * np.linalg.inv(gram)) @ Z.T
-    except np.linalg.LinAlgError:
-        cov = np.full((unknowns, unknowns), np.inf)
-    std = np.sqrt(np.maximum(np.diag(cov), 0.0))
-    if not np.all(np.isfinite(std)) or np.linalg.cond(gram) > 1e14:
-        std = np.full(unknowns, np.inf)
+        std[free] = np.sqrt(np.maximum(np.diag(cov), 0.0))
 
     def assemble(values, basis):
         return sum((v * E for v, E in zip(values, basis)), np.zeros((n, n)))

@@ -403,6 +403,17 @@ class ReversalDetector:
                        transit_dropped=origin is not None)
         self._forget()
 
+    def finish(self):
+        """Return the events still held at the end of a stream (arrivals waiting for a pose).
+
+        A recording's last arrival may wait for an eps/odom message that never comes;
+        it is released without the pose key, as after ``POSE_WAIT_STATES`` states.
+        """
+        for item in self._queue:
+            if item.origin is not None:
+                self._measure(item, None)
+        return self._drain()
+
     def observe_pose(self, t, pose):
         """Take the pose at sim time t: E(2) yaw [rad], SO(3) quaternion (x, y, z, w).
 

@@ -93,10 +93,15 @@ def watch(recording, description=None, windows=(), rotation=None, angle_toleranc
     if R is not None:
         from scipy.spatial.transform import Rotation
         q_body = Rotation.from_matrix(R.T)      # body -> sensor
+    def finish(track):
+        events = track.detector.finish() if track.detector is not None else []
+        track.detector = None
+        return [(track.window, event, lines) for event in events]
+
     for kind, t, value in recording.items():
         if kind == "segment":
             for track in tracks:
-                track.detector = None
+                yield from finish(track)
             continue
         if kind == "description":
             lines = read_description(value)
@@ -114,6 +119,8 @@ def watch(recording, description=None, windows=(), rotation=None, angle_toleranc
             value = tuple((Rotation.from_quat(value) * q_body).as_quat())
         for track in tracks:
             a, b = track.window
+            if t > b:
+                yield from finish(track)
             if not a <= t <= b:
                 continue
             if kind == "state":
@@ -126,3 +133,5 @@ def watch(recording, description=None, windows=(), rotation=None, angle_toleranc
                 continue
             for event in events:
                 yield track.window, event, lines
+    for track in tracks:
+        yield from finish(track)

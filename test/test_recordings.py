@@ -1,0 +1,282 @@
+"""The monitor and the fit on recordings: racquet tosses, phyphox exports, CSV logs, bags.
+
+The tosses are an independent computation (test/tosses.py: Euler's equations with
+drag, integrated by scipy's DOP853, a sensor 3 degrees off, gyroscope noise); the
+crossings they are checked against are the exact solution's roots of omega_2 = 0.
+"""
+
+import csv
+import json
+import math
+
+import numpy as np
+import pytest
+from tosses import MOMENTS, middle_axis_crossings, toss
+
+from eps_ros import dynamics as eps
+from eps_ros.cli import main
+from eps_ros.dynamics.description import describe
+from eps_ros.dynamics.identification import fit_inertia
+from eps_ros.dynamics.simulation import Simulation
+from eps_ros.recordings import RecordingError, open_recording
+from eps_ros.recordings.watch import watch
+
+RATE = 100.0
+SAMPLE = 1.0 / RATE
+
+
+def racquet(inertia=None):
+    """Return the description of the free body with ``inertia`` (default: the principal one)."""
+    inertia = np.diag(MOMENTS) if inertia is None else inertia
+    model = eps.model_of(eps.EPSSystem(eps.LieAlgebra.so(3), inertia, None, name="racquet"),
+                         name="racquet")
+    return json.loads(json.dumps(describe(Simulation(model))))
+
+
+def write_csv(path, t, omega, header=("t", "wx", "wy", "wz")):
+    with open(path, "w", newline="", encoding="utf-8") as out:
+        writer = csv.writer(out)
+        if header:
+            writer.writerow(header)
+        for ti, w in zip(t, omega):
+            writer.writerow([repr(float(ti)), *(repr(float(x)) for x in w)])
+    return str(path)
+
+
+def events_of(path, description, rotation=None):
+    return [e for _, e, _ in watch(open_recording(path), description, rotation=rotation)]
+
+
+def required(item, crossings):
+    """Return the crossings whose arrival the recording shows: the exact solution's closest
+    approach to the opposite half comes at least 0.1 s before the flight ends."""
+    out = []
+    for c in crossings:
+        s = np.linspace(c, item.t[-1], 2000)
+        x = np.sqrt(MOMENTS)[:, None] * item.solution(s)
+        angle = np.arccos(np.abs(x[1]) / np.linalg.norm(x, axis=0))
+        j = int(np.argmin(angle))
+        if j < len(s) - 1 and s[j] < item.t[-1] - 0.1:
+            out.append(c)
+    return out
+
+
+def test_every_flip_of_100_noisy_tosses_is_found_within_one_sample_and_none_invented(tmp_path):
+    """Tosses about the middle axis: each reported crossing_time is an exact crossing within
+    one sample (the sensor frame given, or not), and every crossing whose arrival lies in the
+    flight is reported; the defaults, no tuning."""
+    rng = np.random.default_rng(2026)
+    principal = racquet()
+    found = needed = 0
+    worst = {"given": 0.0, "unknown": 0.0}
+    for k in range(100):
+        item = toss(rng, axis=1)
+        path = write_csv(tmp_path / f"toss{k}.csv", item.t, item.omega)
+        exact = middle_axis_crossings(item)
+        must = required(item, exact)
+        needed += len(must)
+        for frame, description, rotation in (("given", principal, item.sensor.T),
+                                             ("unknown", principal, None)):
+            events = events_of(path, description, rotation)
+            assert {e.kind for e in events} <= {"departure", "flip", "unstable_steady"}, k
+            flips = [e.values["crossing_time"] for e in events if e.kind == "flip"]
+            errors = [min(abs(c - x) for x in exact) for c in flips]
+            worst[frame] = max([worst[frame], *errors])
+            assert all(err <= SAMPLE for err in errors), (k, frame, flips, exact)
+            assert all(any(abs(c - x) <= SAMPLE for c in flips) for x in must), (k, frame)
+            found += len(flips) if frame == "given" else 0
+    assert needed >= 100 and found >= needed
+    # the sensor frame given (its rotation undone), the crossing is where the exact one is
+    # to a tenth of a sample: what is left is the noise
+    assert worst["given"] <= 0.1 * SAMPLE
+
+
+@pytest.mark.parametrize("axis", [0, 2])
+def test_tosses_about_the_two_stable_axes_report_nothing(tmp_path, axis):
+    rng = np.random.default_rng(axis)
+    principal = racquet()
+    for k in range(50):
+        item = toss(rng, axis=axis)
+        path = write_csv(tmp_path / f"toss{k}.csv", item.t, item.omega)
+        assert events_of(path, principal) == [], k
+
+
+def test_an_inertia_given_in_the_sensor_frame_finds_the_principal_axes_itself(tmp_path):
+    """The model's inertia written in the sensor's frame (R I R^T): the same crossings as
+    the principal inertia with the rotation undone."""
+    item = toss(np.random.default_rng(7), axis=1)
+    path = write_csv(tmp_path / "toss.csv", item.t, item.omega)
+    in_sensor = racquet(item.sensor @ np.diag(MOMENTS) @ item.sensor.T)
+    rotated = events_of(path, racquet(), item.sensor.T)
+    direct = events_of(path, in_sensor)
+    assert [e.kind for e in direct] == [e.kind for e in rotated]
+    for a, b in zip(direct, rotated):
+        if a.kind == "flip":
+            assert abs(a.values["crossing_time"] - b.values["crossing_time"]) <= 1e-6
+
+
+def runs_of(tosses):
+    return [(item.t, item.omega) for item in tosses]
+
+
+def test_fit_of_20_noisy_tosses_gives_the_principal_ratios_within_1_percent():
+    """Ten seeded bodies, 20 tosses each (one sensor 3 degrees off per body): the ratios of
+    the fitted principal moments within 1 %, the trace the model's (the scale a free body
+    cannot show), and the true entries (sensor frame) within 2 reported standard
+    deviations for at least 85 % of them."""
+    system = eps.EPSSystem(eps.LieAlgebra.so(3), np.diag(MOMENTS) * 1.3, None)  # scale off
+    within, entries = 0, 0
+    for seed in range(10):
+        rng = np.random.default_rng(100 + seed)
+        first = toss(rng, axis=1)
+        tosses = [first] + [toss(rng, axis=1, sensor=first.sensor) for _ in range(19)]
+        fit = fit_inertia(system, runs_of(tosses))
+        moments = np.linalg.eigvalsh(fit.inertia)
+        np.testing.assert_allclose(moments / moments[0], MOMENTS / MOMENTS[0], rtol=0.01)
+        assert np.trace(fit.inertia) == pytest.approx(np.trace(system.inertia), rel=1e-12)
+        truth = first.sensor @ np.diag(MOMENTS) @ first.sensor.T
+        truth *= np.trace(system.inertia) / np.trace(truth)
+        upper = np.triu_indices(3)
+        z = (np.abs(fit.inertia - truth) / fit.inertia_std)[upper]
+        within, entries = within + int(np.sum(z <= 2.0)), entries + len(z)
+    assert within >= 0.85 * entries
+
+
+def test_a_spin_about_one_axis_is_refused_as_not_identifying_the_inertia():
+    rng = np.random.default_rng(3)
+    t = np.arange(0.0, 1.0, SAMPLE)
+    omega = np.tile([0.0, 0.0, 10.0], (len(t), 1)) + rng.normal(scale=0.03, size=(len(t), 3))
+    system = eps.EPSSystem(eps.LieAlgebra.so(3), np.diag(MOMENTS), None)
+    with pytest.raises(eps.ModelError, match="does not identify the inertia.*left free"):
+        fit_inertia(system, [(t, omega)])
+
+
+def test_fit_on_a_constrained_system_projects_the_reaction_out():
+    """The Suslov top (constraint w3 = 0): the reaction torque is unknown and projected out.
+    From the engine's motion of a top whose inertia the model has 20 % off (the same trace),
+    the fit finds the true entries; I33 no motion on w3 = 0 can feel keeps the model's."""
+    true = eps.catalog_model("suslov").system
+    path = eps.trajectory(eps.model_of(true), 20.0, dt=0.01)
+    guess = true.inertia * np.array([[1.2, 0.8, 1.1], [0.8, 0.9, 1.3], [1.1, 1.3, 1.0]])
+    guess[2, 2] = true.inertia[2, 2]
+    guess[0, 0] += np.trace(true.inertia) - np.trace(guess)
+    fit = fit_inertia(eps.EPSSystem(true.algebra, guess, true.constraints), [
+        (path.t, path.omega)])
+    np.testing.assert_allclose(fit.inertia, true.inertia, rtol=1e-3, atol=1e-4)
+    assert fit.inertia_std[2, 2] == 0.0
+
+
+# -- the readers ------------------------------------------------------------------------
+def phyphox_export(folder, parts):
+    """Write a phyphox export: ``parts`` are (t, omega) runs; each run after the first
+    begins with a START whose experiment time is the previous run's last (a pause)."""
+    (folder / "meta").mkdir(parents=True)
+    rows, events, offset = [], [("START", 0.0)], 0.0
+    for k, (t, omega) in enumerate(parts):
+        if k:
+            events += [("PAUSE", offset), ("START", offset)]
+        for ti, w in zip(t - t[0] + offset, omega):
+            rows.append([f"{ti:.9E}", *(f"{x:.9E}" for x in w), f"{np.linalg.norm(w):.9E}"])
+        offset = float(t[-1] - t[0] + offset) + SAMPLE
+    events.append(("PAUSE", offset))
+    with open(folder / "Raw Data.csv", "w", newline="", encoding="utf-8") as out:
+        writer = csv.writer(out, quoting=csv.QUOTE_NONNUMERIC)
+        writer.writerow(["Time (s)", "Gyroscope x (rad/s)", "Gyroscope y (rad/s)",
+                         "Gyroscope z (rad/s)", "Absolute (rad/s)"])
+        out.writelines(",".join(row) + "\n" for row in rows)
+    with open(folder / "meta" / "time.csv", "w", newline="", encoding="utf-8") as out:
+        writer = csv.writer(out, quoting=csv.QUOTE_NONNUMERIC)
+        writer.writerow(["event", "experiment time", "system time", "system time text"])
+        for name, at in events:
+            writer.writerow([name, at, 1.7e9 + at, "2026-12-21 10:00:00.000 UTC+00:00"])
+    return folder
+
+
+def test_a_phyphox_export_with_pauses_is_monitored_part_by_part(tmp_path, capsys):
+    """Three tosses with pauses between them: each part is tracked on its own (as three
+    CSV files would be), and the CLI prints them as JSON lines on the export's clock."""
+    rng = np.random.default_rng(21)
+    items = [toss(rng, axis=1) for _ in range(3)]
+    for item in items:       # as phyphox writes them: 10 digits
+        item.omega = np.vectorize(lambda x: float(f"{x:.9E}"))(item.omega)
+    folder = phyphox_export(tmp_path / "racquet", [(i.t, i.omega) for i in items])
+    principal = racquet()
+    expected, offset = [], 0.0
+    for k, item in enumerate(items):
+        t = np.vectorize(lambda x: float(f"{x:.9E}"))(item.t + offset)
+        path = write_csv(tmp_path / f"part{k}.csv", t, item.omega)
+        expected += [(e.kind, e.values.get("crossing_time")) for e in events_of(path, principal)]
+        offset += item.t[-1] + SAMPLE
+    got = events_of(str(folder), principal)
+    assert [e.kind for e in got] == [k for k, _ in expected]
+    for e, (_, crossing) in zip(got, expected):
+        if crossing is not None:
+            assert e.values["crossing_time"] == pytest.approx(crossing, abs=1e-6)
+    params = tmp_path / "racquet.yaml"
+    params.write_text("/**:\n  ros__parameters:\n    system: euler_top\n    euler_top:\n"
+                      f"      inertia: {[float(x) for x in np.diag(MOMENTS).ravel()]}\n")
+    assert main(["monitor", str(folder), "--params-file", str(params), "--json"]) == 0
+    lines = [json.loads(x) for x in capsys.readouterr().out.splitlines()]
+    assert [x["kind"] for x in lines] == [k for k, _ in expected]
+    assert all(x["recording"] == str(folder) and x["window"] is None for x in lines)
+
+
+def test_windows_restrict_a_recording_to_the_flight_and_are_tracked_on_their_own(tmp_path):
+    item = toss(np.random.default_rng(4), axis=1)
+    path = write_csv(tmp_path / "toss.csv", item.t, item.omega)
+    whole = events_of(path, racquet())
+    late = [e for w, e, _ in watch(open_recording(path), racquet(), [(0.4, math.inf)])]
+    assert late and all(e.t >= 0.4 for e in late)
+    # the window's first state starts tracking afresh: its first event is a departure
+    assert late[0].kind == "departure" and len(late) < len(whole)
+
+
+@pytest.mark.parametrize("content, message", [
+    ("", "the file is empty"),
+    ("t,wx,wy,wz\n", "no rows of numbers"),
+    ("t,wx,wy,wz\n0.0,1,2\n", ": 3 columns; 4 expected"),
+    ("t,wx,wy,wz\n0.0,1,2,x3\n", "'x3' is not a number"),
+    ("t,wx,wy,wz\n0.0,1,2,3\n0.02,1,2,3\n0.01,1,2,3\n", "line 4: time goes back"),
+    ("t,wx,wy,wz\n0.0,1,2,nan\n", ": NaN or inf"),
+    ("t,wx,wy\n0.0,1,2\n", "2 columns after the time; the system has n = 3"),
+    ("t,wx,wy,wz\n0.0,1,2," + "3" * 5000 + "\n", "a cell holds at most 1000 characters"),
+])
+def test_a_bad_csv_is_refused_in_one_line_with_no_event_reported(tmp_path, capsys, content,
+                                                                 message):
+    path = tmp_path / "bad.csv"
+    # a good toss first: nothing of what was read before the bad row is reported
+    item = toss(np.random.default_rng(1), axis=1)
+    good = "".join(f"{t!r},{w[0]!r},{w[1]!r},{w[2]!r}\n"
+                   for t, w in zip(item.t.tolist(), item.omega.tolist()))
+    if content.count("\n") > 1 and "time goes back" not in message and "columns after" \
+            not in message:
+        head, rest = content.split("\n", 1)
+        last = float(item.t[-1])
+        rest = "\n".join(",".join([repr(float(r.split(",")[0]) + last + 1), *r.split(",")[1:]])
+                         for r in rest.strip().split("\n")) + "\n"
+        content = head + "\n" + good + rest
+    path.write_text(content)
+    params = tmp_path / "racquet.yaml"
+    params.write_text("/**:\n  ros__parameters:\n    system: euler_top\n")
+    assert main(["monitor", str(path), "--params-file", str(params), "--json"]) == 2
+    out, err = capsys.readouterr()
+    assert out == ""
+    assert err.count("\n") == 1 and message in err and str(path) in err
+
+
+def test_bad_arguments_are_refused_in_one_line(tmp_path, capsys):
+    path = write_csv(tmp_path / "toss.csv", [0.0, 0.01], [[1, 2, 3], [1, 2, 3]])
+    for argv, message in [
+        (["monitor", path], "carries no eps/description; give the system with --params-file"),
+        (["monitor", path, "--set", "system=euler_top", "--window", "2:1"], "START < END"),
+        (["monitor", path, "--set", "system=euler_top", "--sensor-rotation", "0,0,0,2"],
+         "has norm 2; a rotation is a unit quaternion"),
+        (["monitor", str(tmp_path / "none.csv"), "--set", "system=euler_top"],
+         "no such file or folder"),
+        (["monitor", path, "--set", "system=euler_top", "--topic", "/imu"],
+         "--topic applies to a rosbag2 bag"),
+        (["fit", path], "eps-ros fit needs --params-file"),
+    ]:
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and message in err, (argv, err)
