@@ -18,7 +18,7 @@ from eps_ros.cli import main
 from eps_ros.dynamics.description import describe
 from eps_ros.dynamics.identification import fit_inertia
 from eps_ros.dynamics.simulation import Simulation
-from eps_ros.recordings import RecordingError, open_recording
+from eps_ros.recordings import RecordingError, open_recording  # noqa: F401
 from eps_ros.recordings.watch import watch
 
 RATE = 100.0
@@ -280,3 +280,121 @@ def test_bad_arguments_are_refused_in_one_line(tmp_path, capsys):
         assert main(argv) == 2, argv
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and message in err, (argv, err)
+
+
+# -- bags -------------------------------------------------------------------------------
+def _stamp(types, t):
+    sec = math.floor(t)
+    return types["builtin_interfaces/msg/Time"](sec=sec, nanosec=int(round((t - sec) * 1e9)))
+
+
+def _header(types, t, frame=""):
+    return types["std_msgs/msg/Header"](stamp=_stamp(types, t), frame_id=frame)
+
+
+def _vector(types, x, y, z):
+    return types["geometry_msgs/msg/Vector3"](x=float(x), y=float(y), z=float(z))
+
+
+def _quaternion(types, q):
+    x, y, z, w = map(float, q)
+    return types["geometry_msgs/msg/Quaternion"](x=x, y=y, z=z, w=w)
+
+
+def write_bag(path, storage, messages):
+    """Write (topic, msgtype, t, message) with rosbags, log time = t."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+    store = get_typestore(Stores.ROS2_KILTED)
+    plugin = {"sqlite3": StoragePlugin.SQLITE3, "mcap": StoragePlugin.MCAP}[storage]
+    with Writer(path, version=9, storage_plugin=plugin) as writer:
+        connections = {}
+        for topic, msgtype, t, message in messages(store.types):
+            if topic not in connections:
+                connections[topic] = writer.add_connection(topic, msgtype, typestore=store)
+            writer.write(connections[topic], int(round(t * 1e9)),
+                         store.serialize_cdr(message, msgtype))
+    return str(path)
+
+
+def stamped(t):
+    sec = math.floor(t)
+    return sec + 1e-9 * int(round((t - sec) * 1e9))
+
+
+@pytest.mark.parametrize("storage", ["sqlite3", "mcap"])
+def test_a_bag_of_a_simulator_run_gives_the_detectors_events_key_by_key(tmp_path, storage):
+    """eps/description, eps/state and eps/odom of the Suslov top's reversal, as a simulator
+    run records them: the recorded description is the system, the odometry the pose
+    (axis_turn), the stamps the clock; the events are those of the detector fed the same."""
+    from eps_ros.dynamics import catalog
+    from eps_ros.dynamics.reversal import ReversalDetector
+    from eps_ros.dynamics.description import read_description
+    sim = Simulation(catalog.build({"system": "suslov"}), dt=0.01)
+    doc = describe(sim)
+    samples = []
+    for _ in range(2500):
+        samples.append((stamped(sim.t), sim.omega.copy(), tuple(sim.pose.q)))
+        sim.step()
+
+    def messages(types):
+        yield ("/robot/eps/description", "std_msgs/msg/String", 0.0,
+               types["std_msgs/msg/String"](data=json.dumps(doc)))
+        for t, omega, q in samples:
+            yield ("/robot/eps/state", "sensor_msgs/msg/JointState", t,
+                   types["sensor_msgs/msg/JointState"](
+                       header=_header(types, t), name=["wx", "wy", "wz"],
+                       position=np.zeros(0), velocity=np.asarray(omega, float),
+                       effort=np.zeros(3)))
+            pose = types["geometry_msgs/msg/Pose"](
+                position=types["geometry_msgs/msg/Point"](x=0.0, y=0.0, z=0.0),
+                orientation=_quaternion(types, q))
+            twist = types["geometry_msgs/msg/Twist"](linear=_vector(types, 0, 0, 0),
+                                                     angular=_vector(types, *omega))
+            yield ("/robot/eps/odom", "nav_msgs/msg/Odometry", t + 1e-4,
+                   types["nav_msgs/msg/Odometry"](
+                       header=_header(types, t, "odom"), child_frame_id="base_link",
+                       pose=types["geometry_msgs/msg/PoseWithCovariance"](
+                           pose=pose, covariance=np.zeros(36)),
+                       twist=types["geometry_msgs/msg/TwistWithCovariance"](
+                           twist=twist, covariance=np.zeros(36))))
+    bag = write_bag(tmp_path / "run", storage, messages)
+    detector = ReversalDetector(read_description(json.loads(json.dumps(doc))))
+    expected = []
+    for t, omega, q in samples:
+        expected += detector.observe_state(t, omega)
+        expected += detector.observe_pose(t, q)
+    expected += detector.finish()
+    got = [e for _, e, _ in watch(open_recording(bag), None)]
+    assert [e.kind for e in expected] == ["unstable_steady", "departure", "reversal"]
+    assert [(e.kind, e.t, e.values) for e in got] == [(e.kind, e.t, e.values) for e in expected]
+    assert "axis_turn" in got[-1].values
+
+
+def test_an_imu_bag_is_the_same_motion_as_its_csv(tmp_path, capsys):
+    """sensor_msgs/Imu (no orientation: covariance[0] = -1) of a toss, read with --topic:
+    the events of the CSV of the same samples, key by key, through eps-ros monitor."""
+    item = toss(np.random.default_rng(8), axis=1)
+    t = np.array([stamped(x) for x in item.t])
+
+    def messages(types):
+        for ti, w in zip(t, item.omega):
+            cov = np.zeros(9)
+            yield ("/imu/data", "sensor_msgs/msg/Imu", ti, types["sensor_msgs/msg/Imu"](
+                header=_header(types, ti, "imu"),
+                orientation=_quaternion(types, (0, 0, 0, 1)),
+                orientation_covariance=np.array([-1.0, *cov[1:]]),
+                angular_velocity=_vector(types, *w), angular_velocity_covariance=cov,
+                linear_acceleration=_vector(types, 0, 0, 0),
+                linear_acceleration_covariance=cov))
+    bag = write_bag(tmp_path / "imu", "mcap", messages)
+    path = write_csv(tmp_path / "toss.csv", t, item.omega)
+    params = tmp_path / "racquet.yaml"
+    params.write_text("/**:\n  ros__parameters:\n    system: euler_top\n    euler_top:\n"
+                      f"      inertia: {[float(x) for x in np.diag(MOMENTS).ravel()]}\n")
+    outputs = []
+    for recording, extra in ((bag, ["--topic", "/imu/data"]), (path, [])):
+        assert main(["monitor", recording, "--params-file", str(params), "--json", *extra]) == 0
+        out = [json.loads(x) for x in capsys.readouterr().out.splitlines()]
+        outputs.append([{k: v for k, v in x.items() if k != "recording"} for x in out])
+    assert outputs[0] == outputs[1] and any(x["kind"] == "flip" for x in outputs[0])
