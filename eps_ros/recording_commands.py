@@ -196,7 +196,11 @@ def _write_params(args, model, result):
         raise ModelError(f"--output writes the inertia parameter of "
                          f"{' or '.join(INERTIA_PARAMETER)}; {name}'s inertia is not one "
                          "matrix parameter (print it with --json instead)")
-    params = dict(model.params)
+    # the params file's own parameters and the --set ones, not every default
+    params = load_params_file(args.params_file) if args.params_file else {}
+    for text in args.set or []:
+        key, value = parse_assignment(text)
+        params[key] = value
     params["system"] = name
     params[INERTIA_PARAMETER[name]] = [float(x) for x in result.inertia.ravel()]
     tree = {}

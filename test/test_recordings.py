@@ -328,8 +328,8 @@ def test_a_bag_of_a_simulator_run_gives_the_detectors_events_key_by_key(tmp_path
     run records them: the recorded description is the system, the odometry the pose
     (axis_turn), the stamps the clock; the events are those of the detector fed the same."""
     from eps_ros.dynamics import catalog
-    from eps_ros.dynamics.reversal import ReversalDetector
     from eps_ros.dynamics.description import read_description
+    from eps_ros.dynamics.reversal import ReversalDetector
     sim = Simulation(catalog.build({"system": "suslov"}), dt=0.01)
     doc = describe(sim)
     samples = []
@@ -398,3 +398,26 @@ def test_an_imu_bag_is_the_same_motion_as_its_csv(tmp_path, capsys):
         out = [json.loads(x) for x in capsys.readouterr().out.splitlines()]
         outputs.append([{k: v for k, v in x.items() if k != "recording"} for x in out])
     assert outputs[0] == outputs[1] and any(x["kind"] == "flip" for x in outputs[0])
+
+
+def test_fit_writes_a_params_file_the_monitor_and_the_simulator_accept(tmp_path, capsys):
+    """eps-ros fit on the shipped example data (three simulated tosses, sensor 3 degrees
+    off): --output gives the racquet's inertia in the sensor's frame; monitoring with it
+    finds the flips; the simulator's parameter checks accept every value in the file."""
+    from eps_ros.dynamics import catalog
+    from eps_ros.host.parameter_policy import check
+    from eps_ros.params_file import load_params_file
+    out = tmp_path / "fitted.yaml"
+    assert main(["fit", "examples/data/racquet", "--params-file", "config/racquet.yaml",
+                 "--output", str(out), "--json"]) == 0
+    fit = json.loads(capsys.readouterr().out)
+    moments = np.array(fit["principal_moments"])
+    np.testing.assert_allclose(moments / moments[0], MOMENTS / MOMENTS[0], rtol=0.01)
+    params = load_params_file(str(out))
+    assert params["system"] == "euler_top" and len(params["euler_top.inertia"]) == 9
+    # the simulator's checks of each value, and its model (sensor.rotation is the monitor's)
+    catalog.build({k: check(k, v) for k, v in params.items() if k in catalog.PARAMETER_BY_NAME})
+    assert main(["monitor", "examples/data/racquet", "--params-file", str(out),
+                 "--json"]) == 0
+    kinds = [json.loads(x)["kind"] for x in capsys.readouterr().out.splitlines()]
+    assert kinds.count("flip") == 4
