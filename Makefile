@@ -72,6 +72,7 @@ bench: venv
 	$(PY) bench/mirror.py
 	$(PY) bench/hosts.py
 	$(PY) bench/lockstep.py
+	$(PY) bench/recordings.py
 
 # 10 minutes of mixed use of a running simulator: bench/results/soak.json
 soak: venv

@@ -1,0 +1,112 @@
+"""make bench (recordings part): eps-ros monitor on a 1 kHz bag, against reading it alone.
+
+A Suslov-top run at 1 kHz (eps/state, eps/odom, eps/description, as a simulator
+records them) is written with rosbags (MCAP) for two lengths.  For each, the same
+command measures the wall time of reading every message alone (rosbags' AnyReader
+with deserialisation) and of the whole offline monitor (:func:`watch`: reading,
+detection, events), the real-time factor of the monitor (recorded seconds per
+wall second), and the peak of Python's allocations (tracemalloc) for both lengths:
+streaming means the peak does not grow with the recording.  Writes
+bench/results/recordings.json.  Usage: python bench/recordings.py [--seconds 60]
+"""
+
+import argparse
+import json
+import os
+import platform
+import sys
+import tempfile
+import time
+import tracemalloc
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(HERE, "..", "test"))
+
+from test_recordings import stamped, write_bag  # noqa: E402
+
+from eps_ros.dynamics import catalog  # noqa: E402
+from eps_ros.dynamics.description import describe  # noqa: E402
+from eps_ros.dynamics.simulation import Simulation  # noqa: E402
+from eps_ros.recordings import open_recording  # noqa: E402
+from eps_ros.recordings.watch import watch  # noqa: E402
+
+
+def make_bag(folder, seconds):
+    """Write a 1 kHz Suslov-top run of ``seconds`` into ``folder``/run; return its path."""
+    import numpy as np
+    sim = Simulation(catalog.build({"system": "suslov"}), dt=0.001)
+    doc = describe(sim)
+
+    def messages(types):
+        from test_recordings import _header, _quaternion, _vector
+        yield ("/eps/description", "std_msgs/msg/String", 0.0,
+               types["std_msgs/msg/String"](data=json.dumps(doc)))
+        for _ in range(int(seconds * 1000)):
+            t, omega, q = stamped(sim.t), sim.omega.copy(), tuple(sim.pose.q)
+            yield ("/eps/state", "sensor_msgs/msg/JointState", t,
+                   types["sensor_msgs/msg/JointState"](
+                       header=_header(types, t), name=["wx", "wy", "wz"],
+                       position=np.zeros(0), velocity=omega, effort=np.zeros(3)))
+            pose = types["geometry_msgs/msg/Pose"](
+                position=types["geometry_msgs/msg/Point"](x=0.0, y=0.0, z=0.0),
+                orientation=_quaternion(types, q))
+            twist = types["geometry_msgs/msg/Twist"](linear=_vector(types, 0, 0, 0),
+                                                     angular=_vector(types, *omega))
+            yield ("/eps/odom", "nav_msgs/msg/Odometry", t + 1e-5,
+                   types["nav_msgs/msg/Odometry"](
+                       header=_header(types, t, "odom"), child_frame_id="base_link",
+                       pose=types["geometry_msgs/msg/PoseWithCovariance"](
+                           pose=pose, covariance=np.zeros(36)),
+                       twist=types["geometry_msgs/msg/TwistWithCovariance"](
+                           twist=twist, covariance=np.zeros(36))))
+            sim.step()
+    return write_bag(os.path.join(folder, f"run{seconds}"), "mcap", messages)
+
+
+def read_alone(path):
+    """Read and deserialise every message of the bag (the floor for the monitor)."""
+    recording = open_recording(path)
+    count = 0
+    for _ in recording.items():
+        count += 1
+    return count
+
+
+def measure(path, seconds):
+    out = {"recorded_s": seconds}
+    started = time.perf_counter()
+    out["items"] = read_alone(path)
+    out["read_alone_s"] = time.perf_counter() - started
+    started = time.perf_counter()
+    events = list(watch(open_recording(path)))
+    out["monitor_s"] = time.perf_counter() - started
+    out["events"] = [e.kind for _, e, _ in events]
+    out["monitor_over_read"] = out["monitor_s"] / out["read_alone_s"]
+    out["real_time_factor"] = seconds / out["monitor_s"]
+    tracemalloc.start()
+    list(watch(open_recording(path)))
+    out["peak_alloc_MiB"] = tracemalloc.get_traced_memory()[1] / 2 ** 20
+    tracemalloc.stop()
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seconds", type=float, default=60.0)
+    args = ap.parse_args()
+    results = {"machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} "
+                          f"cores, Python {platform.python_version()}", "runs": []}
+    with tempfile.TemporaryDirectory() as folder:
+        for seconds in (args.seconds / 2, args.seconds):
+            run = measure(make_bag(folder, seconds), seconds)
+            results["runs"].append(run)
+            print(f"{seconds:g} s at 1 kHz: read alone {run['read_alone_s']:.2f} s, monitor "
+                  f"{run['monitor_s']:.2f} s ({run['monitor_over_read']:.2f} x reading, "
+                  f"{run['real_time_factor']:.0f} x real time), peak allocations "
+                  f"{run['peak_alloc_MiB']:.1f} MiB, events {run['events']}")
+    with open(os.path.join(HERE, "results", "recordings.json"), "w") as out:
+        json.dump(results, out, indent=2)
+
+
+if __name__ == "__main__":
+    main()
