@@ -113,7 +113,7 @@ def test_launch_file_command_starts_the_nodes_with_their_parameters(
 #: rosdep keys of the Python packages eps_ros imports (module name -> key)
 PYTHON_KEYS = {"numpy": "python3-numpy", "scipy": "python3-scipy", "yaml": "python3-yaml",
                "threadpoolctl": "python3-threadpoolctl", "tqdm": "python3-tqdm",
-               "rerun": "python3-rerun-sdk-pip"}
+               "rerun": "python3-rerun-sdk-pip", "rosbags": "python3-rosbags-pip"}
 #: imported only by the extras 'figures' (make figures), 'fast' (compiled ensembles) and
 #: 'cluster' (the steady-motion search on Dask: --workers, steady_search.scheduler)
 OPTIONAL = {"matplotlib", "numba", "dask", "distributed"}

@@ -24,6 +24,8 @@ EXPECTED = {
     ("python3-threadpoolctl", "debian:bookworm"): ("apt", ["python3-threadpoolctl"]),
     ("python3-rerun-sdk-pip", "ubuntu:noble"): ("pip", ["rerun-sdk"]),
     ("python3-rerun-sdk-pip", "debian:bookworm"): ("pip", ["rerun-sdk"]),
+    ("python3-rosbags-pip", "ubuntu:noble"): ("pip", ["rosbags"]),
+    ("python3-rosbags-pip", "debian:bookworm"): ("pip", ["rosbags"]),
 }
 
 
