@@ -38,7 +38,7 @@ def make_bag(folder, seconds):
     doc = describe(sim)
 
     def messages(types):
-        from test_recordings import _header, _quaternion, _vector
+        from test_recordings import _header, odometry
         yield ("/eps/description", "std_msgs/msg/String", 0.0,
                types["std_msgs/msg/String"](data=json.dumps(doc)))
         for _ in range(int(seconds * 1000)):
@@ -47,18 +47,7 @@ def make_bag(folder, seconds):
                    types["sensor_msgs/msg/JointState"](
                        header=_header(types, t), name=["wx", "wy", "wz"],
                        position=np.zeros(0), velocity=omega, effort=np.zeros(3)))
-            pose = types["geometry_msgs/msg/Pose"](
-                position=types["geometry_msgs/msg/Point"](x=0.0, y=0.0, z=0.0),
-                orientation=_quaternion(types, q))
-            twist = types["geometry_msgs/msg/Twist"](linear=_vector(types, 0, 0, 0),
-                                                     angular=_vector(types, *omega))
-            yield ("/eps/odom", "nav_msgs/msg/Odometry", t + 1e-5,
-                   types["nav_msgs/msg/Odometry"](
-                       header=_header(types, t, "odom"), child_frame_id="base_link",
-                       pose=types["geometry_msgs/msg/PoseWithCovariance"](
-                           pose=pose, covariance=np.zeros(36)),
-                       twist=types["geometry_msgs/msg/TwistWithCovariance"](
-                           twist=twist, covariance=np.zeros(36))))
+            yield ("/eps/odom", "nav_msgs/msg/Odometry", t + 1e-5, odometry(types, t, omega, q))
             sim.step()
     return write_bag(os.path.join(folder, f"run{seconds}"), "mcap", messages)
 

@@ -301,6 +301,20 @@ def _quaternion(types, q):
     return types["geometry_msgs/msg/Quaternion"](x=x, y=y, z=z, w=w)
 
 
+def odometry(types, t, omega, q):
+    """Return the eps/odom message of an SO(3) state: attitude q, body twist omega."""
+    pose = types["geometry_msgs/msg/Pose"](
+        position=types["geometry_msgs/msg/Point"](x=0.0, y=0.0, z=0.0),
+        orientation=_quaternion(types, q))
+    twist = types["geometry_msgs/msg/Twist"](linear=_vector(types, 0, 0, 0),
+                                             angular=_vector(types, *omega))
+    return types["nav_msgs/msg/Odometry"](
+        header=_header(types, t, "odom"), child_frame_id="base_link",
+        pose=types["geometry_msgs/msg/PoseWithCovariance"](pose=pose, covariance=np.zeros(36)),
+        twist=types["geometry_msgs/msg/TwistWithCovariance"](twist=twist,
+                                                              covariance=np.zeros(36)))
+
+
 def write_bag(path, storage, messages):
     """Write (topic, msgtype, t, message) with rosbags, log time = t."""
     from rosbags.rosbag2 import StoragePlugin, Writer
@@ -346,18 +360,8 @@ def test_a_bag_of_a_simulator_run_gives_the_detectors_events_key_by_key(tmp_path
                        header=_header(types, t), name=["wx", "wy", "wz"],
                        position=np.zeros(0), velocity=np.asarray(omega, float),
                        effort=np.zeros(3)))
-            pose = types["geometry_msgs/msg/Pose"](
-                position=types["geometry_msgs/msg/Point"](x=0.0, y=0.0, z=0.0),
-                orientation=_quaternion(types, q))
-            twist = types["geometry_msgs/msg/Twist"](linear=_vector(types, 0, 0, 0),
-                                                     angular=_vector(types, *omega))
             yield ("/robot/eps/odom", "nav_msgs/msg/Odometry", t + 1e-4,
-                   types["nav_msgs/msg/Odometry"](
-                       header=_header(types, t, "odom"), child_frame_id="base_link",
-                       pose=types["geometry_msgs/msg/PoseWithCovariance"](
-                           pose=pose, covariance=np.zeros(36)),
-                       twist=types["geometry_msgs/msg/TwistWithCovariance"](
-                           twist=twist, covariance=np.zeros(36))))
+                   odometry(types, t, omega, q))
     bag = write_bag(tmp_path / "run", storage, messages)
     detector = ReversalDetector(read_description(json.loads(json.dumps(doc))))
     expected = []
