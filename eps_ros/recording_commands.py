@@ -12,7 +12,8 @@ from .dynamics.errors import ModelError
 from .event_report import event_values, sentence, value_text
 from .params_file import load_params_file, parse_assignment
 from .recordings import RecordingError, open_recording
-from .recordings.watch import check_rotation, parse_window, watch, window_text
+from .recordings.sensor import check_rotation
+from .recordings.watch import parse_window, watch, window_text
 
 #: The parameter holding the model's inertia matrix, per system (what --output rewrites).
 INERTIA_PARAMETER = {"suslov": "suslov.inertia", "euler_top": "euler_top.inertia"}

@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 import pytest
-from tosses import MOMENTS, middle_axis_crossings, toss
+from tosses import MOMENTS, middle_axis_crossings, required, toss
 
 from eps_ros import dynamics as eps
 from eps_ros.cli import main
@@ -45,20 +45,6 @@ def write_csv(path, t, omega, header=("t", "wx", "wy", "wz")):
 
 def events_of(path, description, rotation=None):
     return [e for _, e, _ in watch(open_recording(path), description, rotation=rotation)]
-
-
-def required(item, crossings):
-    """Return the crossings whose arrival the recording shows: the exact solution's closest
-    approach to the opposite half comes at least 0.1 s before the flight ends."""
-    out = []
-    for c in crossings:
-        s = np.linspace(c, item.t[-1], 2000)
-        x = np.sqrt(MOMENTS)[:, None] * item.solution(s)
-        angle = np.arccos(np.abs(x[1]) / np.linalg.norm(x, axis=0))
-        j = int(np.argmin(angle))
-        if j < len(s) - 1 and s[j] < item.t[-1] - 0.1:
-            out.append(c)
-    return out
 
 
 def test_every_flip_of_100_noisy_tosses_is_found_within_one_sample_and_none_invented(tmp_path):
@@ -368,7 +354,7 @@ def test_a_bag_of_a_simulator_run_gives_the_detectors_events_key_by_key(tmp_path
     for t, omega, q in samples:
         expected += detector.observe_state(t, omega)
         expected += detector.observe_pose(t, q)
-    expected += detector.finish()
+    expected += detector.release()
     got = [e for _, e, _ in watch(open_recording(bag), None)]
     assert [e.kind for e in expected] == ["unstable_steady", "departure", "reversal"]
     assert [(e.kind, e.t, e.values) for e in got] == [(e.kind, e.t, e.values) for e in expected]

@@ -83,3 +83,17 @@ def middle_axis_crossings(item):
     values = f(grid)
     return [brentq(f, a, b, xtol=1e-13) for a, b, fa, fb in
             zip(grid, grid[1:], values, values[1:]) if fa * fb < 0.0]
+
+
+def required(item, crossings):
+    """Return the crossings whose arrival the recording shows: the exact solution's closest
+    approach to the opposite half comes at least 0.1 s before the flight ends."""
+    out = []
+    for c in crossings:
+        s = np.linspace(c, item.t[-1], 2000)
+        x = np.sqrt(MOMENTS)[:, None] * item.solution(s)
+        angle = np.arccos(np.abs(x[1]) / np.linalg.norm(x, axis=0))
+        j = int(np.argmin(angle))
+        if j < len(s) - 1 and s[j] < item.t[-1] - 0.1:
+            out.append(c)
+    return out

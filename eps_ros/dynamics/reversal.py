@@ -403,11 +403,13 @@ class ReversalDetector:
                        transit_dropped=origin is not None)
         self._forget()
 
-    def finish(self):
-        """Return the events still held at the end of a stream (arrivals waiting for a pose).
+    def release(self):
+        """Return the events held for a pose that will not come, released without it.
 
-        A recording's last arrival may wait for an eps/odom message that never comes;
-        it is released without the pose key, as after ``POSE_WAIT_STATES`` states.
+        At the end of a stream (a recording's last arrival may wait for an eps/odom
+        message that never comes), or after each state of a sensor that has no
+        attitude: the arrival is reported without the pose key, as it would be after
+        ``POSE_WAIT_STATES`` states.
         """
         for item in self._queue:
             if item.origin is not None:

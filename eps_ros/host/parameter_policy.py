@@ -24,6 +24,7 @@ from ..dynamics.noise import MAX_NOISE, MAX_SEED
 from ..dynamics.reversal import MAX_ANGLE_TOLERANCE, MAX_DWELL_TIME
 from ..dynamics.simulation import Simulation
 from ..mirror.settings import DEFAULT_URL, MODES, viewer_address
+from ..recordings.sensor import INPUT_TYPES, ROTATION_NORM_TOLERANCE, check_rotation
 
 #: More integration steps than this per wall second can never run in real time here:
 #: the cheapest step (rk4, p = 2) costs ~3 us on the CI kind of machine.
@@ -91,6 +92,18 @@ MONITOR_PARAMETERS = (
     Parameter("dwell_time", 0.0, "double",
               "sim seconds a motion must stay near a half-line before it counts, in "
               f"[0, {MAX_DWELL_TIME:g}]", 0.0, MAX_DWELL_TIME),
+    Parameter("input.type", "state", "string",
+              "what is watched: state (the simulator's eps/state, eps/odom and "
+              "eps/description), or a sensor's topic input.topic of type " +
+              ", ".join(f"{k} ({v.replace('/msg/', '/')})" for k, v in INPUT_TYPES.items()) +
+              "; for a sensor the system is this node's own system parameters, as the "
+              "simulator's (read-only: set it at start)"),
+    Parameter("input.topic", "", "string",
+              "the sensor's topic (needed when input.type is not state; read-only)"),
+    Parameter("sensor.rotation", [], "double_array",
+              "the rotation from the sensor's frame to the model's body frame: a unit "
+              f"quaternion x, y, z, w (norm 1 within {ROTATION_NORM_TOLERANCE:g}); empty = "
+              "the same frame (read-only)"),
 )
 
 #: Both nodes' Rerun mirror (docs/rerun.md); set at start.
@@ -108,12 +121,14 @@ RERUN_PARAMETERS = (
 SIMULATOR_PARAMETERS = catalog.PARAMETERS + NODE_PARAMETERS + RERUN_PARAMETERS
 MONITOR_PARAMETERS = MONITOR_PARAMETERS + RERUN_PARAMETERS
 BY_NAME = {p.name: p for p in SIMULATOR_PARAMETERS + MONITOR_PARAMETERS}
-READ_ONLY = frozenset({"publish_clock", "publish_tf", "steady_search.scheduler"} |
+READ_ONLY = frozenset({"publish_clock", "publish_tf", "steady_search.scheduler",
+                       "input.type", "input.topic", "sensor.rotation"} |
                       {p.name for p in RERUN_PARAMETERS})
 #: Parameters that define the model: a change rebuilds the system.
 PHYSICS = frozenset(p.name for p in catalog.PARAMETERS) - {
     "initial.omega", "integration.method", "integration.dt"}
-CHOICES = {"system": catalog.SYSTEMS, "integration.method": tuple(METHODS), "rerun.mode": MODES}
+CHOICES = {"system": catalog.SYSTEMS, "integration.method": tuple(METHODS), "rerun.mode": MODES,
+           "input.type": ("state",) + tuple(INPUT_TYPES)}
 
 
 class ParameterRefused(ModelError):
@@ -219,6 +234,11 @@ def check(name, value):
             viewer_address(value)
         except ValueError as exc:
             raise ParameterRefused(name, str(exc)) from None
+    if name == "sensor.rotation" and value:
+        try:
+            check_rotation(value)
+        except ModelError as exc:
+            raise ParameterRefused(name, f"{name}: {exc} (or empty: the same frame)") from None
     return value
 
 

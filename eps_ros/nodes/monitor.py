@@ -1,9 +1,12 @@
 """The ``eps_monitor`` node: the reversal phenomenon as events on the ROS graph.
 
-It knows the system only from ``eps/description`` (transient_local, so it may
+It knows the system from ``eps/description`` (transient_local, so it may
 start before or after the simulator) and follows every new revision; it
-listens to ``eps/state`` and, where the group has a pose, ``eps/odom``, and
-publishes one DiagnosticStatus per event on ``eps/events`` (stamped with the
+listens to ``eps/state`` and, where the group has a pose, ``eps/odom``.  A real
+body's sensor is watched instead with ``input.type`` and ``input.topic``
+(sensor_msgs/Imu, ...): the system is then the node's own catalog parameters
+(:class:`eps_ros.host.sensor_model.SensorModel`) and the frame ``sensor.rotation``.
+It publishes one DiagnosticStatus per event on ``eps/events`` (stamped with the
 sim time of the state that triggered it) and its health on ``/diagnostics``.
 The detection is :class:`eps_ros.dynamics.reversal.ReversalDetector`; this
 module maps messages onto it and its events onto messages.
@@ -19,23 +22,33 @@ from collections import Counter, deque
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import TwistStamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message, serialize_message
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import String
 
 from ..dynamics.description import DescriptionError, SteadyLines, read_description
 from ..dynamics.reversal import POSE_GROUPS, ReversalDetector
 from ..event_report import event_values, sentence
-from ..host.parameter_policy import MONITOR_PARAMETERS, ParameterRefused, check
+from ..host.parameter_policy import (
+    MONITOR_PARAMETERS,
+    ParameterPolicy,
+    ParameterRefused,
+    check,
+)
 from ..host.repeated_log import RepeatedLog
+from ..host.sensor_model import SensorModel
 from ..host.stamps import seconds, sim_time
+from ..recordings import RecordingError
+from ..recordings.sensor import INPUT_TYPES, SensorFrame, SensorMessages, check_rotation
 from .graph import (
     LATCHED,
     LOG_INTERVAL,
+    SENSOR,
     STREAM,
     Sender,
     close_mirror,
@@ -44,7 +57,7 @@ from .graph import (
     status_name,
 )
 from .messages import diagnostic_status, diagnostics, serialized_stamp, stamp
-from .parameters import declare_all, parameter_value
+from .parameters import declare_all, parameter_value, resolve_custom_file, value_of
 from .runner import run_node
 
 NODE_NAME = "eps_monitor"
@@ -60,6 +73,9 @@ GAP_MIN = 1.0
 #: States that do not match the description are normal for a moment (a new simulator's
 #: first states overtake its latched description); only this long a run is a problem [s].
 UNMATCHED_GRACE = 1.0
+#: The message class of each sensor input.type.
+SENSOR_MESSAGES = {"joint_state": JointState, "imu": Imu, "twist": TwistStamped,
+                   "odometry": Odometry}
 
 
 class MonitorNode(Node):
@@ -91,9 +107,13 @@ class MonitorNode(Node):
 
         self.pub_events = self.create_publisher(DiagnosticArray, "eps/events", STREAM)
         self.pub_diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.create_subscription(String, "eps/description", self._on_description, LATCHED)
-        self.create_subscription(JointState, "eps/state", self._on_state, STREAM)
-        self._odom = None
+        self._odom = self.model = None
+        if self.params["input.type"] == "state":
+            self.create_subscription(String, "eps/description", self._on_description, LATCHED)
+            self.create_subscription(JointState, "eps/state", self._on_state, STREAM)
+            waiting = "waiting for eps/description"
+        else:
+            waiting = self._watch_sensor()
         # the first decoding and eigenvalue call load code (~20 ms): not on the first event
         deserialize_message(serialize_message(Odometry()), Odometry)
         SteadyLines.warm_up()
@@ -101,8 +121,30 @@ class MonitorNode(Node):
         self.create_timer(1.0, self._publish_diagnostics, clock=steady)
         self.create_timer(LOG_PERIOD, self._every_log_period, clock=steady)
         self.get_logger().info(
-            f"waiting for eps/description; angle_tolerance {self.params['angle_tolerance']:g} "
+            f"{waiting}; angle_tolerance {self.params['angle_tolerance']:g} "
             f"rad, dwell_time {self.params['dwell_time']:g} s")
+
+    def _watch_sensor(self):
+        """Watch input.topic, a sensor of input.type, as the system of this node's parameters."""
+        kind, topic = self.params["input.type"], self.params["input.topic"]
+        if not topic.strip():
+            raise ParameterRefused("input.topic", f"input.type {kind} watches a sensor's topic: "
+                                                  "set input.topic (e.g. /imu/data)")
+        declare_all(self, SensorModel.PARAMETERS)
+        self.params.update({spec.name: parameter_value(self, spec.name)
+                            for spec in SensorModel.PARAMETERS})
+        self.model = SensorModel(ParameterPolicy(resolve_custom_file), self.params)
+        self._follow(self.model.description())
+        lines = self.lines
+        self.sensor = SensorMessages(INPUT_TYPES[kind], lines.labels, lines.group,
+                                     f"{topic} ({kind})")
+        self.frame = SensorFrame(check_rotation(self.params["sensor.rotation"])
+                                 if self.params["sensor.rotation"] else None, lines.group)
+        if self.frame.R is not None and lines.n != 3:
+            raise ParameterRefused("sensor.rotation", f"sensor.rotation turns an angular "
+                                   f"velocity of 3 components; {lines.name} has n = {lines.n}")
+        self.create_subscription(SENSOR_MESSAGES[kind], topic, self._on_sensor, SENSOR)
+        return f"watching {topic} ({kind}) as {lines.name}, from this node's parameters"
 
     @property
     def lines(self):
@@ -112,10 +154,19 @@ class MonitorNode(Node):
     # -- parameters -----------------------------------------------------------
     def _on_set_parameters(self, request):
         try:
-            changes = {p.name: check(p.name, p.value) for p in request if p.name in self.params}
+            changes = {p.name: check(p.name, value_of(p)) for p in request
+                       if p.name in self.params}
         except ParameterRefused as exc:
             self.get_logger().error(f"parameter change refused: {exc}")
             return SetParametersResult(successful=False, reason=str(exc))
+        if self.model is not None and set(changes) & {s.name for s in SensorModel.PARAMETERS}:
+            try:
+                rebuilt = self.model.change(changes)
+            except ParameterRefused as exc:
+                self.get_logger().error(f"parameter change refused: {exc}")
+                return SetParametersResult(successful=False, reason=str(exc))
+            if rebuilt:
+                self._follow(self.model.description())
         self.params.update(changes)
         if self.detector is not None:
             self.detector.angle_tolerance = self.params["angle_tolerance"]
@@ -145,6 +196,10 @@ class MonitorNode(Node):
             doc = json.loads(msg.data)
         except (ValueError, RecursionError) as exc:
             return self._ignore("description", f"eps/description is not JSON ({exc})")
+        return self._follow(doc)
+
+    def _follow(self, doc):
+        """Follow a description document (the simulator's, or the sensor model's)."""
         try:
             lines = read_description(doc)
         except DescriptionError as exc:
@@ -198,7 +253,8 @@ class MonitorNode(Node):
             self.destroy_subscription(self._odom)
             self._odom = None
 
-    def _on_state(self, msg):
+    def _arrived(self):
+        """Count a state and smooth the period between states (for the silence check)."""
         self.states += 1
         now = time.monotonic()
         if self._last_state_wall is not None and not self._silence_reported:
@@ -206,23 +262,48 @@ class MonitorNode(Node):
             self._period = step if self._period is None else \
                 self._period + 0.05 * (step - self._period)
         self._last_state_wall, self._silence_reported = now, False
+
+    def _on_state(self, msg):
+        self._arrived()
         lines = self.lines
         names = tuple(msg.name)
         if lines is None or names != lines.labels:
             return self._unmatched(names)
         self._unmatched_since = None
-        omega = msg.velocity
+        return self._track(sim_time(msg), msg.velocity, msg.header.stamp, "eps/state velocity")
+
+    def _on_sensor(self, msg):
+        self._arrived()
+        try:
+            omega = self.frame.omega(self.sensor.omega(msg))
+            pose = self.sensor.pose(msg)
+        except RecordingError as exc:
+            return self._ignore("state", str(exc))
+        t = seconds(msg.header.stamp)
+        if not self._track(t, omega, msg.header.stamp, f"{self.sensor.source} omega"):
+            return None
+        if pose is None:     # no attitude comes: an arrival is complete without one
+            return self._publish(self.detector.release(), None)
+        if not all(map(math.isfinite, pose if isinstance(pose, tuple) else [pose])):
+            return self._ignore("pose", f"{self.sensor.source} orientation contains NaN or inf")
+        return self._publish(self.detector.observe_pose(
+            t, lambda: self.frame.attitude(pose)), None)
+
+    def _track(self, t, omega, header_stamp, what):
+        """Give one state to the detector; return False if it cannot be used."""
+        lines = self.lines
         if len(omega) != lines.n:
-            return self._ignore("state", f"eps/state velocity has {len(omega)} values; "
-                                         f"{lines.name} has n = {lines.n}")
+            self._ignore("state", f"{what} has {len(omega)} values; {lines.name} has "
+                                  f"n = {lines.n}")
+            return False
         if not all(map(math.isfinite, omega)):
-            return self._ignore("state", "eps/state velocity contains NaN or inf")
-        t = sim_time(msg)
-        self._last_state_t, self._last_stamp = t, msg.header.stamp
-        self._publish(self.detector.observe_state(t, omega), msg.header.stamp)
+            self._ignore("state", f"{what} contains NaN or inf")
+            return False
+        self._last_state_t, self._last_stamp = t, header_stamp
+        self._publish(self.detector.observe_state(t, omega), header_stamp)
         if self.mirror is not None and self.detector.last is not None:
             self.mirror.angle(t, self.detector.last[1])
-        return None
+        return True
 
     def _on_odom(self, data):
         if self.detector is None:

@@ -12,6 +12,8 @@ the same way before rclpy's type check.
 
 from __future__ import annotations
 
+import os
+
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.parameter import Parameter as RosParameter
 
@@ -51,11 +53,17 @@ def declare_all(node, specs):
         given = node.declare_parameter(spec.name, None, untyped).value
         node.undeclare_parameter(spec.name)
         value = check(spec.name, spec.default if given is None else given)
-        node.declare_parameter(spec.name, _TYPES[spec.kind] if value == [] else value,
-                               descriptor(spec), ignore_override=True)
-        if value == []:
-            # rclpy types a literal [] as a byte array: set the empty double array by type
-            node.set_parameters([ros_parameter(spec, [])])
+        if value != []:
+            node.declare_parameter(spec.name, value, descriptor(spec), ignore_override=True)
+            continue
+        # rclpy types a literal [] as a byte array: declare the type, then set the empty
+        # double array by type (a read-only one before it is made read-only)
+        writable = descriptor(spec)
+        writable.read_only = False
+        node.declare_parameter(spec.name, _TYPES[spec.kind], writable, ignore_override=True)
+        node.set_parameters([ros_parameter(spec, [])])
+        if spec.name in READ_ONLY:
+            node.set_descriptor(spec.name, descriptor(spec))
     node.add_pre_set_parameters_callback(typed_as_declared)
 
 
@@ -90,3 +98,15 @@ def value_of(param):
     if spec is not None and spec.kind == "double_array":
         return [] if param.value is None else [float(v) for v in param.value]
     return param.value
+
+
+def resolve_custom_file(path):
+    """Return ``path``, or its place under share/eps_ros when it is relative and not here."""
+    if not path or os.path.isabs(path) or os.path.exists(path):
+        return path
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        shared = os.path.join(get_package_share_directory("eps_ros"), path)
+    except (ImportError, LookupError):
+        return path
+    return shared if os.path.exists(shared) else path

@@ -14,7 +14,6 @@ entities and maps them onto it, as turtlesim's frame holds its turtle.
 from __future__ import annotations
 
 import json
-import os
 import sys
 import time
 
@@ -35,7 +34,13 @@ from ..host.simulation_host import SimulationHost
 from .graph import LATCHED, SERVICE_QOS, Sender, close_mirror, leveled, open_mirror, status_name
 from .markers import MARKER_PERIOD, MarkerScene
 from .messages import StateMessages, TFMessage, diagnostic_status, diagnostics, stamp
-from .parameters import declare_all, parameter_value, ros_parameter, value_of
+from .parameters import (
+    declare_all,
+    parameter_value,
+    resolve_custom_file,
+    ros_parameter,
+    value_of,
+)
 from .runner import run_node
 
 NODE_NAME = "eps_simulator"
@@ -50,18 +55,6 @@ NAME_CHECK_SECONDS = 30.0
 STATE_DEPTH = 10
 #: History of /tf, as tf2's own broadcasters keep it.
 TF_DEPTH = 100
-
-
-def resolve_custom_file(path):
-    """Return ``path``, or its place under share/eps_ros when it is relative and not here."""
-    if not path or os.path.isabs(path) or os.path.exists(path):
-        return path
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        shared = os.path.join(get_package_share_directory("eps_ros"), path)
-    except (ImportError, LookupError):
-        return path
-    return shared if os.path.exists(shared) else path
 
 
 class SimulatorNode(Node):

@@ -2,32 +2,21 @@
 
 A bag of a simulator run holds ``eps/state`` (sensor_msgs/JointState), ``eps/odom`` and
 ``eps/description``: the recorded description is the system, the odometry the pose.
-Any other motion comes from one topic (``--topic``) of a sensor's own type:
-
-- sensor_msgs/msg/JointState: ``velocity``, by ``name`` when the names are the labels;
-- sensor_msgs/msg/Imu: ``angular_velocity``, and ``orientation`` as the pose unless
-  ``orientation_covariance[0]`` is -1 (REP-145: no orientation estimate);
-- geometry_msgs/msg/TwistStamped: ``twist.angular`` (SO(3)), or ``linear.x``,
-  ``linear.y``, ``angular.z`` (E(2));
-- nav_msgs/msg/Odometry: ``twist.twist`` likewise, and ``pose.pose.orientation``.
+Any other motion comes from one topic (``--topic``) of a sensor's own type, read as
+:mod:`eps_ros.recordings.sensor` says.
 
 Times are the messages' header stamps.
 """
 
 from __future__ import annotations
 
-import math
 import os
 from pathlib import Path
 
 from . import RecordingError
+from .sensor import SENSOR_TYPES, SensorMessages
 
-JOINT_STATE = "sensor_msgs/msg/JointState"
-IMU = "sensor_msgs/msg/Imu"
-TWIST = "geometry_msgs/msg/TwistStamped"
-ODOMETRY = "nav_msgs/msg/Odometry"
 STRING = "std_msgs/msg/String"
-SENSOR_TYPES = (JOINT_STATE, IMU, TWIST, ODOMETRY)
 
 
 def is_bag(path):
@@ -68,9 +57,7 @@ class BagRecording:
             raise RecordingError(f"{path}: no topic {topic!r}; the bag has "
                                  f"{', '.join(sorted(topics)) or 'none'}")
         self.topic, self.msgtype = topic, topics[topic]
-        if self.msgtype not in SENSOR_TYPES:
-            raise RecordingError(f"{path}: {topic} is {self.msgtype}; a motion is read from "
-                                 f"{', '.join(SENSOR_TYPES)}")
+        self._sensor = SensorMessages(self.msgtype, labels, group, f"{path}: {topic}")
         namespace = topic[:-len("eps/state")] if topic.endswith("eps/state") else None
         self._odom = self._description = None
         if namespace is not None:
@@ -114,39 +101,13 @@ class BagRecording:
                 msg = self._reader.deserialize(raw, connection.msgtype)
                 t = _seconds(msg.header.stamp)
                 if connection.topic == self._odom:
-                    yield "pose", t, self._orientation(msg.pose.pose.orientation)
+                    yield "pose", t, self._sensor.orientation(msg.pose.pose.orientation)
                     continue
-                yield "state", t, self._omega(msg)
-                if self.msgtype == IMU and msg.orientation_covariance[0] != -1.0:
-                    yield "pose", t, self._orientation(msg.orientation)
-                elif self.msgtype == ODOMETRY:
-                    yield "pose", t, self._orientation(msg.pose.pose.orientation)
+                yield "state", t, self._sensor.omega(msg)
+                pose = self._sensor.pose(msg)
+                if pose is not None:
+                    yield "pose", t, pose
         except RecordingError:
             raise
         except Exception as exc:
             raise RecordingError(f"{self.path}: cannot read {self.topic} ({exc})") from None
-
-    def _orientation(self, q):
-        quaternion = (q.x, q.y, q.z, q.w)
-        if self.group == "se2":
-            return 2.0 * math.atan2(q.z, q.w)
-        return quaternion
-
-    def _omega(self, msg):
-        if self.msgtype == JOINT_STATE:
-            names, velocity = list(msg.name), list(msg.velocity)
-            if self.labels is not None and sorted(names) == sorted(self.labels):
-                return [velocity[names.index(x)] for x in self.labels]
-            return velocity
-        if self.msgtype == IMU:
-            return self._twist(msg.angular_velocity, None)
-        twist = msg.twist if self.msgtype == TWIST else msg.twist.twist
-        return self._twist(twist.angular, twist.linear)
-
-    def _twist(self, angular, linear):
-        if self.group == "se2":
-            if linear is None:
-                raise RecordingError(f"{self.path}: {self.topic} ({self.msgtype}) has no "
-                                     "linear velocity; an E(2) system needs u, v, omega")
-            return [linear.x, linear.y, angular.z]
-        return [angular.x, angular.y, angular.z]

@@ -12,11 +12,10 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from ..dynamics.description import read_description
 from ..dynamics.reversal import ReversalDetector
 from . import RecordingError
+from .sensor import SensorFrame
 
 
 def parse_window(text):
@@ -36,25 +35,6 @@ def parse_window(text):
 def window_text(window):
     """Return 'START:END' as given back in the events ('' for an open end)."""
     return ":".join("" if math.isinf(x) else repr(float(x)) for x in window)
-
-
-def check_rotation(values):
-    """Return the 3x3 matrix of a unit quaternion (x, y, z, w), or raise RecordingError.
-
-    The quaternion is the rotation from the sensor's frame to the body frame of the
-    model; four finite numbers whose norm is 1 to within 1e-6 (a typed-in quaternion
-    is rounded, a wrong one is not).
-    """
-    from scipy.spatial.transform import Rotation
-    q = np.asarray(values, dtype=float) if values is not None else None
-    if q is None or q.shape != (4,) or not np.all(np.isfinite(q)):
-        raise RecordingError(f"the sensor rotation must be a quaternion x, y, z, w (4 finite "
-                             f"numbers); got {values!r}")
-    norm = float(np.linalg.norm(q))
-    if abs(norm - 1.0) > 1e-6:
-        raise RecordingError(f"the sensor rotation {list(q)} has norm {norm:.9g}; a rotation "
-                             "is a unit quaternion (norm 1 within 1e-6)")
-    return Rotation.from_quat(q / norm).as_matrix()
 
 
 class _Track:
@@ -77,7 +57,7 @@ def watch(recording, description=None, windows=(), rotation=None, angle_toleranc
     windows : sequence of (start, end)
         Only states within one are tracked, each window on its own; none: all of it.
     rotation : 3x3 array, optional
-        From the sensor's frame to the body frame (:func:`check_rotation`).
+        From the sensor's frame to the body frame (:func:`.sensor.check_rotation`).
     angle_tolerance, dwell_time : float
         The detector's (:class:`ReversalDetector`).
 
@@ -88,13 +68,9 @@ def watch(recording, description=None, windows=(), rotation=None, angle_toleranc
                              "give the system with --params-file (and --set)")
     lines = read_description(doc)
     tracks = [_Track(w) for w in (windows or [(-math.inf, math.inf)])]
-    R = None if rotation is None else np.asarray(rotation, float)
-    q_body = None
-    if R is not None:
-        from scipy.spatial.transform import Rotation
-        q_body = Rotation.from_matrix(R.T)      # body -> sensor
+    frame = SensorFrame(rotation, lines.group)
     def finish(track):
-        events = track.detector.finish() if track.detector is not None else []
+        events = track.detector.release() if track.detector is not None else []
         track.detector = None
         return [(track.window, event, lines) for event in events]
 
@@ -110,13 +86,12 @@ def watch(recording, description=None, windows=(), rotation=None, angle_toleranc
                     track.detector.set_lines(lines)
             continue
         if kind == "state":
-            omega = value if R is None else R @ np.asarray(value, float)
+            omega = frame.omega(value)
             if len(omega) != lines.n:
                 raise RecordingError(f"{recording.path}: a state of {len(omega)} components at "
                                      f"t = {t!r} s; {lines.name} has n = {lines.n}")
-        elif R is not None and lines.group == "so3":
-            from scipy.spatial.transform import Rotation
-            value = tuple((Rotation.from_quat(value) * q_body).as_quat())
+        else:
+            value = frame.attitude(value)
         for track in tracks:
             a, b = track.window
             if t > b:

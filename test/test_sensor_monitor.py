@@ -1,0 +1,124 @@
+"""The live monitor on a real body's sensor: sensor_msgs/Imu through DDS, the system from
+its own parameters, the sensor frame undone; the same events as ``eps-ros monitor`` on the
+same samples, key by key."""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+
+import numpy as np
+from monitor_graph import Watch, events_of
+from ros_graph import MonitorProcess
+from scipy.spatial.transform import Rotation
+from sensor_msgs.msg import Imu
+from tosses import MOMENTS, middle_axis_crossings, required, toss
+
+from eps_ros.cli import main
+
+#: The sensor publishes at its own rate, as an IMU driver does [Hz].
+RATE = 100.0
+
+
+def _params_file(path, sensor):
+    """A params file for both nodes: the racquet, and the rotation sensor -> body."""
+    q = Rotation.from_matrix(sensor.T).as_quat()
+    path.write_text(
+        "/**:\n  ros__parameters:\n    system: euler_top\n    euler_top:\n"
+        f"      inertia: {[float(x) for x in np.diag(MOMENTS).ravel()]}\n"
+        f"    sensor:\n      rotation: {[float(x) for x in q]}\n")
+    return path
+
+
+def _imu(t, omega):
+    msg = Imu()
+    sec = math.floor(t)
+    msg.header.stamp.sec, msg.header.stamp.nanosec = sec, int(round((t - sec) * 1e9))
+    msg.header.frame_id = "imu"
+    msg.orientation_covariance[0] = -1.0        # REP-145: no orientation estimate
+    msg.angular_velocity.x, msg.angular_velocity.y, msg.angular_velocity.z = map(float, omega)
+    return msg
+
+
+def test_an_imu_topic_is_watched_as_the_params_files_body(tmp_path, probe, start_monitor,
+                                                           capsys):
+    """Two tosses about the middle axis, published as sensor_msgs/Imu from a sensor 3 degrees
+    off the principal axes: the monitor (input.type imu) reports each flip, at the exact
+    crossing within one sample, with the events eps-ros monitor gives on the same samples."""
+    rng = np.random.default_rng(3)
+    first = toss(rng, axis=1)
+    second = toss(rng, axis=1, sensor=first.sensor)     # one body, one sensor
+    params = _params_file(tmp_path / "racquet.yaml", first.sensor)
+    # the second toss 10 s after the first: each is a window of its own offline
+    samples = [(10.0 * k + t, w) for k, item in enumerate((first, second))
+               for t, w in zip(item.t, item.omega)]
+    samples = [(math.floor(t) + 1e-9 * round((t - math.floor(t)) * 1e9), w)
+               for t, w in samples]
+    mon = start_monitor(params_file=params, params={"input.type": "imu",
+                                                    "input.topic": "imu/data"})
+    watch = Watch(probe, mon.namespace, state=False)
+    publisher = probe.node.create_publisher(Imu, mon.topic("imu/data"), 10)
+    probe.spin_until(lambda: publisher.get_subscription_count() > 0, 30,
+                     f"the monitor's imu/data subscription ({mon.log()})")
+    for t, w in samples:
+        publisher.publish(_imu(t, w))
+        time.sleep(1.0 / RATE)      # the sensor's own rate, not a wait for an outcome
+    status = watch.wait_monitored(mon, samples[-1][0])
+    assert int(status["states"]) == len(samples), status
+    assert status["system"] == "euler_top" and int(status["ignored_states"]) == 0, status
+    live = events_of(watch.events)
+
+    csv = tmp_path / "imu.csv"
+    csv.write_text("t,wx,wy,wz\n" + "".join(
+        ",".join(repr(float(x)) for x in (t, *w)) + "\n" for t, w in samples))
+    assert main(["monitor", str(csv), "--params-file", str(params), "--json",
+                 "--window", ":5", "--window", "5:"]) == 0
+    offline = [json.loads(x) for x in capsys.readouterr().out.splitlines()]
+    for x in offline:
+        del x["recording"], x["window"]
+    # live, the second toss begins where the first ended: a gap 10 s long, the rest equal
+    assert [e.values for e in live if e.kind != "gap"] == offline
+    flips = [e.f("crossing_time") for e in live if e.kind == "flip"]
+    exact = [10.0 * k + c for k, item in enumerate((first, second))
+             for c in middle_axis_crossings(item)]
+    must = [10.0 * k + c for k, item in enumerate((first, second))
+            for c in required(item, middle_axis_crossings(item))]
+    # every flip at an exact crossing within a sample; every crossing the flight shows found
+    assert len(must) >= 2 and all(min(abs(c - x) for x in exact) < 1.0 / RATE for c in flips)
+    assert all(any(abs(c - x) < 1.0 / RATE for c in flips) for x in must), (flips, must)
+
+
+def test_a_sensor_input_without_its_topic_or_with_a_bad_rotation_is_refused(
+        tmp_path, monitor_exe, node_logs):
+    """input.type imu without input.topic, and a sensor.rotation that is not a unit
+    quaternion: the node does not start, and says what is wrong and what is allowed."""
+    cases = [({"input.type": "imu"}, ["input.topic", "/imu/data"]),
+             ({"input.type": "imu", "input.topic": "imu", "sensor.rotation": [0.0, 0.0, 0.0, 2.0]},
+              ["sensor.rotation", "norm 2", "unit quaternion"]),
+             ({"input.type": "gps", "input.topic": "fix"}, ["input.type", "imu", "odometry"])]
+    for params, words in cases:
+        bad = MonitorProcess(monitor_exe, node_logs, params=params)
+        assert bad.proc.wait(60) == 1, bad.log()
+        log = bad.log()
+        assert "cannot start" in log and "Traceback" not in log, log
+        assert all(w in log for w in words), (words, log)
+
+
+def test_a_parameter_change_rebuilds_the_sensors_model(tmp_path, probe, start_monitor):
+    """euler_top.inertia set live on a monitor watching a sensor: a new revision of the
+    model, whose middle axis is then z; a bad inertia refused with its reason."""
+    params = _params_file(tmp_path / "racquet.yaml", np.eye(3))
+    mon = start_monitor(params_file=params, params={"input.type": "imu",
+                                                    "input.topic": "imu/data"})
+    negative = [float(x) for x in np.diag([1.0, 2.0, -3.0]).ravel()]
+    result = probe.set_one(mon.node, "euler_top.inertia", negative)
+    assert not result.successful and "euler_top.inertia" in result.reason, result.reason
+    middle_z = [float(x) for x in np.diag([3.0, 1.0, 2.0]).ravel()]
+    assert probe.set_one(mon.node, "euler_top.inertia", middle_z).successful
+    watch = Watch(probe, mon.namespace, state=False)
+    publisher = probe.node.create_publisher(Imu, mon.topic("imu/data"), 10)
+    probe.spin_until(lambda: publisher.get_subscription_count() > 0, 30, "the subscription")
+    publisher.publish(_imu(1.0, [0.0, 0.0, 5.0]))     # about z, the middle axis of 3:1:2
+    status = watch.wait_tracking(mon, "euler_top", revision=1, timeout=30)
+    assert status["stability"] == "unstable" and float(status["angle"]) < 1e-9, status
