@@ -68,6 +68,13 @@ def build_parser():
         p.set_defaults(workers=0, scheduler=None)
     sub.choices["monitor"].add_argument("--rerun", metavar="FILE.rrd",
                                         help="also write the monitor's Rerun recording")
+    sub.choices["monitor"].add_argument("--workers", type=int, default=0, metavar="N",
+                                        help="read the recordings on N local worker processes "
+                                             "(Dask, on 127.0.0.1), one task each; 0 = here")
+    sub.choices["monitor"].add_argument("--scheduler", metavar="ADDRESS",
+                                        help="read them on the Dask cluster at ADDRESS, e.g. "
+                                             "tcp://HOST:8786 (the paths must be readable "
+                                             "there)")
     sub.choices["fit"].add_argument("--output", metavar="FITTED.yaml",
                                     help="write a params file with the fitted inertia")
     sim = sub.choices["simulate"]

@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 import math
 import sys
+from dataclasses import dataclass, field
+from functools import partial
 
 import numpy as np
 
@@ -72,58 +74,96 @@ def _open(path, model, topic):
     labels = group = None
     if model.given:
         labels, group = model.simulation.system.labels, model.simulation.model.group
-    recording = open_recording(path, labels=labels, group=group, topic=topic)
-    return recording
+    return open_recording(path, labels=labels, group=group, topic=topic)
+
+
+@dataclass
+class Report:
+    """What the monitor found in one recording: plain values, so a Dask worker can send it.
+
+    ``events`` holds (window, kind, t, level, sentence, angle, values as eps/events'
+    texts); ``trace`` the (t, omega, angle, pose) of every state tracked when asked
+    (``--rerun``); ``description`` the system's document; ``error`` the one line of a
+    bad recording.
+    """
+
+    path: str
+    error: str = None
+    description: dict = None
+    events: list = field(default_factory=list)
+    trace: list = field(default_factory=list)
+
+
+def report(path, labels, group, topic, description, windows, rotation, trace=False):
+    """Return the Report of the recording at ``path`` (the task of one Dask worker)."""
+    out = Report(path)
+    try:
+        recording = open_recording(path, labels=labels, group=group, topic=topic)
+        doc = recording.description if recording.description is not None else description
+        # a recording is reported whole or not at all: its events wait for its end
+        for window, event, lines in watch(recording, description, windows, rotation,
+                                          trace=out.trace if trace else None):
+            out.events.append((window, event.kind, event.t, event.level,
+                               sentence(event, lines.name), event.angle,
+                               {k: value_text(v) for k, v in event_values(event).items()}))
+    except RecordingError as exc:
+        return Report(path, error=str(exc))
+    out.description = doc
+    return out
 
 
 def monitor(args):
-    """Print the events of each recording (``eps-ros monitor``); 2 on a bad recording."""
+    """Print the events of each recording (``eps-ros monitor``); 2 on a bad recording.
+
+    With ``--workers`` or ``--scheduler`` the recordings are read on Dask, one task
+    each (the paths must be readable there); the output is the same, in the same order.
+    """
+    from .cluster import chunk_runner
     model = _Model(args)
-    windows = [parse_window(w) for w in args.window or []]
-    rotation = model.rotation()
+    labels = group = None
+    if model.given:
+        labels, group = model.simulation.system.labels, model.simulation.model.group
+    task = partial(report, labels=labels, group=group, topic=args.topic,
+                   description=model.description,
+                   windows=[parse_window(w) for w in args.window or []],
+                   rotation=model.rotation(), trace=bool(args.rerun))
     mirror = None
     status = 0
-    for path in args.recordings:
-        try:
-            recording = _open(path, model, args.topic)
-            description = None if recording.description is not None else model.description
-            # a recording is reported whole or not at all: its events wait for its end
-            found = list(watch(recording, description, windows, rotation))
-        except RecordingError as exc:
-            print(f"eps-ros: error: {exc}", file=sys.stderr)
-            status = 2
-            continue
-        if args.rerun and found:
-            mirror = _mirror(args.rerun, recording, description, found, mirror)
-        for window, event, lines in found:
-            if args.json:
-                values = {k: value_text(v) for k, v in event_values(event).items()}
-                values.update(recording=path, window=None if window == (-math.inf, math.inf)
-                              else window_text(window))
-                print(json.dumps(values))
-            else:
-                where = "" if window == (-math.inf, math.inf) else f" [{window_text(window)}]"
-                print(f"{path}{where}: t = {event.t:.6g} s: {event.kind}: "
-                      f"{sentence(event, lines.name)}")
+    with chunk_runner(args.workers, args.scheduler) as runner:
+        reports = runner(task, args.recordings) if runner is not None else \
+            map(task, args.recordings)
+        for found in reports:
+            if found.error is not None:
+                print(f"eps-ros: error: {found.error}", file=sys.stderr)
+                status = 2
+                continue
+            if args.rerun and found.events:
+                mirror = _mirror(args.rerun, found, mirror)
+            _print(found, args.json)
     if mirror is not None:
-        mirror.close()
-        print(f"eps-ros: the monitor's recording is {args.rerun}", file=sys.stderr)
+        print(f"eps-ros: the monitor's recording is {', '.join(mirror.files)} (open it with: "
+              f"rerun {' '.join(mirror.files)})", file=sys.stderr)
     return status
 
 
-def _mirror(path, recording, description, found, mirror):
-    """Write the events (and the angle of each) into a Rerun file on the recording's clock."""
-    from .mirror.monitor_mirror import MonitorMirror
-    doc = recording.description if recording.description is not None else description
-    if mirror is None:
-        mirror = MonitorMirror("save", path, "", "eps-ros monitor", lambda *a: None)
-    lines = found[0][2]
-    mirror.describe(doc, lines)
-    for _, event, lines in found:
-        mirror.angle(event.t, event.angle)
-        mirror.event(event.t, event.kind, event.level, sentence(event, lines.name),
-                     event.angle)
-    mirror.flush(force=True)
+def _print(found, as_json):
+    for window, kind, t, _, text, _, values in found.events:
+        whole = window == (-math.inf, math.inf)
+        if as_json:
+            print(json.dumps({**values, "recording": found.path,
+                              "window": None if whole else window_text(window)}))
+        else:
+            where = "" if whole else f" [{window_text(window)}]"
+            print(f"{found.path}{where}: t = {t:.6g} s: {kind}: {text}")
+
+
+def _mirror(path, found, mirror):
+    """Add one recording's states and events to the Rerun files at ``path``."""
+    from .mirror.replay_mirror import ReplayMirror
+    mirror = mirror or ReplayMirror(path)
+    mirror.add(found.path, found.description, found.trace,
+               [(t, kind, level, text, angle) for _, kind, t, level, text, angle, _ in
+                found.events])
     return mirror
 
 

@@ -186,3 +186,41 @@ def test_a_scheduler_and_worker_on_one_host_serve_a_client_on_another(tmp_path):
     for (direction, index, stability), line in zip(there["lines"], here.lines):
         np.testing.assert_allclose(direction, line.omega, rtol=0, atol=1e-12)
         assert (index, tuple(stability)) == (line.index, line.stability)
+
+
+@cluster
+def test_many_recordings_are_monitored_on_the_cluster_with_the_same_output(runner, tmp_path,
+                                                                           capsys):
+    """eps-ros monitor on six toss recordings and a bad one, on the cluster: the lines of
+    the run in one process, in the same order; the bad one refused in its one line."""
+    from tosses import MOMENTS, toss
+
+    from eps_ros.cli import main
+    rng = np.random.default_rng(77)
+    paths = []
+    for k in range(6):
+        item = toss(rng, axis=1)
+        path = tmp_path / f"toss{k}.csv"
+        path.write_text("t,wx,wy,wz\n" + "".join(
+            ",".join(repr(float(x)) for x in (t, *w)) + "\n" for t, w in zip(item.t,
+                                                                            item.omega)))
+        paths.append(str(path))
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t,wx,wy,wz\n0.0,1,2,x\n")
+    paths.insert(3, str(bad))
+    params = tmp_path / "racquet.yaml"
+    params.write_text("/**:\n  ros__parameters:\n    system: euler_top\n    euler_top:\n"
+                      f"      inertia: {[float(x) for x in np.diag(MOMENTS).ravel()]}\n")
+    argv = ["monitor", *paths, "--params-file", str(params), "--json"]
+    assert main(argv) == 2
+    here = capsys.readouterr()
+    from distributed import get_task_stream
+    with get_task_stream(runner.client) as stream:
+        assert main(argv + ["--scheduler", runner.client.scheduler.address]) == 2
+    there = capsys.readouterr()
+    assert there.out == here.out and there.err == here.err
+    assert here.err.count("\n") == 1 and "bad.csv" in here.err
+    assert len(here.out.splitlines()) >= 6
+    # one task per recording, on the cluster's workers
+    ran = [task for task in stream.data if task["key"].startswith("report")]
+    assert len(ran) == len(paths), [t["key"] for t in stream.data]

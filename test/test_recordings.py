@@ -411,3 +411,58 @@ def test_fit_writes_a_params_file_the_monitor_and_the_simulator_accept(tmp_path,
                  "--json"]) == 0
     kinds = [json.loads(x)["kind"] for x in capsys.readouterr().out.splitlines()]
     assert kinds.count("flip") == 4
+
+
+def _kinetic_angle_to_nearest(omega, description):
+    """The angle of omega to the nearest described steady half-line, written out here."""
+    inertia = np.array(description["inertia"])
+    best = math.pi
+    for motion in description["steady_motions"]:
+        d = np.array(motion["direction"])
+        for half in (d, -d):
+            c = omega @ inertia @ half / math.sqrt((omega @ inertia @ omega) *
+                                                  (half @ inertia @ half))
+            best = min(best, math.acos(max(-1.0, min(1.0, c))))
+    return best
+
+
+def test_rerun_draws_every_state_and_event_of_each_recording_on_its_clock(tmp_path, capsys):
+    """--rerun on two tosses: one file each, on the recording's clock; the angle of every
+    state (against the kinetic angle written out here), omega as recorded, the energy,
+    a marker per event at its time and angle, and no command, noise or reaction panel."""
+    from recordings import Recording, verify
+    rng = np.random.default_rng(12)
+    items = [toss(rng, axis=1, misalignment_deg=0.0) for _ in range(2)]
+    paths = [write_csv(tmp_path / f"toss{k}.csv", item.t, item.omega)
+             for k, item in enumerate(items)]
+    params = tmp_path / "racquet.yaml"
+    params.write_text("/**:\n  ros__parameters:\n    system: euler_top\n    euler_top:\n"
+                      f"      inertia: {[float(x) for x in np.diag(MOMENTS).ravel()]}\n")
+    out = tmp_path / "tosses.rrd"
+    assert main(["monitor", *paths, "--params-file", str(params), "--json",
+                 "--rerun", str(out)]) == 0
+    printed = [json.loads(x) for x in capsys.readouterr().out.splitlines()]
+    files = [out, tmp_path / "tosses-2.rrd"]
+    verify(*files)
+    principal = racquet()
+    for item, path, rrd in zip(items, paths, files):
+        rec = Recording(rrd)
+        assert len(rec.stores) == 1 and rec.blueprints == 1
+        ns = [int(round(t * 1e9)) for t in item.t]
+        angle = rec.series("/plots/angle")
+        assert [t for t, _ in angle] == ns
+        expected = [_kinetic_angle_to_nearest(w, principal) for w in item.omega]
+        np.testing.assert_allclose([v[0] for _, v in angle], expected, rtol=1e-9, atol=1e-12)
+        omega = rec.series("/plots/omega")
+        np.testing.assert_array_equal([v for _, v in omega], item.omega)
+        energy = [v[0] for _, v in rec.series("/plots/energy")]
+        np.testing.assert_allclose(energy, 0.5 * np.einsum("ij,j,ij->i", item.omega, MOMENTS,
+                                                           item.omega), rtol=1e-12)
+        events = [x for x in printed if x["recording"] == path]
+        assert any(x["kind"] == "flip" for x in events)
+        for x in events:
+            marks = rec.series(f"/plots/angle/{x['kind']}")
+            assert (int(round(float(x["sim_time"]) * 1e9)), [float(x["angle"])]) in marks, x
+        for empty in ("/plots/effort", "/plots/noise", "/plots/reaction"):
+            assert not rec.series(empty), empty
+        assert len(rec.rows["/phase/trajectory"]) > 0

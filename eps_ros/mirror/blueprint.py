@@ -24,16 +24,23 @@ class Views:
     constrained: bool     # A is not empty: the reaction is worth a plot
     energy: float         # of the initial condition: the energy axis spans [0, 1.25 T]
     trajectory_start: float = 0.0   # sim time the trails begin at [s]
+    recorded: bool = False  # a recording monitored offline: no command, noise or reaction
 
 
 def views_of(doc, lines, space):
     """Return the Views of a description: both nodes' files carry the same layout for it.
 
-    ``lines`` is read_description(doc), ``space`` its phase space (or None).
+    ``lines`` is read_description(doc), ``space`` its phase space (or None).  A
+    recording monitored offline (``doc["recorded"]``: ``{"poses": bool}``) has its
+    states and, where it recorded them, its poses; nothing else.
     """
-    return Views(str(doc.get("group", "none")), space is not None,
-                 lines.system.n_constraints > 0, float(doc["energy"]),
-                 float(doc.get("trajectory_start", 0.0)))
+    recorded = doc.get("recorded")
+    group = str(doc.get("group", "none"))
+    if recorded is not None and not recorded.get("poses"):
+        group = "none"          # no attitude recorded: no body to draw
+    return Views(group, space is not None,
+                 lines.system.n_constraints > 0 and recorded is None, float(doc["energy"]),
+                 float(doc.get("trajectory_start", 0.0)), recorded is not None)
 
 
 def _trails(start, *paths):
@@ -75,10 +82,11 @@ def default_blueprint(views: Views):
             origin="/plane", name="the sleigh from above: its blade at O (blue) and the path of "
                                   "O, its centre of mass (yellow) and its path",
             overrides=_trails(views.trajectory_start, CONTACT_TRAIL, MASS_TRAIL)))
-    plots = [_series("/plots/omega", "quasi-velocities omega"),
-             _series("/plots/effort", "command u on eps/effort (generalized force)"),
-             _series("/plots/noise", "process noise beside u (noise.process)"),
-             _series("/plots/angle", "angle to the nearest steady half-line [rad], events")]
+    plots = [_series("/plots/omega", "quasi-velocities omega")]
+    if not views.recorded:
+        plots += [_series("/plots/effort", "command u on eps/effort (generalized force)"),
+                  _series("/plots/noise", "process noise beside u (noise.process)")]
+    plots.append(_series("/plots/angle", "angle to the nearest steady half-line [rad], events"))
     if views.constrained:
         plots.append(_series("/plots/reaction", "constraint reaction A^T lambda"))
     # from 0: a conserved energy is a flat line, not its rounding (1e-15) blown up

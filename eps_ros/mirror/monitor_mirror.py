@@ -42,14 +42,22 @@ class MonitorMirror:
         self.files = []         # every file written, in order
         self.simulator_file = ""    # the simulator's file of the current recording
         self.rows = []          # (t_ns, angle)
+        self._shared = False    # the recording is another's (describe's ``recording``)
         self._last_flush = time.monotonic()
 
-    def describe(self, doc, lines):
+    def describe(self, doc, lines, recording=None):
         """Follow a description (``lines``: read_description(doc)).
 
         A new simulator run (recording id) opens a new recording; a system of
-        another kind changes the layout, as the simulator's file does.
+        another kind changes the layout, as the simulator's file does.  An open
+        ``recording`` is joined instead (its owner writes the layout and closes it).
         """
+        if recording is not None:
+            self.close()
+            self.recording, self._shared = recording, True
+            self.recording_id, self.views = lines.recording_id, None
+            recording.stream.log("plots/angle", rr.SeriesLines(names="angle"), static=True)
+            return
         system, recording_id, sim_time = lines.name, lines.recording_id, doc.get("sim_time", 0.0)
         views = views_of(doc, lines, phase_space(lines))
         if recording_id == self.recording_id:
@@ -120,8 +128,9 @@ class MonitorMirror:
         """Send what is kept and close the recording."""
         if self.recording is not None:
             self.flush(force=True)
-            self.recording.close()
-            self.recording = None
+            if not self._shared:
+                self.recording.close()
+            self.recording, self._shared = None, False
 
     def saved(self):
         """Return the line naming this run's files and the command that opens them, or None.

@@ -32,7 +32,8 @@ from .document import markdown
 from .recording import LEVELS, Recording, set_time, time_column
 from .settings import default_path
 
-#: Geometry rows (trails, body, sleigh) per wall second at most.
+#: Geometry rows (trails, body, sleigh) per wall second at most (per second of a
+#: recording's own clock when it is replayed).
 GEOMETRY_RATE = 60.0
 FAINT = (120, 120, 140, 90)
 #: Distinct colours of the components of omega and of the reaction (matplotlib's tab10).
@@ -59,9 +60,11 @@ class SimulatorMirror:
         return cls(Recording(mode, recording_id, path=path, url=params["rerun.url"], log=log),
                    named=not params["rerun.path"])
 
-    def __init__(self, recording: Recording, named=False):
+    def __init__(self, recording: Recording, named=False, replay=False):
         self.recording = recording
         self.named = named      # the file name is the default one (not a rerun.path)
+        # a recording replayed offline is thinned on its own clock, not on the wall's
+        self.replay = replay
         self.stream = recording.stream
         self.rows = []          # (t_ns, omega, reaction, pose values) as published
         self.doc = self.lines = self.space = self.views = None
@@ -135,8 +138,9 @@ class SimulatorMirror:
         # one entity of n series per quantity: a chunk per batch costs ~1.4 kB on disk
         send("plots/omega", times, rr.Scalars.columns(scalars=omega))
         zero = (0.0,) * omega.shape[1]
-        send("plots/effort", times, rr.Scalars.columns(
-            scalars=np.array([zero if r[4] is None else r[4] for r in rows], dtype=float)))
+        if not self.views.recorded:
+            send("plots/effort", times, rr.Scalars.columns(
+                scalars=np.array([zero if r[4] is None else r[4] for r in rows], dtype=float)))
         if any(r[5] is not None for r in rows):
             send("plots/noise", times, rr.Scalars.columns(
                 scalars=np.array([zero if r[5] is None else r[5] for r in rows], dtype=float)))
@@ -145,6 +149,8 @@ class SimulatorMirror:
                 scalars=np.array([r[2] for r in rows], dtype=float)))
         energy = 0.5 * np.einsum("ij,jk,ik->i", omega, self.lines.inertia, omega)
         send("plots/energy", times, rr.Scalars.columns(scalars=energy))
+        if self.replay:
+            elapsed = 1e-9 * float(ns[-1] - ns[0])
         keep = np.unique(np.linspace(0, len(rows) - 1, max(1, math.ceil(
             elapsed * GEOMETRY_RATE))).round().astype(int))
         self._geometry(ns[keep], omega[keep], [rows[i][3] for i in keep])
@@ -233,26 +239,32 @@ class SimulatorMirror:
 
     def _draw_phase(self, space, lines, two_t):
         stream = self.stream
+        # sizes in units of the level's longest semi-axis: a racquet's omega of 30 rad/s
+        # and the Suslov top's of 1 rad/s are drawn alike
+        size = math.sqrt(two_t / space_scale(space))
         if space.surface is not None:
             stream.log("phase/energy_level", rr.LineStrips3D(
-                scene.ellipsoid_wireframe(space.surface, two_t), colors=[FAINT], radii=0.002))
+                scene.ellipsoid_wireframe(space.surface, two_t), colors=[FAINT],
+                radii=0.002 * size))
         if space.curve is not None:
             metric, basis = space.curve
             # no label: a closed curve's label sits at its centre, on the lines' labels
             stream.log("phase/constraint", rr.LineStrips3D(
-                [scene.ellipse(metric, two_t, basis)], colors=[(200, 200, 210)], radii=0.005))
+                [scene.ellipse(metric, two_t, basis)], colors=[(200, 200, 210)],
+                radii=0.005 * size))
         for k, (label, segment, stability) in enumerate(
                 scene.half_line_segments(lines, space, two_t / 2.0)):
             stream.log(f"phase/steady/{k}", rr.LineStrips3D(
-                [segment], colors=[scene.STABILITY_COLORS[stability]], radii=0.012,
+                [segment], colors=[scene.STABILITY_COLORS[stability]], radii=0.012 * size,
                 labels=[label]))
         for k, (label, strip, stability) in enumerate(
                 scene.family_curves(lines, space, two_t / 2.0)):
             stream.log(f"phase/family/{k}", rr.LineStrips3D(
-                [strip], colors=[scene.STABILITY_COLORS[stability]], radii=0.01,
+                [strip], colors=[scene.STABILITY_COLORS[stability]], radii=0.01 * size,
                 labels=[label]))
-        stream.log(PHASE_TRAIL, rr.Points3D.from_fields(radii=0.01, colors=[TRAIL]), static=True)
-        stream.log("phase/state", rr.Points3D.from_fields(radii=0.03, colors=[TRAIL]),
+        stream.log(PHASE_TRAIL, rr.Points3D.from_fields(radii=0.01 * size, colors=[TRAIL]),
+                   static=True)
+        stream.log("phase/state", rr.Points3D.from_fields(radii=0.03 * size, colors=[TRAIL]),
                    static=True)
         stream.log("phase/axes", rr.Arrows3D(
             vectors=np.eye(3)[:len(space.names)] * math.sqrt(two_t / space_scale(space)),

@@ -45,7 +45,7 @@ class _Track:
 
 
 def watch(recording, description=None, windows=(), rotation=None, angle_tolerance=0.05,
-          dwell_time=0.0):
+          dwell_time=0.0, trace=None):
     """Yield (window, Event, SteadyLines) for every event of ``recording``, in time order.
 
     Parameters
@@ -60,6 +60,9 @@ def watch(recording, description=None, windows=(), rotation=None, angle_toleranc
         From the sensor's frame to the body frame (:func:`.sensor.check_rotation`).
     angle_tolerance, dwell_time : float
         The detector's (:class:`ReversalDetector`).
+    trace : list, optional
+        Gets (t, omega in the body frame, angle to the nearest half-line, the latest
+        pose or None) of every state tracked (what ``--rerun`` draws).
 
     """
     doc = recording.description if recording.description is not None else description
@@ -69,6 +72,8 @@ def watch(recording, description=None, windows=(), rotation=None, angle_toleranc
     lines = read_description(doc)
     tracks = [_Track(w) for w in (windows or [(-math.inf, math.inf)])]
     frame = SensorFrame(rotation, lines.group)
+    pose = None         # the latest attitude, for the trace (a yaw alone is not drawn)
+
     def finish(track):
         events = track.detector.release() if track.detector is not None else []
         track.detector = None
@@ -92,6 +97,7 @@ def watch(recording, description=None, windows=(), rotation=None, angle_toleranc
                                      f"t = {t!r} s; {lines.name} has n = {lines.n}")
         else:
             value = frame.attitude(value)
+            pose = value if lines.group == "so3" else None
         for track in tracks:
             a, b = track.window
             if t > b:
@@ -102,6 +108,8 @@ def watch(recording, description=None, windows=(), rotation=None, angle_toleranc
                 if track.detector is None:
                     track.detector = ReversalDetector(lines, angle_tolerance, dwell_time)
                 events = track.detector.observe_state(t, omega)
+                if trace is not None and track.detector.last is not None:
+                    trace.append((t, list(omega), track.detector.last[1], pose))
             elif track.detector is not None:
                 events = track.detector.observe_pose(t, value)
             else:
