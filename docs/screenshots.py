@@ -1,7 +1,8 @@
 """make screenshots: record the default run of three systems and picture what Rerun shows.
 
 For the Suslov top, the Chaplygin sleigh, the Euler top and a symmetric top (its family
-of steady motions drawn on the energy level): both nodes run with
+of steady motions drawn on the energy level), and a toss of the example recording
+monitored offline (``eps-ros monitor --rerun``): both nodes run with
 ``rerun.mode save`` (faster than real time, so each run is a few wall seconds), are
 stopped with SIGINT, and their two files are opened together in a headless Rerun
 viewer; once everything has loaded (a file is loaded chunk by chunk) the viewer
@@ -37,8 +38,26 @@ RUNS = {
 }
 
 
+#: Recordings monitored offline (eps-ros monitor --rerun): name -> its arguments
+OFFLINE = {
+    # the example export's first toss, its flight only
+    "racquet_toss": ["examples/data/racquet", "--params-file", "config/racquet.yaml",
+                     "--window", "0:1.1"],
+}
+
+
+def record_offline(name, folder):
+    """Monitor a shipped recording with ``eps-ros monitor --rerun``; return its file."""
+    path = os.path.join(folder, f"{name}.rrd")
+    subprocess.run([os.path.join(BIN, "eps-ros"), "monitor", *OFFLINE[name], "--rerun", path],
+                   cwd=os.path.dirname(HERE), check=True, stdout=subprocess.DEVNULL)
+    return [path]
+
+
 def record(system, folder):
     """Run both nodes for ``system``; return their two .rrd files."""
+    if system in OFFLINE:
+        return record_offline(system, folder)
     params, seconds = RUNS[system]
     files = [os.path.join(folder, f"{system}-{node}.rrd") for node in ("simulator", "monitor")]
     namespace = f"/shots{os.getpid()}"
@@ -77,7 +96,8 @@ def picture(files, out, port=9879):
 def main():
     """Record and picture every chosen system."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--systems", nargs="+", default=list(RUNS), choices=list(RUNS))
+    parser.add_argument("--systems", nargs="+", default=[*RUNS, *OFFLINE],
+                        choices=[*RUNS, *OFFLINE])
     parser.add_argument("--keep", help="also keep the recordings in this folder")
     args = parser.parse_args()
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
