@@ -2,12 +2,13 @@
 
 A Suslov-top run at 1 kHz (eps/state, eps/odom, eps/description, as a simulator
 records them) is written with rosbags (MCAP) for two lengths.  For each, the same
-command measures the wall time of reading every message alone (rosbags' AnyReader
-with deserialisation) and of the whole offline monitor (:func:`watch`: reading,
-detection, events), the real-time factor of the monitor (recorded seconds per
-wall second), and the peak of Python's allocations (tracemalloc) for both lengths:
-streaming means the peak does not grow with the recording.  Writes
-bench/results/recordings.json.  Usage: python bench/recordings.py [--seconds 60]
+command measures the wall time of rosbags iterating the messages' bytes alone (the
+floor of any reader built on it) and deserialising each; of reading every item as
+the monitor does (the fields it needs, decoded where they lie); and of the whole
+offline monitor (:func:`watch`: reading, detection, events), with its real-time
+factor (recorded seconds per wall second) and the peak of Python's allocations
+(tracemalloc) for both lengths: streaming means the peak does not grow with the
+recording.  Writes bench/results/recordings.json.  Usage: python bench/recordings.py [--seconds 60]
 """
 
 import argparse
@@ -53,7 +54,7 @@ def make_bag(folder, seconds):
 
 
 def read_alone(path):
-    """Read and deserialise every message of the bag (the floor for the monitor)."""
+    """Read every item of the bag as the monitor does (the floor for the monitor)."""
     recording = open_recording(path)
     count = 0
     for _ in recording.items():
@@ -61,8 +62,24 @@ def read_alone(path):
     return count
 
 
+def rosbags_floor(path, deserialize):
+    """Iterate the bag's messages with rosbags alone (and deserialise each, if asked)."""
+    from pathlib import Path
+
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+    with AnyReader([Path(path)], default_typestore=get_typestore(Stores.ROS2_KILTED)) as r:
+        for connection, _, raw in r.messages():
+            if deserialize:
+                r.deserialize(raw, connection.msgtype)
+
+
 def measure(path, seconds):
     out = {"recorded_s": seconds}
+    for key, deserialize in (("rosbags_bytes_s", False), ("rosbags_deserialize_s", True)):
+        started = time.perf_counter()
+        rosbags_floor(path, deserialize)
+        out[key] = time.perf_counter() - started
     started = time.perf_counter()
     out["items"] = read_alone(path)
     out["read_alone_s"] = time.perf_counter() - started
@@ -89,7 +106,10 @@ def main():
         for seconds in (args.seconds / 2, args.seconds):
             run = measure(make_bag(folder, seconds), seconds)
             results["runs"].append(run)
-            print(f"{seconds:g} s at 1 kHz: read alone {run['read_alone_s']:.2f} s, monitor "
+            print(f"{seconds:g} s at 1 kHz: rosbags bytes only {run['rosbags_bytes_s']:.2f} s "
+                  f"({seconds / run['rosbags_bytes_s']:.0f} x real time), rosbags deserialising "
+                  f"{run['rosbags_deserialize_s']:.2f} s; read alone {run['read_alone_s']:.2f} s, "
+                  f"monitor "
                   f"{run['monitor_s']:.2f} s ({run['monitor_over_read']:.2f} x reading, "
                   f"{run['real_time_factor']:.0f} x real time), peak allocations "
                   f"{run['peak_alloc_MiB']:.1f} MiB, events {run['events']}")

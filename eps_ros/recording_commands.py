@@ -46,6 +46,12 @@ class _Model:
             self._doc = describe(self.simulation, parameters=self.params)
         return self._doc
 
+    def reading(self):
+        """Return (labels, group) a recording is read with: the params file's, or None."""
+        if not self.given:
+            return None, None
+        return self.simulation.system.labels, self.simulation.model.group
+
     def rotation(self):
         """Return the sensor rotation matrix (--sensor-rotation, else sensor.rotation), or None."""
         values = self.args.sensor_rotation
@@ -69,12 +75,6 @@ def _number(text):
     return True
 
 
-def _open(path, model, topic):
-    """Open a recording, with the params file's labels and group when there is one."""
-    labels = group = None
-    if model.given:
-        labels, group = model.simulation.system.labels, model.simulation.model.group
-    return open_recording(path, labels=labels, group=group, topic=topic)
 
 
 @dataclass
@@ -120,9 +120,7 @@ def monitor(args):
     """
     from .cluster import chunk_runner
     model = _Model(args)
-    labels = group = None
-    if model.given:
-        labels, group = model.simulation.system.labels, model.simulation.model.group
+    labels, group = model.reading()
     task = partial(report, labels=labels, group=group, topic=args.topic,
                    description=model.description,
                    windows=[parse_window(w) for w in args.window or []],
@@ -179,7 +177,8 @@ def fit(args):
     system = model.simulation.system
     runs = []
     for path in args.recordings:
-        recording = _open(path, model, args.topic)
+        labels, group = model.reading()
+        recording = open_recording(path, labels=labels, group=group, topic=args.topic)
         runs += _runs(recording, windows, rotation)
     result = fit_inertia(system, runs)
     doc = {"inertia": result.inertia.tolist(), "inertia_std": result.inertia_std.tolist(),

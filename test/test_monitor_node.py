@@ -18,9 +18,7 @@ import pytest
 from closed_forms import euler_half_period, suslov_rate, suslov_transit
 from diagnostic_msgs.msg import DiagnosticArray
 from monitor_graph import STREAM, Watch, events_of, kinds, kinetic_angle
-from nav_msgs.msg import Odometry
 from rcl_interfaces.srv import DescribeParameters
-from rclpy.serialization import serialize_message
 from ros_graph import LATCHED, PROMPT_EXIT, MonitorProcess
 from scipy.integrate import solve_ivp
 from sensor_msgs.msg import JointState
@@ -33,7 +31,6 @@ from eps_ros.dynamics.group import quat_to_matrix
 from eps_ros.dynamics.simulation import Simulation
 from eps_ros.host.stamps import sim_time
 from eps_ros.nodes.graph import LOG_INTERVAL
-from eps_ros.nodes.messages import serialized_stamp
 from eps_ros.nodes.messages import stamp as ros_stamp
 
 TOL = 0.05            # the monitor's default angle_tolerance
@@ -526,10 +523,3 @@ def test_monitor_exits_cleanly_on_sigterm_and_refuses_a_bad_start(probe, start_m
     assert "Traceback" not in bad.log()
 
 
-def test_serialized_stamp_reads_the_header_of_a_cdr_message():
-    for t in (0.0, 1e-9, 0.123456789, 12345.000000001, 2.0**31 - 1.5):
-        msg = Odometry()
-        msg.header.stamp = ros_stamp(t)
-        msg.header.frame_id = "odom"
-        assert serialized_stamp(serialize_message(msg)) == \
-            msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec

@@ -41,6 +41,28 @@ def _imu(t, omega):
     return msg
 
 
+def _prime(probe, watch, monitor, publisher, omega, t=-100.0):
+    """Publish the state ``omega`` at time ``t`` until the monitor has it; return its count.
+
+    Best effort has no retransmission: what a publisher sends before the monitor's
+    side of the match is up is lost, so the toss waits for a state that arrived.  The
+    toss starts long after ``t``: its tracking starts afresh (after a gap).
+    """
+    def arrived():
+        publisher.publish(_imu(t, omega))
+        status = watch.tracking(monitor)
+        return status is not None and int(status["states"]) > 0
+    probe.spin_until(arrived, 30, f"a state through the monitor ({monitor.log()})")
+    # the count once it stands still: two more reports of the monitor alike
+    def reports():
+        return [int(v["states"]) for status, v in monitor.statuses(watch.diagnostics)
+                if status.name.endswith(": tracking")]
+    before = len(reports())
+    probe.spin_until(lambda: len(reports()) >= before + 2 and reports()[-1] == reports()[-2],
+                     30, "the monitor's count of states to settle")
+    return reports()[-1]
+
+
 def test_an_imu_topic_is_watched_as_the_params_files_body(tmp_path, probe, start_monitor,
                                                            capsys):
     """Two tosses about the middle axis, published as sensor_msgs/Imu from a sensor 3 degrees
@@ -59,13 +81,12 @@ def test_an_imu_topic_is_watched_as_the_params_files_body(tmp_path, probe, start
                                                     "input.topic": "imu/data"})
     watch = Watch(probe, mon.namespace, state=False)
     publisher = probe.node.create_publisher(Imu, mon.topic("imu/data"), 10)
-    probe.spin_until(lambda: publisher.get_subscription_count() > 0, 30,
-                     f"the monitor's imu/data subscription ({mon.log()})")
+    primed = _prime(probe, watch, mon, publisher, samples[0][1])
     for t, w in samples:
         publisher.publish(_imu(t, w))
         time.sleep(1.0 / RATE)      # the sensor's own rate, not a wait for an outcome
     status = watch.wait_monitored(mon, samples[-1][0])
-    assert int(status["states"]) == len(samples), status
+    assert int(status["states"]) == primed + len(samples), status
     assert status["system"] == "euler_top" and int(status["ignored_states"]) == 0, status
     live = events_of(watch.events)
 
@@ -118,7 +139,8 @@ def test_a_parameter_change_rebuilds_the_sensors_model(tmp_path, probe, start_mo
     assert probe.set_one(mon.node, "euler_top.inertia", middle_z).successful
     watch = Watch(probe, mon.namespace, state=False)
     publisher = probe.node.create_publisher(Imu, mon.topic("imu/data"), 10)
-    probe.spin_until(lambda: publisher.get_subscription_count() > 0, 30, "the subscription")
-    publisher.publish(_imu(1.0, [0.0, 0.0, 5.0]))     # about z, the middle axis of 3:1:2
-    status = watch.wait_tracking(mon, "euler_top", revision=1, timeout=30)
-    assert status["stability"] == "unstable" and float(status["angle"]) < 1e-9, status
+    # about z, the middle axis of 3:1:2, until one state arrived
+    _prime(probe, watch, mon, publisher, [0.0, 0.0, 5.0], t=1.0)
+    event = watch.wait_events(["unstable_steady"], 1, monitor=mon)[0]
+    assert event.values["stability"] == "unstable" and event.f("angle") < 1e-9, event.values
+    assert event.hardware_id == "euler_top" and event.stamp == 1.0

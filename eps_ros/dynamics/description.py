@@ -139,14 +139,6 @@ def _dot(a, b):
     return sum(map(operator.mul, a, b))
 
 
-def _unit_max(w):
-    """Return w / max |w_i| (None at rest or when not finite): angles without underflow."""
-    size = max(map(abs, w), default=0.0)
-    if not 0.0 < size < math.inf:
-        return None
-    return tuple(x / size for x in w)
-
-
 class DescriptionError(ModelError):
     """An eps/description document that cannot be monitored (malformed, unknown schema)."""
 
@@ -230,6 +222,7 @@ class SteadyLines:
         # one state is a handful of dot products: plain Python on tuples beats numpy's
         # per-call cost (and its cold-cache cost between states) for n up to ~10
         self._rows = tuple(tuple(map(float, row)) for row in self.inertia)
+        self._last = None       # the last state asked about (:meth:`_state`)
         self._unit, self._metric = {}, {}
         for h in self.halves:
             d = h.direction / math.sqrt(h.direction @ self.inertia @ h.direction)
@@ -347,25 +340,45 @@ class SteadyLines:
         """Run the linear algebra of :meth:`e_folding_time` once (the first call loads code)."""
         np.linalg.eigvals(np.linalg.solve(np.eye(2), np.eye(2)))
 
-    def _norm2(self, w):
-        """Return w.I.w."""
-        return sum(x * _dot(row, w) for x, row in zip(w, self._rows))
+    def _state(self, omega):
+        """Return (w, u, Iu, u.I.u, size) of a state, u = w / size, size = max |w_i|.
 
-    def angle(self, omega, half, _along=None):
+        The monitor asks several questions of each state (its nearest half, an angle,
+        a side): the last state's answer is kept, so its metric is computed once.
+        """
+        w = omega if isinstance(omega, tuple) else tuple(map(float, omega))
+        if self._last is not None and self._last[0] == w:
+            return self._last
+        size = max(map(abs, w), default=0.0)
+        if 0.0 < size < math.inf:
+            u = tuple(x / size for x in w)
+            iu = tuple(_dot(row, u) for row in self._rows)
+            state = (w, u, iu, _dot(u, iu), size)
+        else:
+            state = (w, None, None, 0.0, size)
+        self._last = state
+        return state
+
+    def angle(self, omega, half):
         """Return the kinetic-energy angle between omega and a half-line (accurate near 0).
 
         Scale-free: omega is divided by its largest component first, so a motion of
         1e-300 rad/s (whose w.I.w underflows) has its angle like any other.
         """
-        w = omega if isinstance(omega, tuple) else tuple(map(float, omega))
+        w, u, iu, _, _ = self._state(omega)
         if half.family is not None:
             return self._family_angle(half.family, w)[0]
-        if _along is None:
-            w = _unit_max(w) or w
-        along = _dot(self._metric[half.key], w) if _along is None else _along
-        # the perpendicular part itself, not 1 - cos^2: no cancellation at small angles
-        perp = tuple(x - along * d for x, d in zip(w, self._unit[half.key]))
-        return math.atan2(math.sqrt(max(self._norm2(perp), 0.0)), along)
+        if u is None:
+            u, iu = w, tuple(_dot(row, w) for row in self._rows)
+        return self._line_angle(u, iu, half.key, _dot(self._metric[half.key], u))
+
+    def _line_angle(self, u, iu, key, along):
+        """Return the angle of u (with I u) to the half-line ``key``, given u.I.d."""
+        # the perpendicular part itself, not 1 - cos^2: no cancellation at small angles;
+        # I perp = I u - along I d
+        perp = [x - along * d for x, d in zip(u, self._unit[key])]
+        iperp = [x - along * m for x, m in zip(iu, self._metric[key])]
+        return math.atan2(math.sqrt(max(_dot(perp, iperp), 0.0)), along)
 
     def cosine(self, omega, half):
         """Return w.I.d / (|w|_I |d|_I) for a half-line d: its side of the hyperplane.
@@ -373,12 +386,12 @@ class SteadyLines:
         Positive on the half's side of the hyperplane kinetically orthogonal to its
         line, negative on the opposite half's side; 0 at rest.
         """
-        u = _unit_max(tuple(map(float, omega)))
+        _, u, _, nu, _ = self._state(omega)
         if u is None:
             return 0.0
         metric = self._metric[half.key] if half.family is None else \
             tuple(map(float, self.inertia @ np.asarray(self.unit(half))))
-        return _dot(metric, u) / math.sqrt(self._norm2(u))
+        return _dot(metric, u) / math.sqrt(nu)
 
     def family_geometry(self, k):
         """Return (U, points) of family k: U I-orthonormal on its span (or None), I-unit points."""
@@ -431,28 +444,28 @@ class SteadyLines:
         The half is a :class:`HalfLine` of an isolated line or the
         :class:`FamilyMember` of a family, whichever is nearer.
         """
-        w = tuple(map(float, omega))
-        u = _unit_max(w)
+        w, u, iu, nu, size = self._state(omega)
         if u is None or not (self._lines or self._families):
             return None
+        # T itself may underflow to 0 for a tiny motion: the angle does not
+        energy = 0.5 * size * size * nu
         found = None
         for k in range(len(self._families)):
             angle, member = self._family_angle(k, u)
             if member is not None and (found is None or angle < found[1]):
                 found = (FamilyMember(self, k, member), angle)
         if not self._lines:
-            return None if found is None else (found[0], found[1], 0.5 * self._norm2(w))
+            return None if found is None else (found[0], found[1], energy)
         best, along = None, 0.0
         for line in self._lines:
             c = _dot(self._metric[line.key], u)
             if best is None or abs(c) > abs(along):
                 best, along = line, c
         half = best if along >= 0.0 else self.half(best.line, -1)
-        angle = self.angle(u, half, abs(along))
+        angle = self._line_angle(u, iu, half.key, abs(along))
         if found is not None and found[1] < angle:
             half, angle = found
-        # T itself may underflow to 0 for a tiny motion: the angle does not
-        return half, angle, 0.5 * self._norm2(w)
+        return half, angle, energy
 
     def e_folding_time(self, half, energy):
         """Return 1 / max Re of the spectrum of (4.6) at the point of ``half`` with energy T.

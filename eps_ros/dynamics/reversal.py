@@ -239,8 +239,10 @@ class ReversalDetector:
         elif self._last_t is not None:
             step = t - self._last_t
             usual = max(self._spacing or 0.0, self.lines.state_spacing or 0.0)
-            if self._spaced >= SPACING_STATES and step > GAP_SPACINGS * usual:
+            if self._spaced >= SPACING_STATES and step > GAP_SPACINGS * usual > 0.0:
                 self._gap(self._last_t, t, "sim_time_jump")
+            elif step == 0.0:
+                pass    # a repeated stamp (a sensor's) is no spacing: 0 makes any step a jump
             elif self._spacing is None:
                 self._spacing, self._spaced = step, 1
             else:

@@ -7,7 +7,6 @@ building fresh messages costs more than integrating.
 from __future__ import annotations
 
 import math
-import struct
 from array import array
 
 from builtin_interfaces.msg import Time
@@ -102,18 +101,6 @@ class StateMessages:
             p, r = transform.transform.translation, transform.transform.rotation
             p.x, p.y = pose.position.x, pose.position.y
             r.x, r.y, r.z, r.w = q.x, q.y, q.z, q.w
-
-
-def serialized_stamp(data):
-    """Return the header stamp [s] of a serialized message that starts with a std_msgs/Header.
-
-    CDR puts a 4-byte encapsulation (its second byte says little or big endian)
-    before the first field, header.stamp: int32 sec, uint32 nanosec.  Reading
-    those 8 bytes lets the monitor decode only the eps/odom messages it needs.
-    """
-    order = "<" if data[1] & 1 else ">"
-    sec, nanosec = struct.unpack_from(order + "iI", data, 4)
-    return sec + 1e-9 * nanosec
 
 
 def diagnostic_status(name, level, message, hardware_id, values):

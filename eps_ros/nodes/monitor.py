@@ -27,7 +27,6 @@ from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import String
 
@@ -43,7 +42,7 @@ from ..host.parameter_policy import (
 from ..host.repeated_log import RepeatedLog
 from ..host.sensor_model import SensorModel
 from ..host.stamps import seconds, sim_time
-from ..recordings import RecordingError
+from ..recordings import RecordingError, cdr
 from ..recordings.sensor import INPUT_TYPES, SensorFrame, SensorMessages, check_rotation
 from .graph import (
     LATCHED,
@@ -56,7 +55,7 @@ from .graph import (
     open_mirror,
     status_name,
 )
-from .messages import diagnostic_status, diagnostics, serialized_stamp, stamp
+from .messages import diagnostic_status, diagnostics, stamp
 from .parameters import declare_all, parameter_value, resolve_custom_file, value_of
 from .runner import run_node
 
@@ -114,8 +113,7 @@ class MonitorNode(Node):
             waiting = "waiting for eps/description"
         else:
             waiting = self._watch_sensor()
-        # the first decoding and eigenvalue call load code (~20 ms): not on the first event
-        deserialize_message(serialize_message(Odometry()), Odometry)
+        # the first eigenvalue call loads code (~20 ms): not on the first event
         SteadyLines.warm_up()
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0, self._publish_diagnostics, clock=steady)
@@ -246,7 +244,8 @@ class MonitorNode(Node):
 
     def _follow_odom(self, wanted):
         if wanted and self._odom is None:
-            # raw: decoding every Odometry costs more than all the monitoring
+            # raw: decoding every Odometry costs more than all the monitoring (recordings.cdr
+            # reads the stamp, and the orientation where it is needed)
             self._odom = self.create_subscription(Odometry, "eps/odom", self._on_odom, STREAM,
                                                   raw=True)
         elif not wanted and self._odom is not None:
@@ -311,14 +310,13 @@ class MonitorNode(Node):
         group = self.lines.group
 
         def pose():
-            q = deserialize_message(data, Odometry).pose.pose.orientation
-            quaternion = (q.x, q.y, q.z, q.w)
+            x, y, z, w = quaternion = cdr.odometry_orientation(data)
             if not all(map(math.isfinite, quaternion)):
                 self._ignore("pose", "eps/odom orientation contains NaN or inf")
                 return None
-            return 2.0 * math.atan2(q.z, q.w) if group == "se2" else quaternion
+            return 2.0 * math.atan2(z, w) if group == "se2" else quaternion
 
-        self._publish(self.detector.observe_pose(serialized_stamp(data), pose), None)
+        self._publish(self.detector.observe_pose(cdr.stamp(data), pose), None)
 
     # -- output ---------------------------------------------------------------
     def _publish(self, events, header_stamp):

@@ -4,7 +4,8 @@ Every reader turns its file into one stream of ``(kind, t, value)`` items in tim
 order, on the recording's own clock (a bag's header stamps, a CSV's time column):
 
 - ``("state", t, omega)``: the n components of omega in the system's label order;
-- ``("pose", t, pose)``: where the recording has one (E(2) yaw, SO(3) quaternion x, y, z, w);
+- ``("pose", t, pose)``: where the recording has one (E(2) yaw, SO(3) quaternion x, y, z, w;
+  or a function returning it, or None when it is not finite: decoded only if needed);
 - ``("description", t, doc)``: an eps/description document recorded with a simulator run;
 - ``("segment", t, None)``: a new part starts (a phyphox START after a PAUSE): the
   motion before it is not continuous with the motion after.

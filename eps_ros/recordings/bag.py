@@ -11,10 +11,11 @@ Times are the messages' header stamps.
 from __future__ import annotations
 
 import os
+from functools import partial
 from pathlib import Path
 
-from . import RecordingError
-from .sensor import SENSOR_TYPES, SensorMessages
+from . import RecordingError, cdr
+from .sensor import JOINT_STATE, SENSOR_TYPES, SensorMessages
 
 STRING = "std_msgs/msg/String"
 
@@ -98,11 +99,16 @@ class BagRecording:
                         yield "description", None, doc
                     first = False
                     continue
+                if connection.topic == self._odom:
+                    # decoded only if the detector needs it (two per transit)
+                    yield "pose", cdr.stamp(raw), partial(self._odom_pose, raw)
+                    continue
+                if self.msgtype == JOINT_STATE:     # what the monitor needs, where it lies
+                    t, names, velocity = cdr.joint_state(raw)
+                    yield "state", t, self._sensor.by_name(names, velocity)
+                    continue
                 msg = self._reader.deserialize(raw, connection.msgtype)
                 t = _seconds(msg.header.stamp)
-                if connection.topic == self._odom:
-                    yield "pose", t, self._sensor.orientation(msg.pose.pose.orientation)
-                    continue
                 yield "state", t, self._sensor.omega(msg)
                 pose = self._sensor.pose(msg)
                 if pose is not None:
@@ -111,3 +117,6 @@ class BagRecording:
             raise
         except Exception as exc:
             raise RecordingError(f"{self.path}: cannot read {self.topic} ({exc})") from None
+
+    def _odom_pose(self, raw):
+        return self._sensor.attitude(cdr.odometry_orientation(raw))

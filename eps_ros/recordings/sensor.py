@@ -73,8 +73,14 @@ class SensorFrame:
         return self.R @ np.asarray(omega, float)
 
     def attitude(self, pose):
-        """Return the body's attitude, R_sensor R^T as a quaternion (x, y, z, w)."""
-        if self.R is None or self.group != "so3":
+        """Return the body's attitude, R_sensor R^T as a quaternion (x, y, z, w).
+
+        ``pose`` may be a function returning it (decoded only when needed): so is
+        the result then.
+        """
+        if callable(pose):
+            return lambda: self.attitude(pose())
+        if self.R is None or self.group != "so3" or pose is None:
             return pose
         from scipy.spatial.transform import Rotation
         return tuple((Rotation.from_quat(pose) * self._body_to_sensor).as_quat())
@@ -100,14 +106,18 @@ class SensorMessages:
     def omega(self, msg):
         """Return the message's omega as a list, in label order."""
         if self.msgtype == JOINT_STATE:
-            names, velocity = list(msg.name), list(msg.velocity)
-            if self.labels is not None and sorted(names) == sorted(self.labels):
-                return [velocity[names.index(x)] for x in self.labels]
-            return velocity
+            return self.by_name(msg.name, msg.velocity)
         if self.msgtype == IMU:
             return self._twist(msg.angular_velocity, None)
         twist = msg.twist if self.msgtype == TWIST else msg.twist.twist
         return self._twist(twist.angular, twist.linear)
+
+    def by_name(self, names, velocity):
+        """Return a JointState's velocities in label order when its names are the labels."""
+        names, velocity = list(names), list(velocity)
+        if self.labels is not None and sorted(names) == sorted(self.labels):
+            return [velocity[names.index(x)] for x in self.labels]
+        return velocity
 
     def pose(self, msg):
         """Return the message's pose (E(2) yaw, else a quaternion x, y, z, w) or None."""
@@ -119,9 +129,15 @@ class SensorMessages:
 
     def orientation(self, q):
         """Return a geometry_msgs/Quaternion as the group's pose."""
+        return self.attitude((q.x, q.y, q.z, q.w))
+
+    def attitude(self, quaternion):
+        """Return a quaternion (x, y, z, w) as the group's pose (E(2): its yaw), or None."""
+        if not all(map(math.isfinite, quaternion)):
+            return None
         if self.group == "se2":
-            return 2.0 * math.atan2(q.z, q.w)
-        return (q.x, q.y, q.z, q.w)
+            return 2.0 * math.atan2(quaternion[2], quaternion[3])
+        return tuple(quaternion)
 
     def _twist(self, angular, linear):
         if self.group == "se2":

@@ -97,7 +97,8 @@ def watch(recording, description=None, windows=(), rotation=None, angle_toleranc
                                      f"t = {t!r} s; {lines.name} has n = {lines.n}")
         else:
             value = frame.attitude(value)
-            pose = value if lines.group == "so3" else None
+            if trace is not None and lines.group == "so3":
+                value = pose = value() if callable(value) else value
         for track in tracks:
             a, b = track.window
             if t > b:
