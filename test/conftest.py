@@ -42,6 +42,9 @@ def pytest_configure(config):
     config.addinivalue_line(
         "markers", "cluster: starts Dask worker processes that use every core; `make test` "
         "runs these alone too, so that they cannot starve the parallel part's DDS tests")
+    # a warning our own code causes (a deprecated call into rerun, numpy, rclpy) fails the
+    # test that shows it, the day the library starts to warn
+    config.addinivalue_line("filterwarnings", "error:::eps_ros")
 
 
 @pytest.fixture

@@ -180,3 +180,38 @@ def test_the_process_noise_is_recorded_beside_the_command(tmp_path):
     assert [t for t, _ in noise] == [nanoseconds(t) for t in path.t]
     np.testing.assert_allclose([v for _, v in noise], path.noise, rtol=1e-15)
     np.testing.assert_allclose([v for _, v in recorded.series("/plots/effort")], path.effort)
+
+
+def test_a_new_description_clears_the_last_ones_phase_geometry_entity_by_entity(tmp_path):
+    """The Euler top's six half-line segments, then the Suslov top's two: at the second
+    description's time each entity the first drew and the second does not is cleared
+    (flat clears; Rerun's recursive clear is deprecated), and the rest drawn anew."""
+    from recordings import Recording
+
+    from eps_ros.mirror.recording import Recording as Sink
+    from eps_ros.mirror.simulator_mirror import SimulatorMirror
+    docs = []
+    for t, system in ((0.0, "euler_top"), (2.0, "suslov")):
+        doc = describe(Simulation(catalog.build({"system": system})))
+        doc.update(sim_time=t, recording_id="r")
+        docs.append(doc)
+    path = tmp_path / "switch.rrd"
+    mirror = SimulatorMirror(Sink("save", "r", path=str(path)))
+    for doc in docs:
+        mirror.describe(doc)
+        mirror.state(doc["sim_time"] + 0.5, np.array(doc["initial_omega"]),
+                     np.zeros(len(doc["initial_omega"])))
+    mirror.close()
+    rec = Recording(path)
+    second = nanoseconds(2.0)
+    cleared = {entity for entity, rows in rec.rows.items()
+               if any(t == second and "Clear:is_recursive" in v for t, v in rows)}
+    first_segments = {e for e in rec.rows if e.startswith("/phase/steady/") and
+                      any(t == 0 for t, _ in rec.rows[e])}
+    assert len(first_segments) == 6 and first_segments <= cleared
+    assert "/phase/energy_level" in cleared and "/phase/trajectory" in cleared
+    assert all(v["Clear:is_recursive"] in (False, [False]) for e in cleared for t, v in rec.rows[e]
+               if "Clear:is_recursive" in v)
+    drawn_again = {e for e in rec.rows if e.startswith("/phase/steady/") and
+                   any(t == second and "LineStrips3D:strips" in v for t, v in rec.rows[e])}
+    assert len(drawn_again) == 2

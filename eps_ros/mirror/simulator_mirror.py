@@ -68,6 +68,7 @@ class SimulatorMirror:
         self.stream = recording.stream
         self.rows = []          # (t_ns, omega, reaction, pose values) as published
         self.doc = self.lines = self.space = self.views = None
+        self._phase_drawn = set()   # the phase entities the last description drew
         self._last_flush = time.monotonic()
 
     # -- input from the node ------------------------------------------------
@@ -201,7 +202,11 @@ class SimulatorMirror:
         stream.log("plots/effort", rr.SeriesLines(names=names, colors=colors))
         stream.log("plots/noise", rr.SeriesLines(names=names, colors=colors))
         stream.log("plots/energy", rr.SeriesLines(names="T"), static=True)
-        stream.log("phase", rr.Clear(recursive=True))
+        # the last description's geometry goes (a line or a family the new one lacks):
+        # a flat clear per entity drawn, as Rerun documents since recursive clears went
+        for entity in self._phase_drawn:
+            stream.log(entity, rr.Clear(recursive=False))
+        self._phase_drawn = set()
         if space is not None:
             two_t = 2.0 * float(doc["energy"])
             self._draw_phase(space, lines, two_t)
@@ -238,35 +243,39 @@ class SimulatorMirror:
                        static=True)
 
     def _draw_phase(self, space, lines, two_t):
-        stream = self.stream
+        drawn = self._phase_drawn
+
+        def log(entity, *args, **kwargs):
+            drawn.add(entity)
+            self.stream.log(entity, *args, **kwargs)
+
         # sizes in units of the level's longest semi-axis: a racquet's omega of 30 rad/s
         # and the Suslov top's of 1 rad/s are drawn alike
         size = math.sqrt(two_t / space_scale(space))
         if space.surface is not None:
-            stream.log("phase/energy_level", rr.LineStrips3D(
+            log("phase/energy_level", rr.LineStrips3D(
                 scene.ellipsoid_wireframe(space.surface, two_t), colors=[FAINT],
                 radii=0.002 * size))
         if space.curve is not None:
             metric, basis = space.curve
             # no label: a closed curve's label sits at its centre, on the lines' labels
-            stream.log("phase/constraint", rr.LineStrips3D(
+            log("phase/constraint", rr.LineStrips3D(
                 [scene.ellipse(metric, two_t, basis)], colors=[(200, 200, 210)],
                 radii=0.005 * size))
         for k, (label, segment, stability) in enumerate(
                 scene.half_line_segments(lines, space, two_t / 2.0)):
-            stream.log(f"phase/steady/{k}", rr.LineStrips3D(
+            log(f"phase/steady/{k}", rr.LineStrips3D(
                 [segment], colors=[scene.STABILITY_COLORS[stability]], radii=0.012 * size,
                 labels=[label]))
         for k, (label, strip, stability) in enumerate(
                 scene.family_curves(lines, space, two_t / 2.0)):
-            stream.log(f"phase/family/{k}", rr.LineStrips3D(
+            log(f"phase/family/{k}", rr.LineStrips3D(
                 [strip], colors=[scene.STABILITY_COLORS[stability]], radii=0.01 * size,
                 labels=[label]))
-        stream.log(PHASE_TRAIL, rr.Points3D.from_fields(radii=0.01 * size, colors=[TRAIL]),
-                   static=True)
-        stream.log("phase/state", rr.Points3D.from_fields(radii=0.03 * size, colors=[TRAIL]),
-                   static=True)
-        stream.log("phase/axes", rr.Arrows3D(
+        log(PHASE_TRAIL, rr.Points3D.from_fields(radii=0.01 * size, colors=[TRAIL]), static=True)
+        log("phase/state", rr.Points3D.from_fields(radii=0.03 * size, colors=[TRAIL]),
+            static=True)
+        log("phase/axes", rr.Arrows3D(
             vectors=np.eye(3)[:len(space.names)] * math.sqrt(two_t / space_scale(space)),
             labels=list(space.names), colors=[(140, 140, 150)]))
 
