@@ -5,18 +5,8 @@ from __future__ import annotations
 import argparse
 import signal
 import sys
-import threading
 
-#: Set by Ctrl-C.  SIGINT raises KeyboardInterrupt as Python's own handler does, and is
-#: remembered too: an interrupt that lands inside a library's callback can be swallowed
-#: there (a Dask search once ran on to its end, exit 0), so a long search's progress
-#: report and :func:`main` check the flag as well.
-INTERRUPTED = threading.Event()
-
-
-def _on_sigint(signum, frame):
-    INTERRUPTED.set()
-    raise KeyboardInterrupt
+from .interrupt import INTERRUPTED, on_sigint
 
 
 def build_parser():
@@ -90,7 +80,7 @@ def main(argv=None):
     args = build_parser().parse_args(argv)
     # a run started in the background inherits SIGINT ignored: it stays so
     if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
-        signal.signal(signal.SIGINT, _on_sigint)
+        signal.signal(signal.SIGINT, on_sigint)
     try:
         status = _main(args)
     except KeyboardInterrupt:
@@ -103,7 +93,8 @@ def main(argv=None):
 
 def _main(args):
     # numpy and scipy load here, after the handler: Ctrl-C while they load is an interrupt
-    from .commands import COMMANDS, check_options
+    from .command_system import check_options
+    from .commands import COMMANDS
     from .dynamics.errors import ModelError
     try:
         check_options(args)
@@ -114,6 +105,4 @@ def _main(args):
 
 
 if __name__ == "__main__":
-    # python -m eps_ros.cli: run the module eps_ros.commands imports (one INTERRUPTED flag)
-    from eps_ros.cli import main as _main_of_the_module
-    sys.exit(_main_of_the_module())
+    sys.exit(main())

@@ -17,7 +17,7 @@ import sys
 from contextlib import contextmanager
 from pathlib import Path
 
-from .mirror.settings import default_path, open_command, start_stamp
+from .host.rerun_settings import default_path, open_command, start_stamp
 from .params_file import load_params_file
 
 #: Seconds a node may take to exit after SIGINT before it is killed.

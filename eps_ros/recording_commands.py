@@ -35,7 +35,7 @@ class _Model:
     @property
     def simulation(self):
         if self._sim is None:
-            from .commands import simulation_from_args
+            from .command_system import simulation_from_args
             self._sim, self.params = simulation_from_args(self.args)
         return self._sim
 

@@ -6,7 +6,7 @@ import pytest
 from eps_ros.dynamics import catalog
 from eps_ros.dynamics.eps_system import EPSSystem
 from eps_ros.dynamics.lie_algebra import LieAlgebra
-from eps_ros.paper.claims import sleigh
+from eps_ros.paper.systems import sleigh
 
 
 def test_euler_equations_from_1_3(rng):

@@ -11,9 +11,9 @@ from eps_ros import scene
 from eps_ros.dynamics import catalog
 from eps_ros.dynamics.description import describe, read_description
 from eps_ros.dynamics.simulation import Simulation
+from eps_ros.host.rerun_settings import viewer_address
 from eps_ros.host.stamps import nanoseconds
 from eps_ros.mirror.document import markdown
-from eps_ros.mirror.settings import viewer_address
 from eps_ros.nodes.messages import stamp
 
 

@@ -12,8 +12,9 @@ from eps_ros.dynamics.eps_system import EPSSystem
 from eps_ros.dynamics.lie_algebra import LieAlgebra
 from eps_ros.dynamics.simulation import Simulation
 from eps_ros.dynamics.steady_motions import steady_motions
-from eps_ros.paper.claims import friction_polynomial, printed_polynomial, random_suslov, suslov
-from eps_ros.paper.claims import sleigh as sleigh_model
+from eps_ros.paper.claims import friction_polynomial, printed_polynomial, random_suslov
+from eps_ros.paper.systems import sleigh as sleigh_model
+from eps_ros.paper.systems import suslov
 
 
 def test_suslov_steady_set_is_eq_1_8(rng):

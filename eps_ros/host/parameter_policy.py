@@ -23,8 +23,8 @@ from ..dynamics.integrators import METHODS
 from ..dynamics.noise import MAX_NOISE, MAX_SEED
 from ..dynamics.reversal import MAX_ANGLE_TOLERANCE, MAX_DWELL_TIME
 from ..dynamics.simulation import Simulation
-from ..mirror.settings import DEFAULT_URL, MODES, viewer_address
 from ..recordings.sensor import INPUT_TYPES, ROTATION_NORM_TOLERANCE, check_rotation
+from .rerun_settings import DEFAULT_URL, MODES, viewer_address
 
 #: More integration steps than this per wall second can never run in real time here:
 #: the cheapest step (rk4, p = 2) costs ~3 us on the CI kind of machine.

@@ -53,10 +53,10 @@ from ..dynamics.steady_search import (
     runs_in_background,
     search_paths,
 )
-from ..mirror.settings import start_stamp
 from .pacing import Pacer
 from .parameter_policy import Change, ParameterRefused, start_omega
 from .repeated_log import RepeatedLog, clipped
+from .rerun_settings import start_stamp
 
 #: While paused, each change of the state moves sim time on by this much [s], so that
 #: the changed state has a stamp of its own (one nanosecond: the stamps' resolution).

@@ -15,11 +15,11 @@ import time
 import numpy as np
 import rerun as rr
 
+from ..host.rerun_settings import default_path, open_command
 from ..host.stamps import nanoseconds
 from ..scene import phase_space
 from .blueprint import default_blueprint, views_of
 from .recording import LEVELS, Recording, set_time, time_column
-from .settings import default_path, open_command
 
 #: Marker shape of each event kind on the angle plot.
 MARKERS = {"unstable_steady": "Cross", "departure": "Down", "reversal": "Up", "flip": "Diamond",

@@ -24,7 +24,7 @@ import time
 import numpy as np
 import rerun as rr
 
-from .settings import APPLICATION_ID, DEFAULT_URL, MODES, viewer_address
+from ..host.rerun_settings import APPLICATION_ID, DEFAULT_URL, MODES, viewer_address
 
 #: Wall seconds between two batches: a viewer sees a row at most LIVE_BATCH late; a file
 #: gets few large chunks (each costs ~1.4 kB, and a viewer loads a file chunk by chunk).

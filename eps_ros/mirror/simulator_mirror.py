@@ -19,6 +19,7 @@ import rerun as rr
 from .. import scene
 from ..dynamics.description import read_description
 from ..dynamics.group import quat_to_matrix
+from ..host.rerun_settings import default_path
 from ..host.stamps import nanoseconds
 from .blueprint import (
     AXIS_TRAIL,
@@ -30,7 +31,6 @@ from .blueprint import (
 )
 from .document import markdown
 from .recording import LEVELS, Recording, set_time, time_column
-from .settings import default_path
 
 #: Geometry rows (trails, body, sleigh) per wall second at most (per second of a
 #: recording's own clock when it is replayed).

@@ -21,6 +21,7 @@ from ..dynamics.eps_system import EPSSystem
 from ..dynamics.lie_algebra import LieAlgebra
 from ..dynamics.simulation import Simulation
 from ..dynamics.steady_motions import steady_motions
+from .systems import sleigh, suslov
 
 HOLDS, CORRECTED, FAILS = "holds", "holds with a correction", "does not hold"
 
@@ -35,21 +36,6 @@ class Claim:
     test: str
     measure: callable = field(repr=False)
     correction: str = ""      # the heading of the derivation in docs/paper.md
-
-
-def suslov(inertia, a):
-    """Return the catalog's Suslov model with inertia I (3 x 3) and constraint vector a."""
-    return catalog.build({"system": "suslov", "suslov.inertia": list(np.ravel(inertia)),
-                          "suslov.constraint": list(a)})
-
-
-def sleigh(J0, xi, eta, m=1.0, friction=None):
-    """Return the catalog's Chaplygin sleigh, or the friction sleigh with ``friction`` k."""
-    params = {"system": "chaplygin_sleigh" if friction is None else "caratheodory_sleigh",
-              "sleigh.mass": m, "sleigh.inertia": J0, "sleigh.xi": xi, "sleigh.eta": eta}
-    if friction is not None:
-        params["sleigh.friction"] = friction
-    return catalog.build(params)
 
 
 def friction_polynomial(m, J0, xi, u0, k):

@@ -15,7 +15,7 @@ import numpy as np
 from ..dynamics import catalog
 from ..dynamics.simulation import Simulation
 from . import plotting
-from .claims import sleigh
+from .systems import sleigh
 
 NAME = "fig3_sleigh_turns"
 AS = (1.5, 2.0, 3.0, 5.0)

@@ -1,4 +1,8 @@
-"""The Rerun mirror's settings, checked without importing rerun (the parameter rules use them)."""
+"""The Rerun mirror's settings, checked without importing rerun: modes, URLs, file names.
+
+They live with the host, below the mirror, because the parameter rules and the
+running system use them too (the mirror imports them from here).
+"""
 
 from __future__ import annotations
 
