@@ -27,6 +27,11 @@ def build_parser():
         p.add_argument("--scheduler", metavar="ADDRESS",
                        help="search them on the Dask cluster at ADDRESS, e.g. "
                             "tcp://HOST:8786")
+    for name in ("analyze", "simulate"):
+        sub.choices[name].add_argument(
+            "file", nargs="?", metavar="FILE",
+            help="a custom system file (as custom.file) or a params file (as --params-file), "
+                 "told apart by their content")
     sub.choices["analyze"].add_argument("--json", action="store_true", help="print JSON")
     sub.choices["run"].set_defaults(json=False)
     sub.choices["run"].add_argument("--recordings", default="recordings", metavar="DIR",

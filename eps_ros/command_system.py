@@ -8,6 +8,7 @@ and ``fit`` all take their system from here.
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 
@@ -35,10 +36,42 @@ def check_options(args):
             raise ModelError(f"--scheduler: {exc}") from None
 
 
+def file_kind(path):
+    """Return 'params' or 'custom' for a FILE argument, told apart by its content.
+
+    A params file maps node names (or ``/**``) to ``ros__parameters``; a custom system
+    file is a mapping of the custom system's keys with a ``basis`` or
+    ``structure_constants``.  Anything else is one ModelError saying both.
+    """
+    from .dynamics.bounded_yaml import load_yaml
+    from .dynamics.custom_system import KEYS
+    try:
+        doc = load_yaml(path, "FILE")
+    except ModelError:
+        if not os.path.isfile(path):
+            raise ModelError(f"FILE {path}: no such file") from None
+        doc = "not valid YAML"
+    if isinstance(doc, dict) and doc:
+        if any(isinstance(v, dict) and "ros__parameters" in v for v in doc.values()):
+            return "params"
+        if set(doc) <= KEYS and ({"basis", "structure_constants"} & set(doc)):
+            return "custom"
+    what = doc if isinstance(doc, str) else f"a YAML {type(doc).__name__}"
+    raise ModelError(f"FILE {path} ({what}) is neither a params file (node names or /** "
+                     "mapping to ros__parameters) nor a custom system file (keys "
+                     f"{', '.join(sorted(KEYS))}, with basis or structure_constants)")
+
+
 def _parameters(args):
     params = {}
+    given = getattr(args, "file", None)
+    kind = file_kind(given) if given else None
+    if kind == "params":
+        params.update(load_params_file(given))
     if args.params_file:
         params.update(load_params_file(args.params_file))
+    if kind == "custom":        # the file is the system, whatever the params files say
+        params.update({"system": "custom", "custom.file": given})
     for text in args.set or []:
         name, value = parse_assignment(text)
         params[name] = value

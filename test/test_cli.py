@@ -56,6 +56,27 @@ def test_analyze_error_is_one_line_and_status_2():
     assert "positive definite" in res.stderr and "Traceback" not in res.stderr
 
 
+def test_analyze_and_simulate_take_a_custom_system_file_or_a_params_file_by_content(tmp_path):
+    """`eps-ros analyze FILE` as a new user types it: a custom system file is custom.file, a
+    params file --params-file (the same JSON either way); neither is one line, status 2."""
+    system = "config/systems/free_so4.yaml"
+    named = run("analyze", "--set", "system=custom", "--set", f"custom.file={system}", "--json")
+    assert run("analyze", system, "--json").stdout == named.stdout
+    assert run("analyze", "config/suslov.yaml", "--json").stdout == \
+        run("analyze", "--params-file", "config/suslov.yaml", "--json").stdout
+    out = tmp_path / "so4.csv"
+    run("simulate", system, "--duration", "0.1", "--output", str(out))
+    with open(out) as fh:
+        assert next(csv.reader(fh))[1:7] == ["w12", "w13", "w14", "w23", "w24", "w34"]
+    (tmp_path / "other.yaml").write_text("publish_rate: 100\n")
+    for path, says in ((tmp_path / "other.yaml", "(a YAML dict) is neither a params file"),
+                       ("README.md", "(not valid YAML) is neither"),
+                       (tmp_path / "none.yaml", "no such file")):
+        res = run("analyze", str(path), check=False)
+        assert res.returncode == 2 and res.stderr.count("\n") == 1 and says in res.stderr, \
+            res.stderr
+
+
 def test_simulate_csv(tmp_path):
     out = tmp_path / "traj.csv"
     run("simulate", "--params-file", "config/chaplygin_sleigh.yaml", "--duration", "20",
