@@ -215,3 +215,33 @@ def test_a_new_description_clears_the_last_ones_phase_geometry_entity_by_entity(
     drawn_again = {e for e in rec.rows if e.startswith("/phase/steady/") and
                    any(t == second and "LineStrips3D:strips" in v for t, v in rec.rows[e])}
     assert len(drawn_again) == 2
+
+
+def _views(container):
+    """Yield (view name, its enclosing container kinds) of a blueprint's tree."""
+    for item in getattr(container, "contents", ()):
+        if hasattr(item, "contents") and not hasattr(item, "origin"):
+            yield from ((name, (type(item).__name__, *kinds)) for name, kinds in _views(item))
+        else:
+            yield item.name, ()
+
+
+@pytest.mark.parametrize("noise", [0.0, 0.2])
+def test_the_default_layout_shows_the_process_noise_only_when_there_is_some(noise):
+    """A quiet run's layout has no process-noise panel and keeps the command u to one small
+    row; with noise.process the two share that row as tabs."""
+    from eps_ros.host.parameter_policy import SIMULATOR_PARAMETERS
+    from eps_ros.mirror.blueprint import default_blueprint, views_of
+    params = {spec.name: spec.default for spec in SIMULATOR_PARAMETERS}
+    params["noise.process"] = noise
+    doc = describe(Simulation(catalog.build({"system": "suslov"})), parameters=params)
+    lines = read_description(doc)
+    blueprint = default_blueprint(views_of(doc, lines, scene.phase_space(lines)))
+    views = dict(_views(blueprint.root_container))
+    command = "command u on eps/effort (generalized force)"
+    noise_view = "process noise beside u (noise.process)"
+    assert command in views
+    if noise:
+        assert views[noise_view][-1] == "Tabs" and views[command][-1] == "Tabs"
+    else:
+        assert noise_view not in views and views[command][-1] != "Tabs"

@@ -130,6 +130,19 @@ def test_seed_zero_takes_a_fresh_seed_says_which_and_it_replays():
     np.testing.assert_array_equal(replay, states_a)
 
 
+def test_a_run_without_noise_says_nothing_of_its_seed_until_noise_is_switched_on():
+    """The default run logs no seed (it has no noise); the description still carries it.
+    Switching noise on later logs the seed it runs from, once."""
+    host, out, _ = host_of()
+    said = [text for _, text in out.lines if "the noise runs from seed" in text]
+    assert not said and host.description()["noise_seed"] == host.noise_seed > 0
+    change(host, noise__measurement=0.01)
+    change(host, noise__process=0.1)
+    said = [text for _, text in out.lines if "the noise runs from seed" in text]
+    assert said == [f"noise.seed 0: the noise runs from seed {host.noise_seed} (set noise.seed "
+                    "to it to replay this run)"]
+
+
 def test_the_sensor_error_has_the_standard_deviation_asked_for():
     host, out, wall = paused_host(**{"noise.measurement": 0.02, "noise.seed": 3})
     errors = []

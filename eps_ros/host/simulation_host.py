@@ -170,13 +170,23 @@ class SimulationHost:
         self._describe = self._note = self._restore_parameters = None
 
     # -- noise --------------------------------------------------------------------
-    def _reseed(self, seed):
-        """Take the noise seed (0: a fresh one, logged) and start both streams from it."""
+    def _reseed(self, seed, params=None):
+        """Take the noise seed (0: a fresh one) and start both streams from it."""
         self.noise_seed = chosen_seed(seed)
-        if not seed:
+        self._seed_told = False
+        self._tell_seed(params or self.params)
+        self._restart_noise()
+
+    def _tell_seed(self, params):
+        """Log a chosen seed once there is noise to replay (a quiet run says nothing of it).
+
+        The description carries the seed either way.
+        """
+        noisy = params["noise.process"] or params["noise.measurement"]
+        if noisy and not params["noise.seed"] and not self._seed_told:
+            self._seed_told = True
             self.log("INFO", f"noise.seed 0: the noise runs from seed {self.noise_seed} (set "
                              "noise.seed to it to replay this run)")
-        self._restart_noise()
 
     def _restart_noise(self):
         """Start the process and measurement streams afresh from the seed."""
@@ -325,9 +335,11 @@ class SimulationHost:
         if change.touches("seed"):
             self.rng = np.random.default_rng(params["seed"])
         if change.touches("noise.seed"):
-            self._reseed(params["noise.seed"])
+            self._reseed(params["noise.seed"], params)
         elif change.touches("noise.process"):
             sim.noise.sigma = params["noise.process"]
+        if change.touches("noise.process", "noise.measurement"):
+            self._tell_seed(params)
         self.pacer.real_time_factor = params["real_time_factor"]
         self.pacer.tick_period = self.period
         self.pacer.anchor(self.clock(), self.sim.t)

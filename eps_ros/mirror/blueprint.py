@@ -25,6 +25,7 @@ class Views:
     energy: float         # of the initial condition: the energy axis spans [0, 1.25 T]
     trajectory_start: float = 0.0   # sim time the trails begin at [s]
     recorded: bool = False  # a recording monitored offline: no command, noise or reaction
+    noise: bool = False     # the plant has process noise (noise.process > 0)
 
 
 def views_of(doc, lines, space):
@@ -38,9 +39,11 @@ def views_of(doc, lines, space):
     group = str(doc.get("group", "none"))
     if recorded is not None and not recorded.get("poses"):
         group = "none"          # no attitude recorded: no body to draw
+    noise = float((doc.get("parameters") or {}).get("noise.process") or 0.0) > 0.0
     return Views(group, space is not None,
                  lines.system.n_constraints > 0 and recorded is None, float(doc["energy"]),
-                 float(doc.get("trajectory_start", 0.0)), recorded is not None)
+                 float(doc.get("trajectory_start", 0.0)), recorded is not None,
+                 noise and recorded is None)
 
 
 def _trails(start, *paths):
@@ -82,19 +85,26 @@ def default_blueprint(views: Views):
             origin="/plane", name="the sleigh from above: its blade at O (blue) and the path of "
                                   "O, its centre of mass (yellow) and its path",
             overrides=_trails(views.trajectory_start, CONTACT_TRAIL, MASS_TRAIL)))
-    plots = [_series("/plots/omega", "quasi-velocities omega")]
+    # (view, share of the column): omega, the angle and the energy get the room; the
+    # command u (empty until an eps/effort comes) and the process noise (only with
+    # noise.process) share one small row as tabs
+    plots = [(_series("/plots/omega", "quasi-velocities omega"), 3)]
     if not views.recorded:
-        plots += [_series("/plots/effort", "command u on eps/effort (generalized force)"),
-                  _series("/plots/noise", "process noise beside u (noise.process)")]
-    plots.append(_series("/plots/angle", "angle to the nearest steady half-line [rad], events"))
+        inputs = [_series("/plots/effort", "command u on eps/effort (generalized force)")]
+        if views.noise:
+            inputs.append(_series("/plots/noise", "process noise beside u (noise.process)"))
+        plots.append((rrb.Tabs(*inputs) if len(inputs) > 1 else inputs[0], 1))
+    plots.append((_series("/plots/angle", "angle to the nearest steady half-line [rad], events"),
+                  3))
     if views.constrained:
-        plots.append(_series("/plots/reaction", "constraint reaction A^T lambda"))
+        plots.append((_series("/plots/reaction", "constraint reaction A^T lambda"), 2))
     # from 0: a conserved energy is a flat line, not its rounding (1e-15) blown up
-    plots.append(_series("/plots/energy", "kinetic energy T",
-                         rrb.ScalarAxis(range=(0.0, 1.25 * views.energy))))
+    plots.append((_series("/plots/energy", "kinetic energy T",
+                          rrb.ScalarAxis(range=(0.0, 1.25 * views.energy))), 2))
     side = rrb.Vertical(rrb.TextLogView(origin="/log", name="events, commands, changes"),
                         rrb.TextDocumentView(origin="/description", name="the system"),
                         row_shares=[1, 1])
-    bottom = rrb.Horizontal(rrb.Vertical(*plots), side, column_shares=[3, 2])
+    column = rrb.Vertical(*[view for view, _ in plots], row_shares=[k for _, k in plots])
+    bottom = rrb.Horizontal(column, side, column_shares=[3, 2])
     layout = rrb.Vertical(rrb.Horizontal(*top), bottom, row_shares=[1, 1]) if top else bottom
     return rrb.Blueprint(layout, collapse_panels=True)
