@@ -405,6 +405,24 @@ def test_constraint_change_that_destabilises_the_rotation_is_reported(probe, sta
                for e in events_of(watch.events, revision + 2))
 
 
+def test_reports_before_any_state_carry_the_descriptions_sim_time(probe, start_monitor):
+    """A monitor that has a description and no state yet stamps its /diagnostics with the
+    description's sim time (a consumer that drops zero stamps keeps them)."""
+    mon = start_monitor()
+    watch = Watch(probe, mon.namespace, state=False)
+    pub_doc = probe.node.create_publisher(String, mon.topic("eps/description"), LATCHED)
+    doc = {**describe(Simulation(catalog.build({"system": "suslov"}))), "revision": 0,
+           "recording_id": "early", "sim_time": 12.5}
+    pub_doc.publish(String(data=json.dumps(doc)))
+
+    def described():
+        status = watch.tracking(mon)
+        return status is not None and status["system"] == "suslov"
+    probe.spin_until(described, 30, f"the monitor's report of the description ({mon.log()})")
+    status = watch.tracking(mon)
+    assert int(status["states"]) == 0 and status["stamp"] == 12.5, status
+
+
 def test_bad_states_and_descriptions_are_counted_logged_once_and_survived(probe, start_monitor):
     mon = start_monitor()
     watch = Watch(probe, mon.namespace, state=False)

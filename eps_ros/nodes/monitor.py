@@ -96,7 +96,9 @@ class MonitorNode(Node):
         self._ignored_log = RepeatedLog(self.get_logger().warning, LOG_INTERVAL)
         self._last_state_wall = None
         self._last_state_t = None   # sim time of the last state tracked
-        self._last_stamp = Time()   # its stamp: /diagnostics is on sim time, as the simulator's
+        # its stamp (before any, the description's sim time; before that, 0): /diagnostics
+        # is on sim time, as the simulator's
+        self._last_stamp = Time()
         self._period = None         # wall seconds between states, smoothed
         self._silence_reported = False
         self._started = time.monotonic()
@@ -213,6 +215,10 @@ class MonitorNode(Node):
         else:
             self.detector.set_lines(lines)
         self._unmatched_since = None
+        described = doc.get("sim_time")
+        if self._last_state_t is None and isinstance(described, (int, float)) and \
+                math.isfinite(described) and 0.0 <= described < 2.0 ** 31:
+            self._last_stamp = stamp(float(described))   # reports before any state
         self._follow_odom(lines.group in POSE_GROUPS)
         if self.mirror is not None:
             self._mirror_description(lines, doc)
@@ -401,8 +407,8 @@ class MonitorNode(Node):
                       angle_tolerance=self.params["angle_tolerance"],
                       dwell_time=self.params["dwell_time"])
         values["dropped_messages"] = self.sender.dropped
-        # stamped with the sim time of the last state tracked (0 before any), so every
-        # stamp of both nodes is on the one clock, with or without use_sim_time
+        # stamped with the sim time of the last state tracked (before any, the description's),
+        # so every stamp of both nodes is on the one clock, with or without use_sim_time
         self.sender.send(self.pub_diagnostics, diagnostics(
             self._last_stamp,
             diagnostic_status(f"{status_name(self)}: tracking", level, message,
