@@ -54,6 +54,8 @@ ARENAS = "distributed.nanny.pre-spawn-environ.MALLOC_ARENA_MAX"
 LOCAL_CONFIG = {TRIM: None, ARENAS: 1, "distributed.worker.profile.enabled": False,
                 "distributed.worker.memory.monitor-interval": "5s",
                 "distributed.scheduler.work-stealing": False}
+#: Longest wait for a chunk before the search's progress callback (its cancel) runs [s].
+PROGRESS_PERIOD = 0.2
 #: Seconds to reach a named scheduler, and for it to greet, before giving up.
 CONNECT_TIMEOUT = 10.0
 #: Local worker processes per CPU at most: the chunks are CPU-bound, more workers only wait.
@@ -93,14 +95,28 @@ class ChunkRunner:
         return chunk_spans(paths, chunk)
 
     def __call__(self, task, spans, progress=None):
-        """Return ``[task(span) for span in spans]`` from the cluster, in order."""
-        from distributed import as_completed
+        """Return ``[task(span) for span in spans]`` from the cluster, in order.
+
+        ``progress(fraction)`` is called as chunks finish and at least every
+        PROGRESS_PERIOD seconds while none does: a search cancelled through it (or a
+        Ctrl-C) ends at once even when no worker is there to finish a chunk.
+        """
+        from distributed import wait
         futures = self.client.map(task, spans, retries=self.retries, pure=False)
         order = {future.key: k for k, future in enumerate(futures)}
         results = [None] * len(spans)
+        pending, done = set(futures), 0
         try:
-            for done, future in enumerate(as_completed(futures), start=1):
-                results[order[future.key]] = future.result()
+            while pending:
+                try:
+                    finished = wait(pending, timeout=PROGRESS_PERIOD,
+                                    return_when="FIRST_COMPLETED").done
+                except TimeoutError:      # distributed's is the builtin one
+                    finished = ()
+                for future in finished:
+                    results[order[future.key]] = future.result()
+                    pending.discard(future)
+                    done += 1
                 if progress is not None:
                     progress(done / len(spans))
         except BaseException:

@@ -10,6 +10,7 @@ users start with.
 
 import json
 import signal
+import time
 
 import numpy as np
 import pytest
@@ -157,3 +158,30 @@ def test_a_signal_during_the_search_exits_at_once(start_simulator, probe, tmp_pa
     rc, seconds = sim.stop(sig)
     assert rc == 0 and seconds < PROMPT_EXIT, (rc, seconds, sim.log())
     assert "Traceback" not in sim.log()
+
+
+def test_a_search_cancelled_while_no_chunk_completes_ends_and_its_tasks_go(gate, tmp_path):
+    """On a scheduler with no worker no chunk ever completes: a cancel still ends the search
+    at once, and its tasks leave the scheduler (cancelled, not left to run later)."""
+    from functools import partial
+
+    from distributed import Client
+
+    from eps_ros.cluster import chunk_runner
+    from eps_ros.dynamics.steady_search import SteadySearch
+    system = load_custom(so6_system_file(tmp_path / "so6.yaml", 11))
+    search = SteadySearch(system, run_chunks=partial(chunk_runner,
+                                                     scheduler=gate.scheduler_address))
+    with Client(gate.scheduler_address) as client:
+        def tasks():
+            return client.run_on_scheduler(lambda dask_scheduler: len(dask_scheduler.tasks))
+        deadline = time.monotonic() + 60
+        while tasks() == 0:
+            assert time.monotonic() < deadline, "the search's chunks never reached the scheduler"
+            time.sleep(0.05)
+        search.cancel()
+        assert search.done(wait=30), "a cancelled search waited for a chunk"
+        assert search.result is None and search.error is None
+        while tasks() > 0:
+            assert time.monotonic() < deadline, "the cancelled search's tasks stayed"
+            time.sleep(0.05)
