@@ -182,6 +182,23 @@ def test_free_so5_body_families_and_its_complex_nilpotent_cone():
     assert len(steady.families) == 26
 
 
+@pytest.mark.parametrize("J", [J4, J5], ids=["so4", "so5"])
+def test_every_sample_point_is_a_generic_member_of_its_family(J):
+    """At each reported point the steady set has its family's dimension: the Jacobian of the
+    reduced field (4.6) drops rank by exactly dimension + 1 (a point where two families
+    meet drops it by more, and its transverse spectrum is not the family's)."""
+    body, _ = free_body(J)
+    steady = eps.steady_motions(body)
+    checked = 0
+    for family in steady.families:
+        for w in family.points:
+            sv = np.linalg.svd(body.jacobian(body.reduce_omega(w)), compute_uv=False)
+            assert body.p - np.sum(sv > 1e-8 * sv[0]) == family.dimension + 1, \
+                (family.dimension, w)
+            checked += 1
+    assert checked >= 20
+
+
 @pytest.mark.parametrize("p", [3, 4])
 def test_round_body_and_suslov_with_ia_rho_a_are_one_family_of_everything(p):
     if p == 3:

@@ -162,16 +162,41 @@ def echelon_basis(Y):
 #: The angle (rad) of the sample points between two basis vectors: not 45 degrees, whose
 #: combinations are often special (where two families meet).
 BETWEEN = 1.0
+#: Random members tried per sample point wanted before a linear family keeps fewer.
+GENERIC_TRIES = 8
 
 
-def _linear_points(system, Z):
-    """Return the basis vectors of the span Z and points between pairs of them, at T = 1."""
+def _linear_points(system, Z, rng, dimension=None, P=None, W=None):
+    """Return sample points of the linear family spanning Z (reduced z), at T = 1.
+
+    Generic members only: the basis vectors, the points between pairs of them, then
+    random combinations, each kept only where the steady set's local dimension is the
+    family's (the Jacobian of the quadrics ``P`` on ``W`` drops rank by ``dimension``
+    + 1 there).  A basis vector often lies where two families meet (E12 of the free
+    so(5) body is on three planes; the so(3) ideals of so(4) meet the planes): there
+    the spectrum transverse to the family is not that of its members.  As many points
+    as the span and its pairs give, at most MAX_POINTS.
+    """
+    k = Z.shape[1]
     axes = list(Z.T)
-    pts = list(axes)
-    for i in range(len(axes)):
-        for j in range(i + 1, len(axes)):
-            pts.append(np.cos(BETWEEN) * axes[i] + np.sin(BETWEEN) * axes[j])
-    return [_unit_energy(system, z) for z in pts[:MAX_POINTS]]
+    wanted = min(MAX_POINTS, k + k * (k - 1) // 2)
+    candidates = axes + [np.cos(BETWEEN) * axes[i] + np.sin(BETWEEN) * axes[j]
+                         for i in range(k) for j in range(i + 1, k)]
+    candidates += [Z @ rng.standard_normal(k) for _ in range(GENERIC_TRIES * wanted)]
+    pts = []
+    for z in candidates:
+        if len(pts) == wanted:
+            break
+        if P is None or _local_dimension(P, W.T @ z) == dimension + 1:
+            pts.append(_sign_fixed(z / np.linalg.norm(z)))
+    return [_unit_energy(system, z) for z in pts]
+
+
+def _local_dimension(P, y):
+    """Return the dimension of the steady cone's tangent at y: the kernel of dQ(y, .)."""
+    sv = np.linalg.svd(2.0 * np.einsum("kij,j->ki", P, y), compute_uv=False)
+    return P.shape[2] - int(np.sum(sv > RANK_TOL * sv[0])) if sv.size and sv[0] > 0 else \
+        P.shape[2]
 
 
 def _nonlinear_points(system, W, P, component, rng):
@@ -220,7 +245,7 @@ def families(system, W, P, seed=0):
                 span_z = W @ real
                 full = _span_full(system, span_z)
                 pts = _linear_points(system, np.column_stack(
-                    [system.reduce_omega(v) for v in full.T]))
+                    [system.reduce_omega(v) for v in full.T]), rng, component.dimension, P, W)
             else:
                 pts = []
         else:
@@ -251,7 +276,8 @@ def _span_full(system, span_z):
 def everything(system):
     """Return the one family of a system whose every motion is steady (v = 0)."""
     full = _span_full(system, np.eye(system.p))
-    pts = _linear_points(system, np.column_stack([system.reduce_omega(v) for v in full.T]))
+    pts = _linear_points(system, np.column_stack([system.reduce_omega(v) for v in full.T]),
+                         np.random.default_rng(1))
     return Family(system.p - 1, 1, True, full,
                   np.array([system.full_omega(z) for z in pts]).reshape(-1, system.n),
                   [np.zeros(0, complex)] * len(pts), [np.zeros(0, complex)] * len(pts),
