@@ -17,3 +17,14 @@ def so6_system_file(path, p, seed=6):
            "constraints": rng.standard_normal((n - p, n)).tolist()}
     path.write_text(yaml.safe_dump(doc))
     return path
+
+
+def free_so7_system_file(path):
+    """Write the free so(7) body (p = 21: 2^20 homotopy paths) as a custom file; its path."""
+    algebra = LieAlgebra.so(7)
+    J = np.array([1.0, 1.5, 2.0, 3.0, 4.0, 5.5, 7.0])
+    pairs = [(i, j) for i in range(7) for j in range(i + 1, 7)]
+    doc = {"name": "free_so7", "basis": algebra.basis.tolist(),
+           "inertia": np.diag([J[i] + J[j] for i, j in pairs]).tolist()}
+    path.write_text(yaml.safe_dump(doc))
+    return path

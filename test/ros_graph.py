@@ -36,7 +36,7 @@ class NodeProcess:
     node_name = "node"
 
     def __init__(self, exe, log_dir, params=None, params_file=None, namespace=None,
-                 cwd=None, env=None):
+                 cwd=None, env=None, preexec_fn=None):
         self.namespace = namespace or f"/t{os.getpid()}_{next(_names)}"
         args = [exe, "--ros-args", "-r", f"__ns:={self.namespace}"]
         if params_file:
@@ -47,7 +47,8 @@ class NodeProcess:
             log_dir, f"{self.namespace.strip('/')}-{self.node_name}-{next(_names)}.log")
         self._log = open(self.log_path, "w")
         self.proc = subprocess.Popen(args, stdout=self._log, stderr=subprocess.STDOUT,
-                                     cwd=cwd, env=env or dict(os.environ))
+                                     cwd=cwd, env=env or dict(os.environ),
+                                     preexec_fn=preexec_fn)
 
     def topic(self, name):
         """Return the absolute name of a relative topic or service."""

@@ -40,12 +40,17 @@ def real(name, value, low=None, high=None, low_open=False, numbers_only=True):
     """
     if numbers_only and (isinstance(value, bool) or not isinstance(value, numbers.Real)):
         raise ModelError(f"{name} must be a number; got {shown(value)}")
+    integral = isinstance(value, numbers.Integral) and not isinstance(value, bool)
     try:
         x = float(value)
+    except OverflowError:           # an integer beyond any float: out of every range
+        x = math.inf if value > 0 else -math.inf
     except (TypeError, ValueError):
         raise ModelError(f"{name} must be a number; got {shown(value)}") from None
-    below = low is not None and (x <= low if low_open else x < low)
-    if not math.isfinite(x) or below or (high is not None and x > high):
+    # an integer is compared as one: float(2**63 - 1) rounds up past the top of a range
+    v = int(value) if integral else x
+    below = low is not None and (v <= low if low_open else v < low)
+    if not (integral or math.isfinite(x)) or below or (high is not None and v > high):
         if low is not None and high is not None:
             allowed = f"in {'(' if low_open else '['}{limit(low)}, {limit(high)}]"
         elif low is not None:
@@ -72,10 +77,14 @@ def vector(system, values, what):
 
 def whole(name, value, low=None, high=None):
     """Return ``value`` as an int in [low, high]; a float only when it is a whole number."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or \
-            not math.isfinite(float(value)) or float(value) != int(value):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise ModelError(f"{name} must be a whole number; got {shown(value)}")
-    k = int(value)
+    if isinstance(value, numbers.Integral):
+        k = int(value)              # as an integer: 2**63 - 1 is whole, 10**30 too
+    elif math.isfinite(float(value)) and float(value).is_integer():
+        k = int(value)
+    else:
+        raise ModelError(f"{name} must be a whole number; got {shown(value)}")
     if (low is not None and k < low) or (high is not None and k > high):
         allowed = f">= {low}" if high is None else f"in [{low}, {high}]"
         raise ModelError(f"{name} must be {allowed}; got {shown(value)}")
@@ -99,15 +108,29 @@ def grid(duration, dt, every):
 
 
 def available_memory():
-    """Return the memory this machine has available [bytes] (MemAvailable), or None."""
+    """Return the memory this process may still take [bytes], or None if unknown.
+
+    The machine's MemAvailable, and below it the room left under the process's own
+    address-space limit (RLIMIT_AS: a container's or ``ulimit -v``), whichever is less.
+    """
+    found = []
     try:
         with open("/proc/meminfo", encoding="ascii") as fh:
             for line in fh:
                 if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
+                    found.append(int(line.split()[1]) * 1024)
     except (OSError, ValueError, IndexError):
         pass
-    return None
+    try:
+        import resource
+        limit = resource.getrlimit(resource.RLIMIT_AS)[0]
+        if limit != resource.RLIM_INFINITY:
+            with open("/proc/self/statm", encoding="ascii") as fh:
+                used = int(fh.read().split()[0]) * resource.getpagesize()
+            found.append(max(limit - used, 0))
+    except (ImportError, OSError, ValueError, IndexError):
+        pass
+    return min(found) if found else None
 
 
 def fits(samples, sample_bytes, what):

@@ -122,6 +122,7 @@ def describe(simulation, parameters=None):
         # fields still being computed: "steady_motions" while the search runs (its
         # list is empty and index_sum null until a later revision brings them)
         "pending": ["steady_motions"] if steady.pending else [],
+        "search_failed": steady.failed,
         "all_steady": steady.all_steady,
         "steady_motions": [steady_motion_entry(line) for line in steady.lines],
         "families": [family_entry(f) for f in steady.families],
@@ -203,8 +204,9 @@ class SteadyLines:
 
     def __init__(self, system, halves, name, group, labels, revision=0, recording_id="",
                  all_steady=False, trajectory_start=0.0, pending=False, families=(),
-                 state_spacing=None):
+                 state_spacing=None, search_failed=None):
         self.system = system
+        self.search_failed = search_failed  # why the search gave no answer, or None
         # sim seconds between published states, from the described publish_rate and
         # real_time_factor (None when the document does not carry them)
         self.state_spacing = state_spacing
@@ -291,13 +293,16 @@ class SteadyLines:
                 spacing = float(factor) / float(rate)
         if not isinstance(pending, list):
             raise DescriptionError(f"pending must be a list of field names; got {pending!r}")
+        failed = doc.get("search_failed")
+        if failed is not None and not isinstance(failed, str):
+            raise DescriptionError(f"search_failed must be a sentence or null; got {failed!r}")
         return cls(system, halves, str(doc["system"]), str(doc.get("group", "none")),
                    labels, revision, str(doc.get("recording_id", "")),
                    bool(doc.get("all_steady", False)), float(doc.get("trajectory_start", 0.0)),
                    pending="steady_motions" in pending,
                    families=[_read_family(k, entry, system.n)
                              for k, entry in enumerate(doc.get("families", []))],
-                   state_spacing=spacing)
+                   state_spacing=spacing, search_failed=failed)
 
     # -- geometry ------------------------------------------------------------
     @property

@@ -28,6 +28,9 @@ from .subspace import null_space
 
 #: Relative tolerance for symmetry, definiteness and rank checks.
 MATRIX_TOL = 1e-10
+#: The absolute floor of an inertia's eigenvalues: 1000 x the smallest normal double, so
+#: that its products with omega keep their digits.
+SMALLEST_EIGENVALUE = 1e-305
 #: Largest |entry| of inertia, constraints and dissipation: energies of |omega| <= 1e6 and the
 #: eigenvalue problems of the steady-motion search stay far inside the floats.
 MAX_ENTRY = 1e12
@@ -50,8 +53,13 @@ def _finite_matrix(value, shape, what) -> np.ndarray:
 
 
 def check_spd(a, what) -> np.ndarray:
-    """Return the symmetric matrix ``a`` or raise ModelError saying why it is not SPD."""
-    scale = max(1.0, np.abs(a).max())
+    """Return the symmetric matrix ``a`` or raise ModelError saying why it is not SPD.
+
+    Symmetry and conditioning are judged relative to the matrix's own size (a MEMS
+    body's 1e-12 kg m^2 is as good as a robot's 1), with one absolute floor: an
+    eigenvalue below SMALLEST_EIGENVALUE leaves too few digits in floating point.
+    """
+    scale = np.abs(a).max()
     asym = np.abs(a - a.T).max()
     if asym > MATRIX_TOL * scale:
         raise ModelError(f"{what} must be symmetric (max |a_ij - a_ji| = {asym:.3g})")
@@ -65,6 +73,10 @@ def check_spd(a, what) -> np.ndarray:
         raise ModelError(
             f"{what} is too ill-conditioned: its eigenvalues {lo:.6g} .. {hi:.6g}; the "
             f"smallest must exceed {MATRIX_TOL:g} x its largest entry")
+    if lo < SMALLEST_EIGENVALUE:
+        raise ModelError(
+            f"{what} is too small for floating point: its smallest eigenvalue {lo:.6g} is "
+            f"below the absolute floor {SMALLEST_EIGENVALUE:g} (change its unit)")
     return a
 
 

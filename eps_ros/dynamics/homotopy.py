@@ -37,6 +37,9 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .arguments import MEMORY_SHARE, available_memory
+from .errors import ModelError
+
 #: Largest step in t on the segment [0, 1].
 MAX_STEP = 0.1
 #: A path whose step falls below this (in t or in loop angle) has stalled.
@@ -410,6 +413,7 @@ def _tracked(P, seed, progress, stats, run_chunks, tol=None):
     y0, c0 = H.starts()
     stats.paths = len(y0)
     if run_chunks is None:
+        _check_room(len(y0), y0.shape[1])
         ends, how = _track_paths(H, y0, c0, MAX_STEP, stats, progress)
         points = None if tol is None else real_points(P, ends, tol)
     else:
@@ -430,6 +434,24 @@ def _tracked(P, seed, progress, stats, run_chunks, tol=None):
     stats.singular = int(np.sum(how == SINGULAR))
     stats.failed = int(np.sum(how == FAILED))
     return ends, points
+
+
+#: Bytes the tracking of one path of q unknowns takes at its peak, in units of 16 q^2 (a
+#: complex q x q matrix): measured 4.9-6.0 for q = 9..13 (tracemalloc), rounded up.
+PATH_MATRICES = 8
+
+
+def _check_room(paths, q):
+    """Raise ModelError, naming the size, if ``paths`` paths cannot all be tracked here."""
+    need = paths * PATH_MATRICES * 16 * q * q
+    memory = available_memory()
+    if memory is not None and need > MEMORY_SHARE * memory:
+        raise ModelError(
+            f"the steady-motion search tracks {paths} paths (p = {q}) at once in this "
+            f"process: ~{need / 2 ** 30:.3g} GiB, and half the {memory / 2 ** 30:.3g} GiB "
+            "this process may still take is the most it uses; search it on Dask instead, "
+            "whose chunks of at most 1024 paths fit (eps-ros --workers N or --scheduler "
+            "ADDRESS; the simulator's steady_search.scheduler)")
 
 
 def _track_paths(H, y0, c0, max_step, stats, progress):

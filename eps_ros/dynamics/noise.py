@@ -27,6 +27,8 @@ import os
 
 import numpy as np
 
+from . import arguments
+
 #: Largest seed: a ROS integer parameter is a signed 64-bit integer.
 MAX_SEED = 2 ** 63 - 1
 #: Largest noise intensity or standard deviation (SI units of the force, of omega).
@@ -51,7 +53,9 @@ class ProcessNoise:
     """A white generalized force of intensity ``sigma``, drawn from ``rng`` once per step."""
 
     def __init__(self, sigma, rng):
-        self.sigma, self.rng = float(sigma), rng
+        self.sigma = arguments.real("sigma", sigma, 0.0, MAX_NOISE)
+        arguments.instance("rng", rng, np.random.Generator, "numpy.random.default_rng(seed)")
+        self.rng = rng
 
     def draw(self, n, dt):
         """Return the force u held over one step of ``dt`` (n values, N(0, sigma^2 / dt))."""

@@ -378,6 +378,9 @@ class Simulation:
         One draw per step taken: a step computed ahead and then dropped (a command,
         a reset) gives its draw back.
         """
+        from .noise import ProcessNoise
+        if noise is not None:
+            arguments.instance("noise", noise, ProcessNoise, "noise.ProcessNoise(sigma, rng)")
         self._drop_lookahead()
         self.noise, self._noise_before = noise, None
 
@@ -829,8 +832,10 @@ def ensemble(system, initial_omegas, duration, method="gauss4", dt=0.01, every=1
     from .eps_system import EPSSystem
     arguments.instance("system", system, EPSSystem, "a model's .system")
     steps, every = arguments.grid(duration, dt, every)
+    # the size first: projecting 10^7 starts onto the constraints takes most of a minute
+    members = len(initial_omegas) if hasattr(initial_omegas, "__len__") else 1
+    arguments.fits(steps // every + 1, 16 * members * system.n + 8, "ensemble")
     starts = starting_omegas(system, initial_omegas)
-    arguments.fits(steps // every + 1, 16 * starts.size + 8, "ensemble")
     stepper = make_method(method, system)
     if effort is not None:
         stepper.force(Effort.on(system, effort).reduced)
@@ -839,7 +844,9 @@ def ensemble(system, initial_omegas, duration, method="gauss4", dt=0.01, every=1
     done = 0
     while done < steps:
         k = min(every, steps - done)
-        z = stepper.integrate(z, dt, k)
+        # a member that leaves the floats is reported below, by name: not as a warning
+        with np.errstate(over="ignore", invalid="ignore"):
+            z = stepper.integrate(z, dt, k)
         done += k
         if not np.isfinite(z).all():
             # an explicit method does not know it has left the solution: never return NaN

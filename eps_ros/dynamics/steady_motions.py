@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .arguments import instance, whole
+from .errors import ModelError
 from .homotopy import Tracking, normalized, real_lines, real_projective_solutions
 from .steady_families import everything, families
 from .subspace import null_space
@@ -125,6 +126,9 @@ class SteadySet:
         The reduced field vanishes identically (e.g. Suslov's top with Ia = rho a).
     pending : bool
         A background search is still running; ``lines`` is empty until it ends.
+    failed : str or None
+        Why the search ended without an answer (it ran out of memory, say): then
+        ``lines`` and ``families`` are empty for want of one, not because there are none.
 
     Attributes
     ----------
@@ -142,6 +146,7 @@ class SteadySet:
     undecomposed: int = 0             # singular witness points not decomposed (see below)
     all_steady: bool = False          # v = 0 identically (e.g. Suslov with Ia = rho a)
     pending: bool = False
+    failed: str = None                # why the search ended without an answer, if it did
 
     @property
     def euler_characteristic(self):
@@ -225,6 +230,15 @@ def steady_motions(system, seed=0, progress=None, stats=None, run_chunks=None) -
     from .eps_system import EPSSystem
     instance("system", system, EPSSystem, "a model's .system")
     seed = whole("seed", seed, 0, 2 ** 32 - 1)
+    if stats is not None:
+        instance("stats", stats, Tracking, "homotopy.Tracking(), filled in by the search")
+    if progress is not None and not callable(progress):
+        raise ModelError(f"progress must be a function of the fraction done; got "
+                         f"{type(progress).__name__}")
+    if run_chunks is not None and not (callable(run_chunks) and
+                                       callable(getattr(run_chunks, "spans", None))):
+        raise ModelError("run_chunks must be a chunk runner (what eps_ros.cluster.chunk_runner "
+                         f"yields: spans(paths) and a call); got {type(run_chunks).__name__}")
     result = SteadySet(p=system.p)
     problem = _reduced_problem(system)
     if problem is None:

@@ -90,6 +90,9 @@ class SteadySearch:
             self.error = exc
         except Cancelled:
             pass
+        except Exception as exc:    # MemoryError, a worker's failure: the node goes on
+            self.error = ModelError(f"the steady-motion search failed: "
+                                    f"{type(exc).__name__}: {exc}")
         self.seconds = time.monotonic() - self.started
 
     def done(self, wait=0.0):

@@ -408,8 +408,8 @@ class SimulationHost:
         self.search = None
         if search.error is not None:
             self.log("ERROR", f"{self.sim.model.name}: {search.error}; the description "
-                              "lists no steady motions")
-            steady = SteadySet(self.sim.system.p)
+                              "lists no steady motions (search_failed says why)")
+            steady = SteadySet(self.sim.system.p, failed=str(search.error))
         else:
             steady = search.result
             self.log("INFO", f"{self.sim.model.name}: {len(steady.lines)} steady lines found "

@@ -230,6 +230,8 @@ class MonitorNode(Node):
                 "no events until a revision brings them"
         elif lines.trackable:
             note = stabilities
+        elif lines.search_failed:
+            note = f"the steady-motion search failed ({lines.search_failed}): no events"
         else:
             note = "no isolated steady line and no real family (every motion is steady or " \
                 "the spectra are degenerate): no events"
@@ -391,6 +393,8 @@ class MonitorNode(Node):
                 level, message = "WARN", f"no eps/state for {silent:.1f} s"
             elif self.lines.pending:
                 level, message = "OK", "steady lines not known yet: the simulator is searching"
+            elif not self.lines.trackable and self.lines.search_failed:
+                level, message = "WARN", "the steady-motion search failed: nothing to report"
             elif not self.lines.trackable:
                 level, message = "OK", "no isolated steady line: nothing to report"
             elif last is not None and last[0].family is not None and \
