@@ -71,3 +71,27 @@ def test_eps_step_publishes_each_stepped_state_and_two_seeded_runs_are_the_same(
     assert [list(m.velocity) for m in again] == [list(m.velocity) for m in steps]
     assert [list(m.effort) for m in again] == [list(m.effort) for m in steps]
     assert [list(m.velocity) for m in sensed_again] == [list(m.velocity) for m in sensed]
+
+
+def test_a_huge_eps_step_is_refused_and_ctrl_c_during_it_ends_the_node(start_simulator, probe,
+                                                                         tmp_path):
+    """so(6) with p = 12, paused, step.count 1e6 (minutes of steps): the call is refused
+    with its cost, the node answers its parameter service right after, and a SIGINT sent
+    while the call is under way ends it cleanly at once."""
+    import signal
+
+    from large_systems import so6_system_file
+    from ros_graph import PROMPT_EXIT
+    path = so6_system_file(tmp_path / "so6.yaml", 12)
+    sim = start_simulator(params={"system": "custom", "custom.file": str(path),
+                                  "step.count": 10 ** 6})
+    sim.description(probe)
+    assert probe.call(SetBool, sim.topic("eps/pause"), SetBool.Request(data=True)).success
+    answer = probe.call(Trigger, sim.topic("eps/step"))
+    assert not answer.success and "eps/step refused" in answer.message, answer.message
+    assert probe.get(sim.node, "step.count") == [10 ** 6]      # not deaf
+    client = probe._clients[(Trigger, sim.topic("eps/step"))]
+    client.call_async(Trigger.Request())
+    probe.spin(0.0)
+    rc, took = sim.stop(signal.SIGINT)
+    assert rc == 0 and took < PROMPT_EXIT, sim.log()

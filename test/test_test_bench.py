@@ -8,6 +8,7 @@ dT = omega . u dt with u including the noise, Ito's mean heating
 sigma^2 / 2 tr(N^T N M^-1) from rest, and the Gaussian law of the sensor error.
 """
 
+import copy
 import math
 
 import numpy as np
@@ -185,3 +186,30 @@ def test_from_rest_the_noise_heats_the_body_at_itos_rate(name):
         gains.append(sim.energy)
     assert np.mean(gains) / (steps * sim.dt) == pytest.approx(ito_heating(model.system, sigma),
                                                               rel=0.1)
+
+
+@pytest.mark.parametrize("params, count", [
+    ({"system": "custom"}, 10 ** 6),                  # so(6), p = 12: ~minutes of steps
+    ({"noise.process": 1e6}, 10 ** 5),                 # every step in many substeps
+])
+def test_an_eps_step_too_long_for_one_call_is_refused_and_the_state_kept(tmp_path, params,
+                                                                          count):
+    """The node answers nothing else during a call: one that would take minutes is refused
+    with its measured cost and the count that fits; the state is the one before; a count
+    that fits is then taken, bit for bit as the library's steps."""
+    from large_systems import so6_system_file
+    if params.get("system") == "custom":
+        params = {**params, "custom.file": str(so6_system_file(tmp_path / "so6.yaml", 12))}
+    host, out, wall = paused_host(**params, **{"step.count": count})
+    before = (host.sim.t, host.sim.omega.copy())
+    answer = host.step()
+    assert not answer.success and "eps/step refused" in answer.message, answer.message
+    assert "set step.count to at most" in answer.message and "unchanged" in answer.message
+    assert (host.sim.t, list(host.sim.omega)) == (before[0], list(before[1]))
+    fits = int(answer.message.split("at most ")[1].split()[0])
+    assert 1 <= fits < count
+    reference = copy.deepcopy(host.sim)
+    change(host, step__count=min(fits, 10))
+    assert host.step().success
+    reference.step(min(fits, 10))
+    np.testing.assert_array_equal(host.sim.omega, reference.omega)

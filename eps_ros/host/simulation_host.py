@@ -33,6 +33,7 @@ never goes back, and no stamp ever carries two different states.
 
 from __future__ import annotations
 
+import copy
 import math
 import time
 import uuid
@@ -63,6 +64,11 @@ from .rerun_settings import start_stamp
 PAUSED_STEP = 1e-9
 #: A repeated refusal (eps/perturb, parameters) is logged once per this many seconds.
 LOG_INTERVAL = 10.0
+#: Most wall seconds of work one eps/step call may take: the node answers nothing else
+#: during it (a service call is one callback), and Ctrl-C must end it within a second or two.
+STEP_CALL_SECONDS = 2.0
+#: Wall seconds of trial steps that estimate a call's cost before it is taken.
+TRIAL_SECONDS = 0.05
 
 
 def new_simulation(model, params, steady):
@@ -168,6 +174,7 @@ class SimulationHost:
         self.refusals = RepeatedLog(lambda text: self.log("ERROR", text), LOG_INTERVAL)
         self._window = (clock(), self.sim.t, self.pacer.overruns)
         self._describe = self._note = self._restore_parameters = None
+        self._step_seconds = None   # wall seconds per step of the last eps/step call
 
     # -- noise --------------------------------------------------------------------
     def _reseed(self, seed, params=None):
@@ -238,6 +245,7 @@ class SimulationHost:
     def _announce(self, note=None, level="INFO"):
         """Bump the revision, note what changed, hand the new description to the node."""
         self.revision += 1
+        self._step_seconds = None       # what a step costs may have changed
         if note:
             self.note(note, level)
         if self._describe is not None:
@@ -619,10 +627,45 @@ class SimulationHost:
             return Answer(False, self.halted)
         count = self.params["step.count"]
         self.sim.align()
+        known = self._step_seconds
+        cost = known * count if known is not None and known * count < 0.25 * \
+            STEP_CALL_SECONDS else self._step_cost(count)
+        if cost > STEP_CALL_SECONDS:
+            per = cost / count
+            return Answer(False, (
+                f"eps/step refused: {count} steps would take ~{cost:.3g} s here "
+                f"({per:.3g} s each, measured on a copy); one call may take "
+                f"{STEP_CALL_SECONDS:g} s, so that the node keeps answering its services and "
+                f"signals: set step.count to at most {max(1, int(STEP_CALL_SECONDS / per))} "
+                "and call eps/step again (the state is unchanged)"))
+        started = time.perf_counter()
         if not self._integrated(lambda: self.sim.step(count)):
             return Answer(False, self.halted)
+        # the next call's cost from this one's, until a revision (a change) makes it unknown
+        self._step_seconds = (time.perf_counter() - started) / count
         self._published_if(True)        # the node publishes the state at the last step
         return Answer(True, f"stepped {count} x dt = {self.sim.dt!r} s to t = {self.sim.t!r}")
+
+    def _step_cost(self, count):
+        """Return the wall seconds ``count`` steps take here, estimated on a copy.
+
+        The copy takes 1, 2, 4, ... steps until TRIAL_SECONDS have passed (or all of
+        them are done): its own noise stream, so the real steps draw what they would
+        have.  A copy that fails leaves the failure to the real steps.
+        """
+        trial = copy.deepcopy(self.sim)
+        done, k, started = 0, 1, time.perf_counter()
+        try:
+            while done < count:
+                k = min(k, count - done)
+                trial.step(k)
+                done += k
+                if time.perf_counter() - started > TRIAL_SECONDS:
+                    break
+                k *= 2
+        except ModelError:
+            return 0.0
+        return (time.perf_counter() - started) / max(done, 1) * count
 
     def pause(self, paused):
         """Stop (True) or resume (False) the integration; the description says which."""
