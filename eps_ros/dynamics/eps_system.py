@@ -28,6 +28,9 @@ from .subspace import null_space
 
 #: Relative tolerance for symmetry, definiteness and rank checks.
 MATRIX_TOL = 1e-10
+#: An entry of Q this small against the sum of the magnitudes of its terms is rounding
+#: (a few hundred units in the last place of a sum of a few dozen products).
+ROUNDING = 1e-13
 #: The absolute floor of an inertia's eigenvalues: 1000 x the smallest normal double, so
 #: that its products with omega keep their digits.
 SMALLEST_EIGENVALUE = 1e-305
@@ -175,11 +178,7 @@ class EPSSystem:
         C = np.einsum("jik,kl->ijl", c, inertia)
         self.coadjoint = 0.5 * (C + C.transpose(0, 2, 1))
         self.N = np.eye(n) if self.n_constraints == 0 else null_space(self.constraints)
-        N = self.N
-        self.M = N.T @ inertia @ N
-        Minv_Nt = np.linalg.solve(self.M, N.T)
-        self.Q = np.einsum("ai,ijl,jb,lc->abc", Minv_Nt, self.coadjoint, N, N)
-        self.D = Minv_Nt @ self.dissipation @ N
+        self.M, self.Q, self.D = self.reduced_on(self.N)
         p = self.p
         # Q(z, z) = sum over pairs i <= j of Q_pairs[:, k] z_i z_j (both orders summed)
         self.pairs = np.triu_indices(p)
@@ -187,6 +186,36 @@ class EPSSystem:
         sym[:, np.arange(p), np.arange(p)] *= 0.5
         self.Q_pairs = np.ascontiguousarray(sym[:, self.pairs[0], self.pairs[1]])
         self.conservative = not np.any(self.dissipation)
+
+    def reduced_on(self, N):
+        """Return (M, Q, D) of (4.1) in the coordinates z of omega = N z (N: a basis of ker A).
+
+        An entry of Q that is the rounding of the terms it sums is 0: a round body's
+        Q is 2e-16, not 0, and normalised that rounding would look like a quadratic part.
+        """
+        c, inertia = self.algebra.c, self.inertia
+        M = N.T @ inertia @ N
+        Minv_Nt = np.linalg.solve(M, N.T)
+        Q = np.einsum("ai,ijl,jb,lc->abc", Minv_Nt, self.coadjoint, N, N)
+        terms = np.einsum("ai,ijl,jb,lc->abc", np.abs(Minv_Nt), np.abs(
+            np.einsum("jik,kl->ijl", np.abs(c), np.abs(inertia))), np.abs(N), np.abs(N))
+        Q[np.abs(Q) <= ROUNDING * terms] = 0.0
+        return M, Q, Minv_Nt @ self.dissipation @ N
+
+    def steady_residual(self, z):
+        """Return max_a |(Q(z, z) - D z)_a| / size_a: 0 on a steady line (4.3).
+
+        Each equation against the size its coefficients give at |z| (sum |Q_abc| |z|^2
+        + sum |D_ab| |z|), so that a point is judged alike at any scale of the body and
+        of z, and an equation with small coefficients (a top's (I1 - I2) / I3 next to
+        (I2 - I3) / I1) is judged by its own.
+        """
+        z = np.asarray(z, dtype=float)
+        v = np.einsum("abc,b,c->a", self.Q, z, z) - self.D @ z
+        r = float(np.linalg.norm(z))
+        size = np.abs(self.Q).sum(axis=(1, 2)) * r * r + np.abs(self.D).sum(axis=1) * r
+        judged = size > 0.0
+        return float((np.abs(v[judged]) / size[judged]).max(initial=0.0))
 
     # -- coordinates ----------------------------------------------------------
     def reduce_omega(self, omega) -> np.ndarray:

@@ -250,6 +250,8 @@ def families(system, W, P, seed=0):
                 pts = []
         else:
             pts = _nonlinear_points(system, W, P, component, rng)
+        # only steady points are reported (4.3), to 1e-9 relative to their terms
+        pts = [z for z in pts if system.steady_residual(z) <= 1e-9]
         fam = Family(component.dimension, component.degree, component.linear,
                      None if span_z is None else full,
                      np.array([system.full_omega(z) for z in pts]).reshape(-1, system.n),

@@ -253,17 +253,69 @@ def steady_motions(system, seed=0, progress=None, stats=None, run_chunks=None) -
         result.families, result.undecomposed = families(system, W, P, seed=seed)
         return result
     stats = stats if stats is not None else Tracking()
-    ys = real_projective_solutions(P, seed=seed, progress=progress, stats=stats,
-                                   run_chunks=run_chunks)
+    searched, back = balanced(system, W, P)
+    ys = [back(y) for y in real_projective_solutions(searched, seed=seed, progress=progress,
+                                                     stats=stats, run_chunks=run_chunks)]
     if stats.endgame + stats.singular + stats.failed and W.shape[1] > 2:
         result.families, result.undecomposed = families(system, W, normalized(P), seed=seed)
         rng = np.random.default_rng(seed)
         cheap_first = sorted(result.families, key=lambda f: not f.linear)   # a projection
         ys = [y for y in ys if not any(f.contains(W @ y, rng) for f in cheap_first)]
-    for y in ys:
-        result.lines.append(_describe(system, W @ y))
+    # a point that is not steady to STEADY_RESIDUAL (relative) is not reported
+    result.lines = [_describe(system, W @ y) for y in ys
+                    if system.steady_residual(W @ y) <= STEADY_RESIDUAL]
     _order(result.lines)
     return result
+
+
+#: Largest relative residual of the steady condition (4.3) at a reported point.
+STEADY_RESIDUAL = 1e-9
+#: Coefficients of the steady condition spread over more than this many orders of
+#: magnitude are balanced before the search (an inertia diag(1, 1e4, 1e8): twelve).
+SPREAD = 1e6
+
+
+def _spread(P):
+    """Return the orders of magnitude P's nonzero coefficients span (0 if none)."""
+    size = np.abs(P[np.nonzero(P)])
+    return float(np.log10(size.max() / size.min())) if size.size else 0.0
+
+
+def balanced(system, W, P):
+    """Return (P_b, back): the steady condition to search, and its lines back in W's terms.
+
+    ``back`` maps a unit line of P_b to the unit line in W's coordinates it stands for.
+    Q(z, z) = 0 on ker D is homogeneous: other coordinates, and scaled equations and
+    unknowns, keep every line of solutions.  Where the kinetic metric or P's
+    coefficients spread over more than SPREAD (an inertia diag(1, 1e4, 1e8), rotated
+    or not: twelve orders), Q and D are computed afresh on the principal axes of the
+    kinetic metric (there no rounding of a large entry falls on a small one), then
+    equations and unknowns are scaled so that the logarithms of the coefficients are
+    as equal as least squares makes them: the search's relative tolerances then mean
+    the same for every coefficient.  Otherwise P itself.
+    """
+    metric = np.linalg.eigvalsh(system.M)
+    if _spread(P) <= np.log10(SPREAD) and metric[-1] <= SPREAD * metric[0]:
+        return P, lambda y: y
+    V = np.linalg.eigh(system.M)[1]                 # z = V x: x on the principal axes
+    _, Q, D = system.reduced_on(system.N @ V)
+    X = np.eye(system.p) if not np.any(D) else null_space(D, rcond=1e-12)
+    R = np.einsum("aij,ib,jc->abc", Q, X, X)
+    if not np.any(R):
+        return P, lambda y: y
+    a, b, c = np.nonzero(R)
+    p, q = R.shape[0], R.shape[1]
+    A = np.zeros((a.size, p + q))
+    A[np.arange(a.size), a] = 1.0
+    np.add.at(A, (np.arange(a.size), p + b), 1.0)
+    np.add.at(A, (np.arange(a.size), p + c), 1.0)
+    x = np.linalg.lstsq(A, -np.log(np.abs(R[a, b, c])), rcond=None)[0]
+    rows, cols = np.exp(x[:p]), np.exp(x[p:])
+
+    def back(y):
+        y = W.T @ (V @ (X @ (cols * y)))            # x on ker D, then z, then W's terms
+        return y / np.linalg.norm(y)
+    return rows[:, None, None] * R * cols[None, :, None] * cols[None, None, :], back
 
 
 def _order(lines):
