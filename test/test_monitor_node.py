@@ -26,6 +26,7 @@ from std_msgs.msg import String
 from std_srvs.srv import SetBool, Trigger
 
 from eps_ros.dynamics import catalog
+from eps_ros.dynamics import model_of as eps_model_of
 from eps_ros.dynamics.description import describe
 from eps_ros.dynamics.group import quat_to_matrix
 from eps_ros.dynamics.simulation import Simulation
@@ -421,6 +422,25 @@ def test_reports_before_any_state_carry_the_descriptions_sim_time(probe, start_m
     probe.spin_until(described, 30, f"the monitor's report of the description ({mon.log()})")
     status = watch.tracking(mon)
     assert int(status["states"]) == 0 and status["stamp"] == 12.5, status
+
+
+def test_a_steady_set_not_fully_decomposed_is_said_so(probe, start_monitor):
+    """A description with no line, no family and undecomposed witness points: the monitor
+    says the steady set is not fully decomposed, not that there is nothing to track."""
+    from test_steady_hardening import heisenberg_with_a_damper
+    mon = start_monitor()
+    watch = Watch(probe, mon.namespace, state=False)
+    pub_doc = probe.node.create_publisher(String, mon.topic("eps/description"), LATCHED)
+    model = eps_model_of(heisenberg_with_a_damper())
+    doc = {**describe(Simulation(model)), "revision": 0, "recording_id": "doubled",
+           "sim_time": 0.0}
+    assert doc["undecomposed_points"] > 0 and doc["index_sum"] is None
+    pub_doc.publish(String(data=json.dumps(doc)))
+    probe.spin_until(lambda: (watch.tracking(mon) or {}).get("revision") == "0", 30,
+                     f"the monitor's report ({mon.log()})")
+    probe.spin_until(lambda: "not fully decomposed" in mon.log(), 30, "the log line")
+    status = watch.tracking(mon)
+    assert status["level"] == 1 and "not fully decomposed" in status["message"], status
 
 
 def test_bad_states_and_descriptions_are_counted_logged_once_and_survived(probe, start_monitor):

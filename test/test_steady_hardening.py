@@ -56,3 +56,22 @@ def test_a_round_body_with_a_damper_has_one_plane_of_steady_motions():
     assert len(family.points) >= 2 and set(family.stability) == {"asymptotically_stable"}
     for eig in family.eigenvalues:
         np.testing.assert_allclose(eig, [-0.2], atol=1e-12)
+
+
+def heisenberg_with_a_damper():
+    """The Heisenberg algebra (X, Y, Z: [X, Y] = Z) plus R^2, I = Id, and a damper whose
+    kernel is span((X + Z) / sqrt 2, R1, R2): there Q(omega, omega) = (0, s^2 / 2, 0, 0, 0)
+    with s the (X + Z) coordinate, so the steady set is the plane s = 0, doubled."""
+    c = np.zeros((5, 5, 5))
+    c[0, 1, 2], c[1, 0, 2] = 1.0, -1.0
+    E = np.eye(5)
+    w = (E[0] - E[2]) / np.sqrt(2.0)
+    return eps.EPSSystem(eps.LieAlgebra(c), np.eye(5), None,
+                         dissipation=np.outer(E[1], E[1]) + np.outer(w, w))
+
+
+def test_a_doubled_plane_of_steady_motions_is_counted_and_the_index_sum_withheld():
+    steady = eps.steady_motions(heisenberg_with_a_damper())
+    assert steady.undecomposed > 0 and steady.index_sum is None
+    assert steady.euler_characteristic == 2
+    assert "not fully decomposed" in steady.theorem3

@@ -204,9 +204,10 @@ class SteadyLines:
 
     def __init__(self, system, halves, name, group, labels, revision=0, recording_id="",
                  all_steady=False, trajectory_start=0.0, pending=False, families=(),
-                 state_spacing=None, search_failed=None):
+                 state_spacing=None, search_failed=None, undecomposed=0):
         self.system = system
         self.search_failed = search_failed  # why the search gave no answer, or None
+        self.undecomposed = undecomposed    # singular witness points on no family found
         # sim seconds between published states, from the described publish_rate and
         # real_time_factor (None when the document does not carry them)
         self.state_spacing = state_spacing
@@ -296,13 +297,17 @@ class SteadyLines:
         failed = doc.get("search_failed")
         if failed is not None and not isinstance(failed, str):
             raise DescriptionError(f"search_failed must be a sentence or null; got {failed!r}")
+        undecomposed = doc.get("undecomposed_points", 0)
+        if isinstance(undecomposed, bool) or not isinstance(undecomposed, int) or \
+                undecomposed < 0:
+            raise DescriptionError(f"undecomposed_points must be a count; got {undecomposed!r}")
         return cls(system, halves, str(doc["system"]), str(doc.get("group", "none")),
                    labels, revision, str(doc.get("recording_id", "")),
                    bool(doc.get("all_steady", False)), float(doc.get("trajectory_start", 0.0)),
                    pending="steady_motions" in pending,
                    families=[_read_family(k, entry, system.n)
                              for k, entry in enumerate(doc.get("families", []))],
-                   state_spacing=spacing, search_failed=failed)
+                   state_spacing=spacing, search_failed=failed, undecomposed=undecomposed)
 
     # -- geometry ------------------------------------------------------------
     @property

@@ -165,6 +165,13 @@ class SteadySet:
         """Return None when Theorem 3's index sum applies, else the reason it does not."""
         if self.pending:
             return "the search is still running"
+        if self.failed:
+            return f"the search failed ({self.failed})"
+        if self.undecomposed:
+            return (f"the steady set is not fully decomposed: {self.undecomposed} singular "
+                    "witness point(s) lie on no family found (a component of multiplicity "
+                    "above one, which the decomposition does not split): some steady lines "
+                    "are not isolated")
         if self.all_steady or self.families:
             return ("some steady lines are not isolated (a family of them): the index "
                     "(4.7) and Theorem 3 need isolated lines")
@@ -182,8 +189,7 @@ def _counts(eig, scale):
 def _reduced_problem(system):
     """Return (W, P): a basis W of ker D and the quadrics P of Q on it, or None if v = 0."""
     Q, D = system.Q, system.D
-    scale = max(np.abs(Q).max(), np.abs(D).max(), 1e-300)
-    if np.abs(Q).max() <= 1e-12 * max(1.0, scale) and not np.any(D):
+    if not np.any(Q) and not np.any(D):     # Q's rounding is 0 already (reduced_on)
         return None
     W = np.eye(system.p) if not np.any(D) else null_space(D, rcond=1e-12)
     return W, np.einsum("aij,ib,jc->abc", Q, W, W)

@@ -232,6 +232,9 @@ class MonitorNode(Node):
             note = stabilities
         elif lines.search_failed:
             note = f"the steady-motion search failed ({lines.search_failed}): no events"
+        elif lines.undecomposed:
+            note = (f"the steady set is not fully decomposed ({lines.undecomposed} singular "
+                    "witness point(s) on no family found): no events")
         else:
             note = "no isolated steady line and no real family (every motion is steady or " \
                 "the spectra are degenerate): no events"
@@ -395,6 +398,9 @@ class MonitorNode(Node):
                 level, message = "OK", "steady lines not known yet: the simulator is searching"
             elif not self.lines.trackable and self.lines.search_failed:
                 level, message = "WARN", "the steady-motion search failed: nothing to report"
+            elif not self.lines.trackable and self.lines.undecomposed:
+                level, message = "WARN", "the steady set is not fully decomposed: nothing " \
+                    "to report"
             elif not self.lines.trackable:
                 level, message = "OK", "no isolated steady line: nothing to report"
             elif last is not None and last[0].family is not None and \
