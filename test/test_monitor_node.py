@@ -436,11 +436,21 @@ def test_a_steady_set_not_fully_decomposed_is_said_so(probe, start_monitor):
            "sim_time": 0.0}
     assert doc["undecomposed_points"] > 0 and doc["index_sum"] is None
     pub_doc.publish(String(data=json.dumps(doc)))
-    probe.spin_until(lambda: (watch.tracking(mon) or {}).get("revision") == "0", 30,
-                     f"the monitor's report ({mon.log()})")
-    probe.spin_until(lambda: "not fully decomposed" in mon.log(), 30, "the log line")
+    # states keep coming (the report is about the steady set, not about a silence)
+    pub_state = probe.node.create_publisher(JointState, mon.topic("eps/state"), STREAM)
+    t = [0.0]
+
+    def reported():
+        t[0] += 0.01
+        msg = JointState(name=list(doc["labels"]), velocity=[0.1, 0.0, 0.0, 1.0, 0.0])
+        msg.header.stamp = ros_stamp(t[0])
+        pub_state.publish(msg)
+        status = watch.tracking(mon)
+        return status is not None and status["revision"] == "0" and int(status["states"]) > 0
+    probe.spin_until(reported, 30, f"the monitor's report with states ({mon.log()})")
     status = watch.tracking(mon)
     assert status["level"] == 1 and "not fully decomposed" in status["message"], status
+    assert "not fully decomposed" in mon.log()
 
 
 def test_bad_states_and_descriptions_are_counted_logged_once_and_survived(probe, start_monitor):

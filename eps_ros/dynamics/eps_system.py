@@ -203,10 +203,11 @@ class EPSSystem:
         return M, Q, Minv_Nt @ self.dissipation @ N
 
     def steady_residual(self, z):
-        """Return max_a |(Q(z, z) - D z)_a| / size_a: 0 on a steady line (4.3).
+        """Return the largest relative residual of the steady condition (4.3) at z (0: steady).
 
-        Each equation against the size its coefficients give at |z| (sum |Q_abc| |z|^2
-        + sum |D_ab| |z|), so that a point is judged alike at any scale of the body and
+        Each equation a of Q(z, z) - D z is measured against the size its coefficients
+        give at the norm r of z (the sum of abs(Q_abc) times r^2 plus the sum of
+        abs(D_ab) times r), so that a point is judged alike at any scale of the body and
         of z, and an equation with small coefficients (a top's (I1 - I2) / I3 next to
         (I2 - I3) / I1) is judged by its own.
         """
