@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 
@@ -81,7 +82,10 @@ def build_parser():
 
 
 def main(argv=None):
-    """Run the command line; errors print one line and exit with status 2, Ctrl-C 130."""
+    """Run the command line; errors print one line and exit with status 2, Ctrl-C 130.
+
+    A closed pipe (``eps-ros simulate ... | head``) ends it quietly with 141.
+    """
     args = build_parser().parse_args(argv)
     # a run started in the background inherits SIGINT ignored: it stays so
     if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
@@ -90,6 +94,10 @@ def main(argv=None):
         status = _main(args)
     except KeyboardInterrupt:
         INTERRUPTED.set()
+    except BrokenPipeError:
+        # the reader went away (| head): nothing more to say, and no traceback at exit
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141      # 128 + SIGPIPE, as a shell reports a writer it stopped
     if INTERRUPTED.is_set():
         print("eps-ros: interrupted", file=sys.stderr)
         return 130

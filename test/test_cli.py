@@ -77,6 +77,17 @@ def test_analyze_and_simulate_take_a_custom_system_file_or_a_params_file_by_cont
             res.stderr
 
 
+def test_a_reader_that_closes_the_pipe_ends_simulate_quietly():
+    """`eps-ros simulate ... | head -1`: no traceback, the status a shell gives a writer
+    whose pipe closed (141)."""
+    proc = subprocess.Popen([EXE, "simulate", "--duration", "1000", "--output-rate", "0"],
+                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    assert proc.stdout.readline().startswith(b"t,wx")
+    proc.stdout.close()
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 141 and b"Traceback" not in err, err
+
+
 def test_simulate_csv(tmp_path):
     out = tmp_path / "traj.csv"
     run("simulate", "--params-file", "config/chaplygin_sleigh.yaml", "--duration", "20",

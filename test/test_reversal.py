@@ -353,3 +353,41 @@ def test_states_stamped_close_together_do_not_make_the_next_ordinary_step_a_gap(
     assert "gap" in seen[id(undescribed)]             # what a stream estimate alone says
     hole = stamps[-1] + 0.2                           # 20 spacings: states were lost
     assert "gap" in [e.kind for e in described.observe_state(hole, w)]
+
+
+def test_a_restarts_states_before_its_late_description_are_tracked_again():
+    """A trajectory restarted at trajectory_start = 30 s whose description comes after its
+    first ten states (another topic, delayed): the events of the new revision are those of
+    a detector that had the description first, starting at the restart's first state."""
+    sim = Simulation(catalog.build({"system": "suslov"}), dt=0.01)
+    doc = json.loads(json.dumps(describe(sim)))
+    first = {**doc, "revision": 0, "recording_id": "r", "trajectory_start": 0.0}
+    restarted = {**doc, "revision": 1, "recording_id": "r", "trajectory_start": 30.0}
+    before, after = [], []
+    for _ in range(2000):
+        before.append((sim.t, sim.omega.copy(), tuple(sim.pose.q)))
+        sim.step()
+    sim.reset()
+    for k in range(2500):
+        after.append((30.0 + 0.01 * (k + 1), sim.omega.copy(), tuple(sim.pose.q)))
+        sim.step()
+
+    def run(late):
+        detector = ReversalDetector(read_description(first))
+        for t, w, q in before:
+            detector.observe_state(t, w)
+            detector.observe_pose(t, q)
+        events = []
+        if not late:
+            events += detector.set_lines(read_description(restarted))
+        for k, (t, w, q) in enumerate(after):
+            if late and k == 10:
+                events += detector.set_lines(read_description(restarted))
+            new = detector.observe_state(t, w) + detector.observe_pose(t, q)
+            events += new if not late or k >= 10 else []
+        return [(e.kind, e.t, e.values) for e in events if e.revision == 1]
+
+    on_time = run(late=False)
+    assert [kind for kind, _, _ in on_time][:3] == ["unstable_steady", "departure", "reversal"]
+    assert on_time[0][1] == after[0][0]
+    assert run(late=True) == on_time

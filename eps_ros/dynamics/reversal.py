@@ -48,6 +48,9 @@ from .group import quat_rotate
 POSE_GROUPS = ("se2", "so3")
 #: States after an arrival without a matching pose before it is reported without one.
 POSE_WAIT_STATES = 2
+#: States and poses kept to track again when a late description restarts the trajectory
+#: (a second of a 1 kHz stream with its poses; far more than DDS delays one topic by).
+RECENT_ITEMS = 2048
 #: A step of sim time more than this many times the usual spacing of states is a gap.  The
 #: usual spacing is the running estimate, but never less than the one the description's
 #: publish_rate and real_time_factor give: a publisher whose late timer fires twice in a
@@ -178,6 +181,9 @@ class ReversalDetector:
         self.dwell_time = float(dwell_time)
         self.lines = lines
         self._poses = deque(maxlen=64)   # [t, pose or a function returning it, resolved]
+        # the latest states and poses as given: a restarted trajectory's first ones may
+        # come before its description (set_lines tracks them again)
+        self._recent = deque(maxlen=RECENT_ITEMS)
         self._restart()
 
     def _restart(self):
@@ -207,14 +213,28 @@ class ReversalDetector:
         from the next state, which reports ``stability_changed`` if its stability
         differs; a transit under way is dropped (its line may be gone).
         Otherwise (another system, a restarted simulator, a trajectory restarted
-        by eps/reset or initial.omega: a new ``trajectory_start``): tracking restarts.
+        by eps/reset or initial.omega: a new ``trajectory_start``): tracking restarts,
+        and the states already seen of a restarted trajectory (at or after its
+        ``trajectory_start``: its description came after them) are tracked again.
+        Returns the events that makes complete.
         """
         old, self.lines = self.lines, lines
         if old.labels != lines.labels or old.recording_id != lines.recording_id or \
                 old.trajectory_start != lines.trajectory_start:
             self._restart()
             self._poses.clear()
-        elif old.same_physics(lines):
+            # states of the new trajectory that came before its description (another
+            # topic: it may be late) are tracked again, as they would have been
+            again = [item for item in self._recent if item[1] >= lines.trajectory_start] \
+                if old.labels == lines.labels and old.recording_id == lines.recording_id \
+                else []
+            self._recent.clear()
+            events = []
+            for kind, t, value in again:
+                events += self.observe_state(t, value) if kind == "state" else \
+                    self.observe_pose(t, value)
+            return events
+        if old.same_physics(lines):
             # a node setting changed (maybe the publish rate: the spacing of states)
             self._spacing, self._spaced = None, 0
             # the same lines in the same order: carry the halves over by key (a family
@@ -230,10 +250,12 @@ class ReversalDetector:
             self._changed_from = self.near.stability if self.near is not None else None
             self.near, self._candidate, self.origin, self.hold = None, None, None, None
             self._queue.clear()
+        return []
 
     def observe_state(self, t, omega):
         """Take one state at sim time t; return the events now complete (maybe none)."""
         t = float(t)
+        self._recent.append(("state", t, omega))
         if self._last_t is not None and t < self._last_t:
             self._restart()
         elif self._last_t is not None:
@@ -426,6 +448,7 @@ class ReversalDetector:
         every eps/odom message (SO(3): two per transit; E(2): those in transit).
         """
         t = float(t)
+        self._recent.append(("pose", t, pose))
         entry = [t, pose, False]
         self._poses.append(entry)
         origin, se2 = self.origin, self.lines.group == "se2"

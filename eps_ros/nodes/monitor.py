@@ -209,11 +209,12 @@ class MonitorNode(Node):
                 lines.revision <= old.revision:
             return               # a repeat of what we follow
         self.simulator_paused = doc.get("paused") is True
+        again = []
         if self.detector is None:
             self.detector = ReversalDetector(lines, self.params["angle_tolerance"],
                                              self.params["dwell_time"])
         else:
-            self.detector.set_lines(lines)
+            again = self.detector.set_lines(lines)
         self._unmatched_since = None
         described = doc.get("sim_time")
         if self._last_state_t is None and isinstance(described, (int, float)) and \
@@ -239,6 +240,8 @@ class MonitorNode(Node):
             note = "no isolated steady line and no real family (every motion is steady or " \
                 "the spectra are degenerate): no events"
         self.get_logger().info(f"{lines.name} revision {lines.revision}: {note}")
+        self._publish(again, None)      # the new trajectory's states that came first
+        return None
 
     def _mirror_description(self, lines, doc):
         """Join the simulator's recording; a file that cannot be written stops the mirror."""

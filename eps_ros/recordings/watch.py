@@ -88,7 +88,8 @@ def watch(recording, description=None, windows=(), rotation=None, angle_toleranc
             lines = read_description(value)
             for track in tracks:
                 if track.detector is not None:
-                    track.detector.set_lines(lines)
+                    for event in track.detector.set_lines(lines):
+                        yield track.window, event, lines
             continue
         if kind == "state":
             omega = frame.omega(value)
