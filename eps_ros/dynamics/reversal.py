@@ -214,7 +214,7 @@ class ReversalDetector:
         differs; a transit under way is dropped (its line may be gone).
         Otherwise (another system, a restarted simulator, a trajectory restarted
         by eps/reset or initial.omega: a new ``trajectory_start``): tracking restarts,
-        and the states already seen of a restarted trajectory (at or after its
+        and the states already seen of a restarted trajectory (after its
         ``trajectory_start``: its description came after them) are tracked again.
         Returns the events that makes complete.
         """
@@ -224,8 +224,9 @@ class ReversalDetector:
             self._restart()
             self._poses.clear()
             # states of the new trajectory that came before its description (another
-            # topic: it may be late) are tracked again, as they would have been
-            again = [item for item in self._recent if item[1] >= lines.trajectory_start] \
+            # topic: it may be late) are tracked again, as they would have been; its first
+            # state comes after trajectory_start (the old one's last may be at it)
+            again = [item for item in self._recent if item[1] > lines.trajectory_start] \
                 if old.labels == lines.labels and old.recording_id == lines.recording_id \
                 else []
             self._recent.clear()
