@@ -358,7 +358,9 @@ def test_states_stamped_close_together_do_not_make_the_next_ordinary_step_a_gap(
 def test_a_restarts_states_before_its_late_description_are_tracked_again():
     """A trajectory restarted at trajectory_start = 30 s whose description comes after its
     first ten states (another topic, delayed): the events of the new revision are those of
-    a detector that had the description first, starting at the restart's first state."""
+    a detector that had the description first, starting at the restart's first state.  The
+    old trajectory's last state, whose whole-ns stamp lies 0.3 ns after trajectory_start,
+    is not taken for the new one's."""
     sim = Simulation(catalog.build({"system": "suslov"}), dt=0.01)
     doc = json.loads(json.dumps(describe(sim)))
     first = {**doc, "revision": 0, "recording_id": "r", "trajectory_start": 0.0}
@@ -367,6 +369,9 @@ def test_a_restarts_states_before_its_late_description_are_tracked_again():
     for _ in range(2000):
         before.append((sim.t, sim.omega.copy(), tuple(sim.pose.q)))
         sim.step()
+    # the old trajectory's last state, stamped at trajectory_start rounded up to the ns;
+    # near the unstable half (as its start was), it would open the new revision's events
+    before.append((30.0 + 3e-10, before[0][1], before[0][2]))
     sim.reset()
     for k in range(2500):
         after.append((30.0 + 0.01 * (k + 1), sim.omega.copy(), tuple(sim.pose.q)))

@@ -224,9 +224,11 @@ class ReversalDetector:
             self._restart()
             self._poses.clear()
             # states of the new trajectory that came before its description (another
-            # topic: it may be late) are tracked again, as they would have been; its first
-            # state comes after trajectory_start (the old one's last may be at it)
-            again = [item for item in self._recent if item[1] > lines.trajectory_start] \
+            # topic: it may be late) are tracked again, as they would have been.  Its
+            # first state comes at least 1 ns after trajectory_start; the old one's last
+            # may be stamped at it, or half a nanosecond after (stamps are whole ns)
+            after = lines.trajectory_start + 0.5e-9
+            again = [item for item in self._recent if item[1] >= after] \
                 if old.labels == lines.labels and old.recording_id == lines.recording_id \
                 else []
             self._recent.clear()
