@@ -62,7 +62,11 @@ def file_kind(path):
                      f"{', '.join(sorted(KEYS))}, with basis or structure_constants)")
 
 
-def _parameters(args):
+def given_parameters(args):
+    """Return every parameter the command line gives (FILE, --params-file, --set), unchecked.
+
+    Later ones win; node-only names (publish_rate, sensor.rotation, ...) included.
+    """
     params = {}
     given = getattr(args, "file", None)
     kind = file_kind(given) if given else None
@@ -75,9 +79,13 @@ def _parameters(args):
     for text in args.set or []:
         name, value = parse_assignment(text)
         params[name] = value
+    return params
+
+
+def _parameters(args):
     known = set(catalog.PARAMETER_BY_NAME)
     # node-only parameters (publish_rate, frame ids, ...) may share a params file
-    return {k: check(k, v) for k, v in params.items() if k in known}
+    return {k: check(k, v) for k, v in given_parameters(args).items() if k in known}
 
 
 def simulation_from_args(args):

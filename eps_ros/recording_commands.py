@@ -12,7 +12,6 @@ import numpy as np
 
 from .dynamics.errors import ModelError
 from .event_report import event_values, sentence, value_text
-from .params_file import load_params_file, parse_assignment
 from .recordings import RecordingError, open_recording
 from .recordings.sensor import check_rotation
 from .recordings.watch import parse_window, watch, window_text
@@ -54,13 +53,10 @@ class _Model:
 
     def rotation(self):
         """Return the sensor rotation matrix (--sensor-rotation, else sensor.rotation), or None."""
+        from .command_system import given_parameters
         values = self.args.sensor_rotation
-        if values is None and self.args.params_file:
-            values = load_params_file(self.args.params_file).get("sensor.rotation")
-        for text in self.args.set or []:
-            name, value = parse_assignment(text)
-            if name == "sensor.rotation":
-                values = value
+        if values is None:
+            values = given_parameters(self.args).get("sensor.rotation")
         if isinstance(values, str):
             values = [float(x) for x in values.replace(",", " ").split()] \
                 if all(_number(x) for x in values.replace(",", " ").split()) else values
@@ -73,8 +69,6 @@ def _number(text):
     except ValueError:
         return False
     return True
-
-
 
 
 @dataclass
@@ -236,11 +230,9 @@ def _write_params(args, model, result):
         raise ModelError(f"--output writes the inertia parameter of "
                          f"{' or '.join(INERTIA_PARAMETER)}; {name}'s inertia is not one "
                          "matrix parameter (print it with --json instead)")
+    from .command_system import given_parameters
     # the params file's own parameters and the --set ones, not every default
-    params = load_params_file(args.params_file) if args.params_file else {}
-    for text in args.set or []:
-        key, value = parse_assignment(text)
-        params[key] = value
+    params = given_parameters(args)
     params["system"] = name
     params[INERTIA_PARAMETER[name]] = [float(x) for x in result.inertia.ravel()]
     tree = {}

@@ -300,10 +300,9 @@ def balanced(system, W, P):
     as equal as least squares makes them: the search's relative tolerances then mean
     the same for every coefficient.  Otherwise P itself.
     """
-    metric = np.linalg.eigvalsh(system.M)
+    metric, V = np.linalg.eigh(system.M)            # z = V x: x on the principal axes
     if _spread(P) <= np.log10(SPREAD) and metric[-1] <= SPREAD * metric[0]:
         return P, lambda y: y
-    V = np.linalg.eigh(system.M)[1]                 # z = V x: x on the principal axes
     _, Q, D = system.reduced_on(system.N @ V)
     X = np.eye(system.p) if not np.any(D) else null_space(D, rcond=1e-12)
     R = np.einsum("aij,ib,jc->abc", Q, X, X)

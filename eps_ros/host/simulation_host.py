@@ -634,7 +634,7 @@ class SimulationHost:
             per = cost / count
             return Answer(False, (
                 f"eps/step refused: {count} steps would take ~{cost:.3g} s here "
-                f"({per:.3g} s each, measured on a copy); one call may take "
+                f"({per:.3g} s each, as measured here); one call may take "
                 f"{STEP_CALL_SECONDS:g} s, so that the node keeps answering its services and "
                 f"signals: set step.count to at most {max(1, int(STEP_CALL_SECONDS / per))} "
                 "and call eps/step again (the state is unchanged)"))

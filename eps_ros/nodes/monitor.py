@@ -295,10 +295,8 @@ class MonitorNode(Node):
         t = seconds(msg.header.stamp)
         if not self._track(t, omega, msg.header.stamp, f"{self.sensor.source} omega"):
             return None
-        if pose is None:     # no attitude comes: an arrival is complete without one
+        if pose is None:     # no attitude (or not a finite one): the arrival is complete
             return self._publish(self.detector.release(), None)
-        if not all(map(math.isfinite, pose if isinstance(pose, tuple) else [pose])):
-            return self._ignore("pose", f"{self.sensor.source} orientation contains NaN or inf")
         return self._publish(self.detector.observe_pose(
             t, lambda: self.frame.attitude(pose)), None)
 
