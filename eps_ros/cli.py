@@ -64,6 +64,14 @@ def build_parser():
         p.set_defaults(workers=0, scheduler=None)
     sub.choices["monitor"].add_argument("--rerun", metavar="FILE.rrd",
                                         help="also write the monitor's Rerun recording")
+    # the defaults are the library's (eps_ros.dynamics.forecast), given there: numpy loads
+    # only after the Ctrl-C handler
+    sub.choices["monitor"].add_argument("--horizon", type=float, metavar="SECONDS",
+                                        help="forecast each turn at most this far ahead "
+                                             "(default 30 s; 0: no forecasts)")
+    sub.choices["monitor"].add_argument("--members", type=int, metavar="N",
+                                        help="the ensemble of a forecast under the model's "
+                                             "process noise (default 50)")
     sub.choices["monitor"].add_argument("--workers", type=int, default=0, metavar="N",
                                         help="read the recordings on N local worker processes "
                                              "(Dask, on 127.0.0.1), one task each; 0 = here")

@@ -19,7 +19,14 @@ def place(half):
 
 def sentence(event, system):
     """Return the one readable line that describes ``event`` (logged and sent as message)."""
+    return _said(event, system) + _forecast_said(event.values) + _score_said(event.values)
+
+
+def _said(event, system):
     v, where = event.values, place(event.half)
+    if event.kind == "forecast":
+        return f"{system} is tracked from t = {event.t:.6g} s, near the {event.half.stability} " \
+            f"{where} (angle {event.angle:.3g} rad)"
     if event.kind == "unstable_steady":
         return (f"{system} is near the unstable {where} (angle {event.angle:.3g} rad); "
                 f"it leaves with e-folding time {v['e_folding_time']:.4g} s")
@@ -44,6 +51,41 @@ def sentence(event, system):
             "flip": f"flipped onto the {event.half.stability}",
             "transition": f"moved to the {event.half.stability}"}[event.kind]
     return f"{system} {verb} {where}, {came}"
+
+
+def _forecast_said(v):
+    """Return what a forecast says, as the end of an event's sentence ('' without one)."""
+    if "forecast_failed" in v:
+        return f"; no forecast: {v['forecast_failed']}"
+    if "forecast_crossing" not in v:
+        return ""
+    crossing = v["forecast_crossing"]
+    if math.isinf(crossing):
+        settled = " (it has settled)" if v.get("forecast_settled") else ""
+        return f"; forecast: no turn within {v['forecast_horizon']:.4g} s{settled}"
+    where = f"family {v['forecast_family']}" if "forecast_family" in v else \
+        f"half {v['forecast_half']} of line {v['forecast_line']}"
+    text = f"; forecast: a {v['forecast_kind']} onto {where}, crossing at t = {crossing:.6g} s"
+    if "forecast_low" in v:
+        text += f" (90 % within {v['forecast_low']:.6g} to {v['forecast_high']:.6g} s, " \
+            f"{v['forecast_members']} members)"
+    if "forecast_axis_turn" in v:
+        text += f", the axis swinging {v['forecast_axis_turn']:.4g} rad"
+    if "forecast_heading_change" in v:
+        text += f", the heading turning {v['forecast_heading_change']:+.4g} rad"
+    return text
+
+
+def _score_said(v):
+    """Return how a turn compares with its forecast ('' when none was made of it)."""
+    if "forecast_landed" not in v:
+        return ""
+    text = "; " + ("as forecast" if v["forecast_landed"] else "not where forecast")
+    if "forecast_error" in v:
+        text += f", crossing {v['forecast_error']:+.3g} s from the forecast"
+    if "forecast_inside" in v:
+        text += " (inside its interval)" if v["forecast_inside"] else " (outside its interval)"
+    return text
 
 
 def event_values(event):

@@ -10,7 +10,9 @@ from functools import partial
 
 import numpy as np
 
+from .dynamics.arguments import real, whole
 from .dynamics.errors import ModelError
+from .dynamics.forecast import HORIZON, MAX_HORIZON, MAX_MEMBERS, MEMBERS, Forecaster, marks
 from .event_report import event_values, sentence, value_text
 from .recordings import RecordingError, open_recording
 from .recordings.sensor import check_rotation
@@ -88,15 +90,23 @@ class Report:
     trace: list = field(default_factory=list)
 
 
-def report(path, labels, group, topic, description, windows, rotation, trace=False):
-    """Return the Report of the recording at ``path`` (the task of one Dask worker)."""
+def report(path, labels, group, topic, description, windows, rotation, trace=False,
+           forecast=(HORIZON, MEMBERS)):
+    """Return the Report of the recording at ``path`` (the task of one Dask worker).
+
+    ``forecast``: (horizon [s], members) of the forecasts (:mod:`forecast`); horizon 0:
+    none.
+    """
     out = Report(path)
+    horizon, members = forecast
+    forecaster = Forecaster(horizon, members) if horizon else None
     try:
         recording = open_recording(path, labels=labels, group=group, topic=topic)
         doc = recording.description if recording.description is not None else description
         # a recording is reported whole or not at all: its events wait for its end
         for window, event, lines in watch(recording, description, windows, rotation,
-                                          trace=out.trace if trace else None):
+                                          trace=out.trace if trace else None,
+                                          forecaster=forecaster):
             out.events.append((window, event.kind, event.t, event.level,
                                sentence(event, lines.name), event.angle,
                                {k: value_text(v) for k, v in event_values(event).items()}))
@@ -115,10 +125,14 @@ def monitor(args):
     from .cluster import chunk_runner
     model = _Model(args)
     labels, group = model.reading()
+    forecast = (real("--horizon", HORIZON if args.horizon is None else args.horizon, 0.0,
+                     MAX_HORIZON),
+                whole("--members", MEMBERS if args.members is None else args.members, 1,
+                      MAX_MEMBERS))
     task = partial(report, labels=labels, group=group, topic=args.topic,
                    description=model.description,
                    windows=[parse_window(w) for w in args.window or []],
-                   rotation=model.rotation(), trace=bool(args.rerun))
+                   rotation=model.rotation(), trace=bool(args.rerun), forecast=forecast)
     mirror = None
     status = 0
     with chunk_runner(args.workers, args.scheduler) as runner:
@@ -154,8 +168,8 @@ def _mirror(path, found, mirror):
     from .mirror.replay_mirror import ReplayMirror
     mirror = mirror or ReplayMirror(path)
     mirror.add(found.path, found.description, found.trace,
-               [(t, kind, level, text, angle) for _, kind, t, level, text, angle, _ in
-                found.events])
+               [(t, kind, level, text, angle, marks(values))
+                for _, kind, t, level, text, angle, values in found.events])
     return mirror
 
 

@@ -8,6 +8,7 @@ inertia, constraints and dissipation, and its SLSM half-lines as
 
 from __future__ import annotations
 
+import copy
 import math
 import operator
 from dataclasses import dataclass
@@ -16,7 +17,9 @@ import numpy as np
 
 from .eps_system import EPSSystem
 from .errors import ModelError
+from .integrators import METHODS
 from .lie_algebra import LieAlgebra
+from .noise import MAX_NOISE
 from .steady_families import FAMILY_STABILITIES, spectrum_type, transverse_spectrum
 from .steady_motions import STABILITIES
 from .subspace import null_space
@@ -204,8 +207,12 @@ class SteadyLines:
 
     def __init__(self, system, halves, name, group, labels, revision=0, recording_id="",
                  all_steady=False, trajectory_start=0.0, pending=False, families=(),
-                 state_spacing=None, search_failed=None, undecomposed=0):
+                 state_spacing=None, search_failed=None, undecomposed=0,
+                 integration=("gauss4", 0.01), process_noise=0.0):
         self.system = system
+        # how the plant is integrated (method, dt [s]) and the intensity of its process
+        # noise: what a forecast integrates the model with (:mod:`forecast`)
+        self.integration, self.process_noise = integration, process_noise
         self.search_failed = search_failed  # why the search gave no answer, or None
         self.undecomposed = undecomposed    # singular witness points on no family found
         # sim seconds between published states, from the described publish_rate and
@@ -294,6 +301,15 @@ class SteadyLines:
                 spacing = float(factor) / float(rate)
         if not isinstance(pending, list):
             raise DescriptionError(f"pending must be a list of field names; got {pending!r}")
+        integration = (str(doc.get("method", "gauss4")), float(doc.get("dt", 0.01)))
+        if integration[0] not in METHODS or not 0.0 < integration[1] < math.inf:
+            raise DescriptionError(f"method must be one of {', '.join(METHODS)} and dt a "
+                                   f"positive number of seconds; got {integration}")
+        sigma = params.get("noise.process", 0.0) if isinstance(params, dict) else 0.0
+        if isinstance(sigma, bool) or not isinstance(sigma, (int, float)) or \
+                not 0.0 <= sigma <= MAX_NOISE:
+            raise DescriptionError(f"parameters.noise.process must be a number in [0, "
+                                   f"{MAX_NOISE:g}]; got {sigma!r}")
         failed = doc.get("search_failed")
         if failed is not None and not isinstance(failed, str):
             raise DescriptionError(f"search_failed must be a sentence or null; got {failed!r}")
@@ -307,7 +323,14 @@ class SteadyLines:
                    pending="steady_motions" in pending,
                    families=[_read_family(k, entry, system.n)
                              for k, entry in enumerate(doc.get("families", []))],
-                   state_spacing=spacing, search_failed=failed, undecomposed=undecomposed)
+                   state_spacing=spacing, search_failed=failed, undecomposed=undecomposed,
+                   integration=integration, process_noise=float(sigma))
+
+    def copy(self):
+        """Return a copy with its own cache of the last state (for another thread's detector)."""
+        twin = copy.copy(self)
+        twin._last = None
+        return twin
 
     # -- geometry ------------------------------------------------------------
     @property

@@ -36,12 +36,14 @@ monitor node feeds it messages, tests feed it a :class:`Simulation`.
 
 from __future__ import annotations
 
+import copy
 import math
 from collections import deque
 from dataclasses import dataclass, field
 
 from .arguments import instance, real
 from .description import HalfLine
+from .forecast import HORIZON, MAX_HORIZON, MEMBERS, TURNS, Forecaster, failed, score
 from .group import quat_rotate
 
 #: Groups whose pose arrives on eps/odom: arrivals measure heading_change (se2), axis_turn (so3).
@@ -75,6 +77,8 @@ PASS_RISE = 0.02
 
 #: Stabilities that the linearisation leaves open: no events are built on them.
 UNDECIDED = ("neutral", "degenerate")
+#: The events that carry a forecast of the next turn (``forecast``: tracking starts).
+FORECAST_KINDS = ("unstable_steady", "departure", "forecast")
 
 
 @dataclass
@@ -144,6 +148,8 @@ class _Queued:
     event: Event
     origin: _Origin = None   # set while an arrival waits for its pose
     states_waited: int = 0
+    forecast: object = None  # a Future of the forecast values it carries
+    scored_by: object = None  # the _Queued whose forecast this turn is scored against
 
 
 def angle_between(a, b):
@@ -173,13 +179,19 @@ class ReversalDetector:
         "Near a half-line" means an angle below this [rad].
     dwell_time : float
         Sim seconds a motion must stay near before it counts [s].
+    forecaster : Forecaster, optional
+        Forecasts the next turn at each ``unstable_steady`` and ``departure`` and
+        when tracking starts (a ``forecast`` event), and each turn is scored
+        against the last forecast (:mod:`forecast`).  An event waits in order
+        until its forecast is done (a worker's: :meth:`poll` returns it then).
 
     """
 
-    def __init__(self, lines, angle_tolerance=0.05, dwell_time=0.0):
+    def __init__(self, lines, angle_tolerance=0.05, dwell_time=0.0, forecaster=None):
         self.angle_tolerance = float(angle_tolerance)
         self.dwell_time = float(dwell_time)
         self.lines = lines
+        self.forecaster = forecaster
         self._poses = deque(maxlen=64)   # [t, pose or a function returning it, resolved]
         # the latest states and poses as given: a restarted trajectory's first ones may
         # come before its description (set_lines tracks them again)
@@ -188,7 +200,9 @@ class ReversalDetector:
 
     def _restart(self):
         self._spacing, self._spaced = None, 0   # usual sim time between states
-        self._queue = deque()      # events not yet returned (an arrival may wait for a pose)
+        # events not yet returned: an arrival may wait for a pose (not across a restart),
+        # an event for its forecast (it still goes out, in order)
+        self._queue = deque(item for item in getattr(self, "_queue", ()) if item.origin is None)
         self._last_t = None
         self._forget()
 
@@ -202,6 +216,9 @@ class ReversalDetector:
         self.hold = None           # _Hold of the latest state, if any
         self._line = None          # (key of the nearest line, since when, latest t, omega)
         self._yaw = self._yaw_t = None   # E(2): yaw unwrapped since the departure, and when
+        self._fresh = True         # no state tracked yet: the next one is forecast
+        self._foreseen = None      # the _Queued of the last forecast, until a turn scores it
+        self._wanted = []          # _Queued events of this state that want its forecast
 
     # -- input ----------------------------------------------------------------
     def set_lines(self, lines):
@@ -252,7 +269,10 @@ class ReversalDetector:
         else:
             self._changed_from = self.near.stability if self.near is not None else None
             self.near, self._candidate, self.origin, self.hold = None, None, None, None
-            self._queue.clear()
+            self._foreseen = None
+            # an arrival waiting for its pose is dropped with the transit; events waiting
+            # only for their forecast still go out
+            self._queue = deque(item for item in self._queue if item.origin is None)
         return []
 
     def observe_state(self, t, omega):
@@ -295,6 +315,55 @@ class ReversalDetector:
         self._leave_hold(t, omega, half, angle, energy)
         self._track_near(t, omega, half, angle, energy, changed_from)
         self._pass_hold(t, omega, energy)
+        if self.forecaster is not None:
+            if self._fresh and not self._wanted:
+                self._emit("forecast", t, half, angle, energy)
+            self._foresee(t, omega)
+        self._fresh = False
+
+    def _foresee(self, t, omega):
+        """Give the events of this state that want a forecast the one forecast from it."""
+        if not self._wanted:
+            return
+        future = self.forecaster.submit(self.fork(t), t, omega)
+        for item in self._wanted:
+            item.forecast = future
+        self._foreseen, self._wanted = self._wanted[-1], []
+
+    def fork(self, t):
+        """Return a copy of this detector that follows a continuation of the motion from t.
+
+        The forecast's (:mod:`forecast`): it tracks the model's states from the
+        state at t on, with the same rules, and reports what this detector would;
+        the pose is the model's own, the identity at t, so a transit that departs
+        at t has its pose there.  It has its own queue, cache and no forecaster.
+        """
+        twin = copy.copy(self)
+        twin.lines, twin.forecaster = self.lines.copy(), None
+        twin._queue, twin._wanted, twin._foreseen = deque(), [], None
+        twin._recent, twin._poses = deque(maxlen=1), deque(maxlen=64)
+        # the model's step may be longer than the stream's: its spacing is its own
+        twin._spacing, twin._spaced, twin._fresh = None, 0, False
+        twin.hold = copy.copy(self.hold)
+        twin.origin = copy.copy(self.origin)
+        twin._yaw = twin._yaw_t = None
+        if twin.origin is not None:
+            at_t = twin.origin.t == t
+            twin.origin.pose = (0.0 if self.lines.group == "se2" else (0.0, 0.0, 0.0, 1.0)) \
+                if at_t and self.lines.group in POSE_GROUPS else None
+            if at_t and self.lines.group == "se2":
+                twin._yaw, twin._yaw_t = 0.0, t
+        return twin
+
+    @property
+    def settled(self):
+        """Return True when the motion is near an asymptotically stable half, not in transit."""
+        return self.origin is None and self.near is not None and \
+            self.near.stability == "asymptotically_stable"
+
+    def line_now(self):
+        """Return (key, half) of the steady line nearest the latest state, or None."""
+        return None if self._line is None else (self._line[0], self._line[4])
 
     def _track_near(self, t, omega, half, angle, energy, changed_from):
         """Follow the motion within ``angle_tolerance`` of a half (clean states)."""
@@ -488,13 +557,32 @@ class ReversalDetector:
     # -- events ---------------------------------------------------------------
     def _emit(self, kind, t, half, angle, energy, origin=None, **values):
         event = Event(kind, t, half, angle, energy, self.lines.revision, values)
-        self._queue.append(_Queued(event, origin))
+        item = _Queued(event, origin)
+        self._queue.append(item)
+        if self.forecaster is not None:
+            if kind in FORECAST_KINDS:
+                self._wanted.append(item)
+            elif kind in TURNS:
+                item.scored_by, self._foreseen = self._foreseen, None
         return event
+
+    def poll(self):
+        """Return the events now complete: those whose forecast a worker has just finished."""
+        return self._drain()
 
     def _drain(self):
         out = []
-        while self._queue and self._queue[0].origin is None:
-            out.append(self._queue.popleft().event)
+        while self._queue:
+            item = self._queue[0]
+            if item.origin is not None or (item.forecast is not None and
+                                           not item.forecast.done()):
+                break
+            self._queue.popleft()
+            if item.forecast is not None:
+                item.event.values.update(_forecast_values(item))
+            if item.scored_by is not None:
+                item.event.values.update(score(_forecast_values(item.scored_by), item.event))
+            out.append(item.event)
         return out
 
     def _turn(self, origin, half):
@@ -566,7 +654,14 @@ class ReversalDetector:
                                                       quat_rotate(pose, d_to))
 
 
-def reversal_events(trajectory, angle_tolerance=0.05, dwell_time=0.0):
+def _forecast_values(item):
+    """Return the forecast values a queued event carries (its reason if it failed)."""
+    exc = item.forecast.exception()
+    return failed(exc) if exc is not None else dict(item.forecast.result())
+
+
+def reversal_events(trajectory, angle_tolerance=0.05, dwell_time=0.0, horizon=HORIZON,
+                    members=MEMBERS):
     """Return the events the monitor would report on a :class:`Trajectory`.
 
     The same :class:`ReversalDetector` the ``eps_monitor`` node runs, fed each
@@ -581,11 +676,17 @@ def reversal_events(trajectory, angle_tolerance=0.05, dwell_time=0.0):
         "Near a half-line" means a kinetic-energy angle below this [rad].
     dwell_time : float
         Sim seconds a motion must stay near before it counts [s].
+    horizon : float
+        Each ``unstable_steady``, ``departure`` and the first state are forecast this
+        far [s] (:mod:`forecast`); 0: no forecasts.
+    members : int
+        The ensemble of a forecast when the trajectory ran under process noise.
 
     Returns
     -------
     list of Event
-        In order: ``unstable_steady`` (with ``e_folding_time`` [s]), ``departure``,
+        In order: ``forecast`` (the first state's), ``unstable_steady`` (with
+        ``e_folding_time`` [s]), ``departure`` (both with the ``forecast_*`` keys),
         ``reversal`` / ``flip`` / ``transition`` (with ``duration`` [s] and, on
         E(2), ``heading_change`` [rad] or, on SO(3), ``axis_turn`` [rad]), ...
         (docs/monitor.md).
@@ -596,8 +697,10 @@ def reversal_events(trajectory, angle_tolerance=0.05, dwell_time=0.0):
     instance("trajectory", trajectory, Trajectory, "from eps.trajectory")
     angle_tolerance = real("angle_tolerance", angle_tolerance, 0.0, MAX_ANGLE_TOLERANCE, True)
     dwell_time = real("dwell_time", dwell_time, 0.0, MAX_DWELL_TIME)
+    horizon = real("horizon", horizon, 0.0, MAX_HORIZON)
+    forecaster = Forecaster(horizon, members) if horizon else None
     lines = read_description(trajectory.description)
-    detector = ReversalDetector(lines, angle_tolerance, dwell_time)
+    detector = ReversalDetector(lines, angle_tolerance, dwell_time, forecaster)
     columns = trajectory.pose_columns
     events = []
     for t, omega, pose in zip(trajectory.t, trajectory.omega, trajectory.pose):

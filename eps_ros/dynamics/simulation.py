@@ -795,10 +795,13 @@ def trajectory(model, duration, initial_omega=None, method="gauss4", dt=0.01, ev
     return Trajectory(np.array(t), np.array(omega), np.array(reaction), np.array(energy),
                       np.array(pose, dtype=float).reshape(len(rows), len(columns)), columns,
                       tuple(model.system.labels), np.array(u, dtype=float),
-                      np.array(noise_u, dtype=float), describe(sim))
+                      np.array(noise_u, dtype=float),
+                      # the plant's noise, as eps/description carries it (a forecast's ensemble)
+                      describe(sim, {"noise.process": sigma} if sigma > 0.0 else None))
 
 
-def ensemble(system, initial_omegas, duration, method="gauss4", dt=0.01, every=1, effort=None):
+def ensemble(system, initial_omegas, duration, method="gauss4", dt=0.01, every=1, effort=None,
+             process_noise=0.0, seed=0):
     """Integrate many initial conditions of one system at once (vectorised over the batch).
 
     The reduced equations (4.1) only, no pose: a pose needs one :func:`trajectory`
@@ -820,6 +823,11 @@ def ensemble(system, initial_omegas, duration, method="gauss4", dt=0.01, every=1
         Keep every ``every``-th step.
     effort : array_like, optional
         A generalized force u (n values) held on every member throughout (1.3).
+    process_noise : float
+        Intensity sigma of a white generalized force on each member, its own draw
+        N(0, sigma^2 / dt) per coordinate and step, as in :func:`trajectory`; 0: none.
+    seed : int
+        Seed of the noise (0: a fresh one; the same seed gives the same ensemble).
 
     Returns
     -------
@@ -829,34 +837,23 @@ def ensemble(system, initial_omegas, duration, method="gauss4", dt=0.01, every=1
         Shape (N, B, n).
 
     """
+    from .batch import EnsembleRun
     from .eps_system import EPSSystem
     arguments.instance("system", system, EPSSystem, "a model's .system")
     steps, every = arguments.grid(duration, dt, every)
+    sigma = arguments.real("process_noise", process_noise, 0.0, MAX_NOISE)
+    seed = arguments.whole("seed", seed, 0, MAX_SEED)
     # the size first: projecting 10^7 starts onto the constraints takes most of a minute
     members = len(initial_omegas) if hasattr(initial_omegas, "__len__") else 1
     arguments.fits(steps // every + 1, 16 * members * system.n + 8, "ensemble")
     starts = starting_omegas(system, initial_omegas)
-    stepper = make_method(method, system)
-    if effort is not None:
-        stepper.force(Effort.on(system, effort).reduced)
-    z = system.reduce_omega(starts)
-    times, omegas = [0.0], [system.full_omega(z)]
-    done = 0
-    while done < steps:
-        k = min(every, steps - done)
-        # a member that leaves the floats is reported below, by name: not as a warning
-        with np.errstate(over="ignore", invalid="ignore"):
-            z = stepper.integrate(z, dt, k)
-        done += k
-        if not np.isfinite(z).all():
-            # an explicit method does not know it has left the solution: never return NaN
-            bad = np.flatnonzero(~np.isfinite(z).all(axis=1))
-            raise ModelError(f"member(s) {bad[:5].tolist()}{' ...' if bad.size > 5 else ''} of "
-                             f"the ensemble left the floats before t = {done * dt:.6g} s with "
-                             f"{stepper.name} at dt = {dt!r} s: lower dt, |omega| or the "
-                             "effort")
-        times.append(done * dt)
-        omegas.append(system.full_omega(z))
+    rng = streams(chosen_seed(seed))[0] if sigma > 0.0 else None
+    run = EnsembleRun(system, starts, method, dt, effort, sigma, rng)
+    times, omegas = [0.0], [run.omega]
+    while run.steps < steps:
+        run.advance(min(every, steps - run.steps))
+        times.append(run.steps * dt)
+        omegas.append(run.omega)
     return np.array(times), np.array(omegas)
 
 

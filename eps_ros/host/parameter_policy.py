@@ -19,6 +19,7 @@ from ..cluster import scheduler_address
 from ..dynamics import catalog
 from ..dynamics.catalog import Parameter, build, check_scalar, systems_using
 from ..dynamics.errors import ModelError
+from ..dynamics.forecast import HORIZON, MAX_HORIZON, MAX_MEMBERS, MEMBERS
 from ..dynamics.integrators import METHODS
 from ..dynamics.noise import MAX_NOISE, MAX_SEED
 from ..dynamics.reversal import MAX_ANGLE_TOLERANCE, MAX_DWELL_TIME
@@ -92,6 +93,14 @@ MONITOR_PARAMETERS = (
     Parameter("dwell_time", 0.0, "double",
               "sim seconds a motion must stay near a half-line before it counts, in "
               f"[0, {MAX_DWELL_TIME:g}]", 0.0, MAX_DWELL_TIME),
+    Parameter("forecast.horizon", HORIZON, "double",
+              "each unstable_steady, departure and first state is forecast (the model "
+              "integrated to its next turn) this many sim seconds ahead at most [s], in "
+              f"[0, {MAX_HORIZON:g}]; 0: no forecasts", 0.0, MAX_HORIZON),
+    Parameter("forecast.members", MEMBERS, "integer",
+              "the ensemble of a forecast when the description has process noise "
+              f"(noise.process), in [1, {MAX_MEMBERS}]; 1: the noise-free continuation only",
+              1, MAX_MEMBERS),
     Parameter("input.type", "state", "string",
               "what is watched: state (the simulator's eps/state, eps/odom and "
               "eps/description), or a sensor's topic input.topic of type " +

@@ -9,6 +9,7 @@ it opens, whichever that is.
 
 from __future__ import annotations
 
+import math
 import os
 import time
 
@@ -24,6 +25,10 @@ from .recording import LEVELS, Recording, set_time, time_column
 #: Marker shape of each event kind on the angle plot.
 MARKERS = {"unstable_steady": "Cross", "departure": "Down", "reversal": "Up", "flip": "Diamond",
            "transition": "Square", "stability_changed": "Asterisk", "gap": "Plus"}
+#: Markers of a forecast turn (at its time, at the model's angle then) and its interval's ends.
+#: (The ``forecast`` event of a first state has no marker of its own: its turn is the mark.)
+FORECAST_MARKERS = {"forecast_turn": "Circle", "forecast_low": "Right",
+                    "forecast_high": "Left"}
 
 
 class MonitorMirror:
@@ -91,16 +96,32 @@ class MonitorMirror:
         self.rows.append((nanoseconds(t), angle))
         self.flush()
 
-    def event(self, t, kind, level, text, angle):
-        """Log an event as a text line and as a marker on the angle plot, at sim time ``t``."""
+    def event(self, t, kind, level, text, angle, forecast=None):
+        """Log an event as a text line and as a marker on the angle plot, at sim time ``t``.
+
+        ``forecast``: (crossing, angle, low, high) of the turn it forecasts
+        (:func:`forecast.marks`), drawn at the forecast time, with the interval's
+        ends where it has one.
+        """
         if self.recording is None or not self.recording.live:
             return
         stream = self.recording.stream
         set_time(stream, nanoseconds(t))
         stream.log("log/monitor", rr.TextLog(f"{kind}: {text}",
                                              level=LEVELS["WARN" if level == "WARN" else "INFO"]))
-        stream.log(f"plots/angle/{kind}", rr.Scalars(angle),
-                   rr.SeriesPoints(markers=MARKERS[kind], marker_sizes=8.0, names=kind))
+        if kind in MARKERS:
+            stream.log(f"plots/angle/{kind}", rr.Scalars(angle),
+                       rr.SeriesPoints(markers=MARKERS[kind], marker_sizes=8.0, names=kind))
+        if forecast is None:
+            return
+        crossing, at, low, high = forecast
+        for name, when in (("forecast_turn", crossing), ("forecast_low", low),
+                           ("forecast_high", high)):
+            if math.isfinite(when) and math.isfinite(at):
+                set_time(stream, nanoseconds(when))
+                stream.log(f"plots/angle/{name}", rr.Scalars(at),
+                           rr.SeriesPoints(markers=FORECAST_MARKERS[name], marker_sizes=8.0,
+                                           names=name))
 
     def note(self, t, text, level="INFO"):
         """Log a line of the monitor at sim time ``t``."""

@@ -32,7 +32,7 @@ class ReplayMirror:
         """Write the recording ``source`` into the next file.
 
         ``trace`` holds (t, omega, angle, pose or None) of each state tracked,
-        ``events`` (t, kind, level, text, angle) of each event.
+        ``events`` (t, kind, level, text, angle, forecast marks or None) of each event.
         """
         stem, ext = os.path.splitext(self.path)
         path = self.path if not self.files else f"{stem}-{len(self.files) + 1}{ext}"
@@ -54,8 +54,8 @@ class ReplayMirror:
         for t, omega, angle, pose in trace:
             states.state(t, omega, None, pose)
             watched.angle(t, angle)
-        for t, kind, level, text, angle in events:
-            watched.event(t, kind, level, text, angle)
+        for t, kind, level, text, angle, forecast in events:
+            watched.event(t, kind, level, text, angle, forecast)
         watched.close()
         states.close()
         self.files.append(path)

@@ -19,6 +19,7 @@ import math
 import sys
 import time
 from collections import Counter, deque
+from concurrent.futures import ThreadPoolExecutor
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
@@ -31,6 +32,7 @@ from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import String
 
 from ..dynamics.description import DescriptionError, SteadyLines, read_description
+from ..dynamics.forecast import HORIZON, Forecaster, ForecastScore, marks
 from ..dynamics.reversal import POSE_GROUPS, ReversalDetector
 from ..event_report import event_values, sentence
 from ..host.parameter_policy import (
@@ -82,12 +84,17 @@ class MonitorNode(Node):
 
     def __init__(self):
         self._log_lines = deque()   # first: destroy_node may run if construction fails
-        self.mirror = self.log = None
+        self.mirror = self.log = self._pool = None
         super().__init__(NODE_NAME)
         declare_all(self, MONITOR_PARAMETERS)
         self.params = {spec.name: parameter_value(self, spec.name) for spec in MONITOR_PARAMETERS}
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.detector = None        # made with the first usable description
+        # forecasts run on one worker thread: the state stream never waits for one
+        self._pool = ThreadPoolExecutor(1, thread_name_prefix="forecast")
+        self.forecaster = Forecaster(self.params["forecast.horizon"] or HORIZON,
+                                     self.params["forecast.members"], self._pool)
+        self.score = ForecastScore()
         self.simulator_paused = False
         self._unmatched_since = None
         self.states = 0
@@ -168,10 +175,17 @@ class MonitorNode(Node):
             if rebuilt:
                 self._follow(self.model.description())
         self.params.update(changes)
+        self.forecaster.horizon = self.params["forecast.horizon"] or HORIZON
+        self.forecaster.members = self.params["forecast.members"]
         if self.detector is not None:
             self.detector.angle_tolerance = self.params["angle_tolerance"]
             self.detector.dwell_time = self.params["dwell_time"]
+            self.detector.forecaster = self._forecasting()
         return SetParametersResult(successful=True)
+
+    def _forecasting(self):
+        """Return the forecaster the detector uses (None when forecast.horizon is 0)."""
+        return self.forecaster if self.params["forecast.horizon"] > 0.0 else None
 
     # -- input ----------------------------------------------------------------
     def _ignore(self, what, reason):
@@ -212,7 +226,7 @@ class MonitorNode(Node):
         again = []
         if self.detector is None:
             self.detector = ReversalDetector(lines, self.params["angle_tolerance"],
-                                             self.params["dwell_time"])
+                                             self.params["dwell_time"], self._forecasting())
         else:
             again = self.detector.set_lines(lines)
         self._unmatched_since = None
@@ -334,6 +348,7 @@ class MonitorNode(Node):
     def _publish(self, events, header_stamp):
         for event in events:
             self.events += 1
+            self.score.add(event)
             text = sentence(event, self.lines.name)
             status = diagnostic_status(f"{self.get_name()}: {event.kind}", event.level, text,
                                        self.lines.name, event_values(event))
@@ -342,13 +357,16 @@ class MonitorNode(Node):
                 seconds(header_stamp) == event.t else stamp(event.t)
             self.sender.send(self.pub_events, diagnostics(when, status))
             if self.mirror is not None:
-                self.mirror.event(seconds(when), event.kind, event.level, text, event.angle)
+                self.mirror.event(seconds(when), event.kind, event.level, text, event.angle,
+                                  marks(event.values))
             # a log line costs ~0.6 ms here (console and /rosout): written from a timer,
             # not while the next state and its eps/odom wait
             self._log_lines.append((event.level, text))
 
     def destroy_node(self):
         """Write the event lines still queued, then destroy the node."""
+        if self._pool is not None:
+            self._pool.shutdown(wait=False, cancel_futures=True)
         self._flush_log()
         self.mirror = close_mirror(self.mirror, self.log)
         super().destroy_node()
@@ -364,6 +382,8 @@ class MonitorNode(Node):
             self._publish(self.detector.gap(self._last_state_t), None)
 
     def _every_log_period(self):
+        if self.detector is not None:
+            self._publish(self.detector.poll(), None)    # events whose forecast is done
         self._check_silence()
         self._flush_log()
 
@@ -418,6 +438,7 @@ class MonitorNode(Node):
                       angle_tolerance=self.params["angle_tolerance"],
                       dwell_time=self.params["dwell_time"])
         values["dropped_messages"] = self.sender.dropped
+        values.update(self.score.values(), forecast_horizon=self.params["forecast.horizon"])
         # stamped with the sim time of the last state tracked (before any, the description's),
         # so every stamp of both nodes is on the one clock, with or without use_sim_time
         self.sender.send(self.pub_diagnostics, diagnostics(

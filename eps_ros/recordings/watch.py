@@ -45,7 +45,7 @@ class _Track:
 
 
 def watch(recording, description=None, windows=(), rotation=None, angle_tolerance=0.05,
-          dwell_time=0.0, trace=None):
+          dwell_time=0.0, trace=None, forecaster=None):
     """Yield (window, Event, SteadyLines) for every event of ``recording``, in time order.
 
     Parameters
@@ -63,6 +63,8 @@ def watch(recording, description=None, windows=(), rotation=None, angle_toleranc
     trace : list, optional
         Gets (t, omega in the body frame, angle to the nearest half-line, the latest
         pose or None) of every state tracked (what ``--rerun`` draws).
+    forecaster : Forecaster, optional
+        Forecasts each window's turns (:mod:`eps_ros.dynamics.forecast`); None: none.
 
     """
     doc = recording.description if recording.description is not None else description
@@ -108,7 +110,8 @@ def watch(recording, description=None, windows=(), rotation=None, angle_toleranc
                 continue
             if kind == "state":
                 if track.detector is None:
-                    track.detector = ReversalDetector(lines, angle_tolerance, dwell_time)
+                    track.detector = ReversalDetector(lines, angle_tolerance, dwell_time,
+                                                      forecaster)
                 events = track.detector.observe_state(t, omega)
                 if trace is not None and track.detector.last is not None:
                     trace.append((t, list(omega), track.detector.last[1], pose))

@@ -42,6 +42,22 @@ class FixedStepMethod:
             self.field_tuple = partial(system.forced_field_tuple, b=self.forcing)
             self.field = partial(system.field, b=np.array(self.forcing))
 
+    def force_each(self, reduced):
+        """Hold one reduced force per member of a batch, (B, p), over the batch steps that follow.
+
+        A noisy ensemble's members each take their own draw.  Every batch field
+        call of a step is made on whole copies of the batch, member index inner
+        (stage-major), so the force is tiled onto the rows.  The one-state path
+        is not forced this way: :meth:`force` is that path's.
+        """
+        system, b = self.system, np.asarray(reduced, dtype=float)
+
+        def field(Z):
+            copies = Z.shape[0] // b.shape[0]
+            return system.field(Z) + (b if copies == 1 else np.tile(b, (copies, 1)))
+
+        self.forcing, self.field_tuple, self.field = None, None, field
+
     def step(self, z, h):
         """Return the state one step of size h after z (one state (p,) or a batch (B, p))."""
         z = np.asarray(z, dtype=float)

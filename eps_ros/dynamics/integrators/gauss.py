@@ -98,8 +98,10 @@ class GaussLegendre(FixedStepMethod):
         return self._newton(Z, h) if Z1 is None else Z1
 
     def _stage_field(self, Y):
+        # stage-major rows, as the sweep's: a force per member (force_each) tiles onto them
         B, s, p = Y.shape
-        return self.field(Y.reshape(B * s, p)).reshape(B, s, p)
+        rows = Y.transpose(1, 0, 2).reshape(s * B, p)
+        return self.field(rows).reshape(s, B, p).transpose(1, 0, 2)
 
     def _sweep(self, zb, h):
         """Fixed-point iteration on the stage derivatives: cheap, contracts when h L is small.
