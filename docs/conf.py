@@ -30,7 +30,7 @@ nitpicky = True
 # types named in prose (numpy, the standard library, phrases like "array_like"):
 # no intersphinx here (no network on the build machines), so they are not links
 nitpick_ignore_regex = [
-    ("py:class", r"(numpy|np|os|scipy)\..*"),
+    ("py:class", r"(numpy|np|os|scipy|concurrent)\..*"),
     ("py:class", r"(int|float|str|bool|dict|list|tuple|object|type|callable|None)"),
     ("py:class", r"(array_like|optional|sequence|of|or)"),
     ("py:class", r"(SteadyLines|HalfLine|DescriptionError)"),

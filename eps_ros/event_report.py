@@ -57,6 +57,8 @@ def _forecast_said(v):
     """Return what a forecast says, as the end of an event's sentence ('' without one)."""
     if "forecast_failed" in v:
         return f"; no forecast: {v['forecast_failed']}"
+    if "forecast_superseded" in v:
+        return "; not forecast (the forecaster was busy: a newer state's forecast replaced it)"
     if "forecast_crossing" not in v:
         return ""
     crossing = v["forecast_crossing"]

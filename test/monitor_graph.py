@@ -48,6 +48,13 @@ def kinds(events):
     return [e.kind for e in events]
 
 
+def quiet(events):
+    """Return the events but the first state's forecast that no turn comes (what a quiet
+    motion still reports: its forecast is made when tracking starts)."""
+    return [e for e in events if not (e.kind == "forecast" and
+                                      e.values["forecast_kind"] == "none")]
+
+
 class Watch:
     """A probe's subscriptions on one simulator/monitor namespace."""
 

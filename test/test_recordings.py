@@ -203,7 +203,13 @@ def test_a_phyphox_export_with_pauses_is_monitored_part_by_part(tmp_path, capsys
                       f"      inertia: {[float(x) for x in np.diag(MOMENTS).ravel()]}\n")
     assert main(["monitor", str(folder), "--params-file", str(params), "--json"]) == 0
     lines = [json.loads(x) for x in capsys.readouterr().out.splitlines()]
-    assert [x["kind"] for x in lines] == [k for k, _ in expected]
+    # the CLI forecasts too: each part's first state, and each unstable_steady and departure
+    assert [x["kind"] for x in lines if x["kind"] != "forecast"] == [k for k, _ in expected]
+    assert [float(x["sim_time"]) for x in lines if x["kind"] == "forecast"] == \
+        [float(f"{offset:.9E}") for offset in np.cumsum([0.0] + [i.t[-1] + SAMPLE
+                                                                  for i in items[:-1]])]
+    assert all("forecast_crossing" in x for x in lines if x["kind"] in
+               ("forecast", "unstable_steady", "departure"))
     assert all(x["recording"] == str(folder) and x["window"] is None for x in lines)
 
 

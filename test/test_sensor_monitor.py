@@ -88,7 +88,8 @@ def test_an_imu_topic_is_watched_as_the_params_files_body(tmp_path, probe, start
     status = watch.wait_monitored(mon, samples[-1][0])
     assert int(status["states"]) == primed + len(samples), status
     assert status["system"] == "euler_top" and int(status["ignored_states"]) == 0, status
-    live = events_of(watch.events)
+    # the state that primed the monitor was tracked, and forecast, long before the tosses
+    live = [e for e in events_of(watch.events) if e.stamp >= samples[0][0]]
 
     csv = tmp_path / "imu.csv"
     csv.write_text("t,wx,wy,wz\n" + "".join(

@@ -9,7 +9,8 @@ imports rclpy or rerun)::
     steady = eps.steady_motions(model.system)    # every SLSM (4.3), stability, index (4.7)
     steady.families                              # steady motions that are not isolated
     path = eps.trajectory(model, 30.0)           # omega, reaction, energy, pose
-    events = eps.reversal_events(path)           # unstable_steady, departure, reversal
+    events = eps.reversal_events(path)           # unstable_steady, departure, reversal,
+                                                 # each forecast and scored
     held = eps.trajectory(model, 30.0, effort=lambda t, omega: -0.1 * omega)   # a command u
 
 A system is (g, I, A, K) as in V. V. Kozlov, *The phenomenon of reversal in the
@@ -26,6 +27,7 @@ from .description import describe
 from .effort import Effort
 from .eps_system import EPSSystem
 from .errors import ModelError
+from .forecast import Forecaster
 from .lie_algebra import LieAlgebra
 from .reversal import Event, ReversalDetector, reversal_events
 from .simulation import Simulation, Trajectory, ensemble, trajectory
@@ -41,7 +43,7 @@ __all__ = [
     # steady motions
     "steady_motions", "SteadySet", "SLSM", "Family",
     # the reversal
-    "reversal_events", "Event", "ReversalDetector",
+    "reversal_events", "Event", "ReversalDetector", "Forecaster",
     # the description document
     "describe",
 ]

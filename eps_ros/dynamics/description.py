@@ -12,6 +12,7 @@ import copy
 import math
 import operator
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -333,7 +334,7 @@ class SteadyLines:
         return twin
 
     # -- geometry ------------------------------------------------------------
-    @property
+    @cached_property
     def trackable(self):
         """Return True when some half-line is isolated (not ``neutral``) or a family is real."""
         return not self.pending and not self.all_steady and (

@@ -71,13 +71,13 @@ def order_quantile(values, q):
     return float(x[lo] + (rank - lo) * (x[hi] - x[lo]))
 
 
-def landing(event):
-    """Return the name of the half a turn lands on: '0:-1', 'family 2', or 'none'."""
-    if event is None:
+def landing(half):
+    """Return the name of the half a turn lands on: '0:-1', 'family 2', or 'none' (None)."""
+    if half is None:
         return "none"
-    if event.half.family is not None:
-        return f"family {event.half.family}"
-    return f"{event.half.line}:{event.half.half}"
+    if half.family is not None:
+        return f"family {half.family}"
+    return f"{half.line}:{half.half}"
 
 
 class Forecaster:
@@ -92,7 +92,10 @@ class Forecaster:
         continuation only).
     pool : concurrent.futures.Executor, optional
         Where forecasts run (the monitor node's worker thread, so that the state
-        stream is never held up); None: at once, in the caller's thread.
+        stream is never held up); None: at once, in the caller's thread.  A pool
+        that is still busy when a newer forecast is asked for drops the one
+        waiting behind it (its event goes out with ``forecast_superseded``): a
+        noisy motion that chatters at the tolerance never builds up a queue.
 
     """
 
@@ -101,11 +104,15 @@ class Forecaster:
         self.members = whole("members", members, 1, MAX_MEMBERS)
         self.pool = pool
         self._simulation = None     # (system, method, dt, Simulation): built once per model
+        self._waiting = None        # the pool's forecast not started yet
 
     def submit(self, fork, t, omega):
         """Return a Future of the forecast values from the state (t, omega) a fork holds."""
         if self.pool is not None:
-            return self.pool.submit(self.forecast, fork, t, omega)
+            if self._waiting is not None:
+                self._waiting.cancel()      # no effect once it runs
+            self._waiting = self.pool.submit(self.forecast, fork, t, omega)
+            return self._waiting
         future = Future()
         try:
             future.set_result(self.forecast(fork, t, omega))
@@ -258,12 +265,16 @@ class Forecaster:
                 for t, omegas in block:
                     events = twin.observe_state(t, omegas[row]) + twin.release()
                     turn = next((e for e in events if e.kind in TURNS), None)
+                    bound = twin.bound_for() if turn is None else None
                     if turn is not None:
                         crossings[member] = turn.values["crossing_time"]
-                        lands[member] = landing(turn)
-                        finished = True
-                    elif twin.settled:
-                        finished = True
+                        lands[member] = landing(turn.half)
+                    elif bound is not None:
+                        # past the crossing and held by the opposite half: only the noise
+                        # could still undo that, and the rest of the way is the costly part
+                        crossings[member] = twin.origin.crossing
+                        lands[member] = landing(bound)
+                    finished = turn is not None or bound is not None or twin.settled
                     if finished:
                         break
                 if not finished:
@@ -328,7 +339,7 @@ def score(forecast, turn):
     """Return the score of a turn against the last forecast of it: error, inside, landed."""
     if "forecast_crossing" not in forecast:
         return {}
-    values = {"forecast_landed": landing_of(forecast) == landing(turn)}
+    values = {"forecast_landed": landing_of(forecast) == landing(turn.half)}
     crossing, predicted = turn.values.get("crossing_time", math.nan), forecast["forecast_crossing"]
     if math.isfinite(predicted) and math.isfinite(crossing):
         values["forecast_error"] = crossing - predicted

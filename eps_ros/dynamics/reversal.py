@@ -182,7 +182,7 @@ class ReversalDetector:
     forecaster : Forecaster, optional
         Forecasts the next turn at each ``unstable_steady`` and ``departure`` and
         when tracking starts (a ``forecast`` event), and each turn is scored
-        against the last forecast (:mod:`forecast`).  An event waits in order
+        against the last forecast (``eps_ros.dynamics.forecast``).  An event waits in order
         until its forecast is done (a worker's: :meth:`poll` returns it then).
 
     """
@@ -333,7 +333,7 @@ class ReversalDetector:
     def fork(self, t):
         """Return a copy of this detector that follows a continuation of the motion from t.
 
-        The forecast's (:mod:`forecast`): it tracks the model's states from the
+        The forecast's (``eps_ros.dynamics.forecast``): it tracks the model's states from the
         state at t on, with the same rules, and reports what this detector would;
         the pose is the model's own, the identity at t, so a transit that departs
         at t has its pose there.  It has its own queue, cache and no forecaster.
@@ -360,6 +360,21 @@ class ReversalDetector:
         """Return True when the motion is near an asymptotically stable half, not in transit."""
         return self.origin is None and self.near is not None and \
             self.near.stability == "asymptotically_stable"
+
+    def bound_for(self):
+        """Return the half a transit under way is bound for, once it is decided, else None.
+
+        Decided: the motion has crossed the hyperplane of the half it left and is
+        held by the opposite half of that line, over a radian from the hyperplane;
+        the arrival there (the turn) is then a matter of time.  A forecast's ensemble
+        stops following a member here.
+        """
+        origin, hold = self.origin, self.hold
+        if origin is None or hold is None or not math.isfinite(origin.crossing) or \
+                origin.half.family is not None or hold.half.family is not None:
+            return None
+        half = hold.half
+        return half if half.line == origin.half.line and half.sign != origin.half.sign else None
 
     def line_now(self):
         """Return (key, half) of the steady line nearest the latest state, or None."""
@@ -656,6 +671,8 @@ class ReversalDetector:
 
 def _forecast_values(item):
     """Return the forecast values a queued event carries (its reason if it failed)."""
+    if item.forecast.cancelled():
+        return {"forecast_superseded": True}    # a busy worker took a newer state's instead
     exc = item.forecast.exception()
     return failed(exc) if exc is not None else dict(item.forecast.result())
 
@@ -678,7 +695,7 @@ def reversal_events(trajectory, angle_tolerance=0.05, dwell_time=0.0, horizon=HO
         Sim seconds a motion must stay near before it counts [s].
     horizon : float
         Each ``unstable_steady``, ``departure`` and the first state are forecast this
-        far [s] (:mod:`forecast`); 0: no forecasts.
+        far [s] (``eps_ros.dynamics.forecast``); 0: no forecasts.
     members : int
         The ensemble of a forecast when the trajectory ran under process noise.
 

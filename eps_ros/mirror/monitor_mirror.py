@@ -24,9 +24,9 @@ from .recording import LEVELS, Recording, set_time, time_column
 
 #: Marker shape of each event kind on the angle plot.
 MARKERS = {"unstable_steady": "Cross", "departure": "Down", "reversal": "Up", "flip": "Diamond",
-           "transition": "Square", "stability_changed": "Asterisk", "gap": "Plus"}
+           "transition": "Square", "stability_changed": "Asterisk", "gap": "Plus",
+           "forecast": "Circle"}
 #: Markers of a forecast turn (at its time, at the model's angle then) and its interval's ends.
-#: (The ``forecast`` event of a first state has no marker of its own: its turn is the mark.)
 FORECAST_MARKERS = {"forecast_turn": "Circle", "forecast_low": "Right",
                     "forecast_high": "Left"}
 
@@ -109,9 +109,8 @@ class MonitorMirror:
         set_time(stream, nanoseconds(t))
         stream.log("log/monitor", rr.TextLog(f"{kind}: {text}",
                                              level=LEVELS["WARN" if level == "WARN" else "INFO"]))
-        if kind in MARKERS:
-            stream.log(f"plots/angle/{kind}", rr.Scalars(angle),
-                       rr.SeriesPoints(markers=MARKERS[kind], marker_sizes=8.0, names=kind))
+        stream.log(f"plots/angle/{kind}", rr.Scalars(angle),
+                   rr.SeriesPoints(markers=MARKERS[kind], marker_sizes=8.0, names=kind))
         if forecast is None:
             return
         crossing, at, low, high = forecast
@@ -120,8 +119,8 @@ class MonitorMirror:
             if math.isfinite(when) and math.isfinite(at):
                 set_time(stream, nanoseconds(when))
                 stream.log(f"plots/angle/{name}", rr.Scalars(at),
-                           rr.SeriesPoints(markers=FORECAST_MARKERS[name], marker_sizes=8.0,
-                                           names=name))
+                           rr.SeriesPoints(markers=FORECAST_MARKERS[name],
+                                           marker_sizes=10.0, names=name))
 
     def note(self, t, text, level="INFO"):
         """Log a line of the monitor at sim time ``t``."""

@@ -51,10 +51,13 @@ class FixedStepMethod:
         is not forced this way: :meth:`force` is that path's.
         """
         system, b = self.system, np.asarray(reduced, dtype=float)
+        tiled = {1: b}      # the force on k copies of the batch, made once per k
 
         def field(Z):
             copies = Z.shape[0] // b.shape[0]
-            return system.field(Z) + (b if copies == 1 else np.tile(b, (copies, 1)))
+            if copies not in tiled:
+                tiled[copies] = np.tile(b, (copies, 1))
+            return system.field(Z) + tiled[copies]
 
         self.forcing, self.field_tuple, self.field = None, None, field
 
