@@ -16,7 +16,11 @@ arrival of every eps/state and eps/events message and the monitor's
   and DDS set on this machine, measured in the same command;
 - CPU (utime + stime from /proc over the window) of the monitor and the simulator;
 - states dropped by the monitor: the listener's state count minus the monitor's
-  own ``states`` count, taken at its first and last /diagnostics in the window.
+  own ``states`` count, taken at its first and last /diagnostics in the window;
+- the same monitor with its forecasts off (``forecast.horizon`` 0), in the same
+  command: the forecasts run on a worker thread and must not slow the state stream
+  (drops, CPU); the events that carry a forecast (unstable_steady, departure) wait
+  for it, so their latency includes it, and the flips' do not.
 
 Each observer runs --repeats times, interleaved, and its run with the median p99 is
 reported (with every run's p99).  Writes bench/results/monitor.json.
@@ -63,7 +67,9 @@ def listen(namespace, seconds):
         now = time.monotonic()
         for s in msg.status:
             kind = next(kv.value for kv in s.values if kv.key == "kind")
-            events.append((now, seconds_of(msg), kind))
+            keys = {kv.key for kv in s.values}
+            events.append((now, seconds_of(msg), kind, "forecast_crossing" in keys,
+                           "forecast_superseded" in keys))
 
     def on_diagnostics(msg):
         for s in msg.status:
@@ -132,9 +138,10 @@ def measure(rate, seconds, observer, warmup=4.0):
     namespace = f"/bench{os.getpid()}_{int(rate)}_{observer}"
     ros = ["--ros-args", "-r", f"__ns:={namespace}"]
     quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
-    command = [os.path.join(bindir, "monitor")] if observer == "monitor" else \
-        [sys.executable, __file__, "--relay", str(rate)]
-    monitor = subprocess.Popen([*command, *ros], **quiet)
+    command = [os.path.join(bindir, "monitor"), *ros] if observer == "monitor" else \
+        [os.path.join(bindir, "monitor"), *ros, "-p", "forecast.horizon:=0.0"] \
+        if observer == "unforecast" else [sys.executable, __file__, "--relay", str(rate), *ros]
+    monitor = subprocess.Popen(command, **quiet)
     simulator = subprocess.Popen([os.path.join(bindir, "simulator"), *ros, "-p",
                                   "system:=euler_top", "-p", f"initial.omega:={START}",
                                   "-p", f"publish_rate:={rate}", "-p",
@@ -154,16 +161,18 @@ def measure(rate, seconds, observer, warmup=4.0):
     arrival = {}
     for t_arrival, stamp in data["states"]:
         arrival.setdefault(stamp, t_arrival)
-    latency = np.array([1e3 * (t - arrival[stamp]) for t, stamp, _ in data["events"]
+    latency = np.array([1e3 * (t - arrival[stamp]) for t, stamp, *_ in data["events"]
                         if stamp in arrival])
     by_kind = {}
-    for t, stamp, kind in data["events"]:
+    for t, stamp, kind, *_ in data["events"]:
         if stamp in arrival:
             by_kind.setdefault(kind, []).append(1e3 * (t - arrival[stamp]))
     kinds = {}
-    for _, _, kind in data["events"]:
+    for _, _, kind, *_ in data["events"]:
         kinds[kind] = kinds.get(kind, 0) + 1
-    if observer == "monitor":
+    forecast = {"made": sum(e[3] for e in data["events"]),
+                "superseded": sum(e[4] for e in data["events"])}
+    if observer != "relay":
         (_, m0, s0), (_, m1, s1) = data["diagnostics"][1], data["diagnostics"][-1]
         received, dropped = s1 - s0, (s1 - s0) - (m1 - m0)
     else:
@@ -177,6 +186,7 @@ def measure(rate, seconds, observer, warmup=4.0):
         "state_period_ms": 1e3 / rate,
         "states_in_window": received,
         "dropped_by_monitor": dropped,
+        "forecasts": forecast,
         "observer_cpu_percent": cpu[monitor.pid],
         "simulator_cpu_percent": cpu[simulator.pid],
     }
@@ -198,13 +208,14 @@ def main():
     for rate in args.rates:
         # interleaved repeats: the VM stalls now and then (~100 ms), which decides a p99
         # of a few hundred events; the median run of each observer is reported
-        runs = {"monitor": [], "relay": []}
+        runs = {"monitor": [], "unforecast": [], "relay": []}
         for _ in range(args.repeats):
             for who in runs:
                 runs[who].append(measure(rate, args.seconds, who))
-        ours, bare = (sorted(runs[who], key=lambda m: m["latency_ms"]["p99"])[
-            args.repeats // 2] for who in ("monitor", "relay"))
-        results.append({"rate_hz": rate, "monitor": ours, "relay": bare,
+        ours, unforecast, bare = (sorted(runs[who], key=lambda m: m["latency_ms"]["p99"])[
+            args.repeats // 2] for who in ("monitor", "unforecast", "relay"))
+        results.append({"rate_hz": rate, "monitor": ours, "unforecast": unforecast,
+                        "relay": bare,
                         "p99_ratio": ours["latency_ms"]["p99"] / bare["latency_ms"]["p99"],
                         "p99_ms_of_every_run": {who: [m["latency_ms"]["p99"] for m in ms]
                                                 for who, ms in runs.items()}})
@@ -215,7 +226,7 @@ def main():
           "states (dropped by the monitor) | CPU observer / simulator |")
     print("|---|---|---|---|---|---|---|")
     for r in results:
-        for who in ("monitor", "relay"):
+        for who in ("monitor", "unforecast", "relay"):
             m = r[who]
             lat = m["latency_ms"]
             dropped = "" if m["dropped_by_monitor"] is None else f" ({m['dropped_by_monitor']})"
@@ -225,10 +236,12 @@ def main():
                   f"{m['simulator_cpu_percent']:.1f}% |")
         print(f"| {r['rate_hz']:g} Hz | ratio | | p99 {r['p99_ratio']:.2f}x | | | |")
     for r in results:
-        kinds = ", ".join(f"{k} {v:.3f}" for k, v in
-                          r["monitor"]["latency_p50_ms_by_kind"].items())
-        print(f"{r['rate_hz']:g} Hz, monitor latency p50 by kind [ms]: {kinds}; p99 of every "
-              f"run [ms]: {r['p99_ms_of_every_run']}")
+        for who in ("monitor", "unforecast"):
+            kinds = ", ".join(f"{k} {v:.3f}" for k, v in
+                              r[who]["latency_p50_ms_by_kind"].items())
+            print(f"{r['rate_hz']:g} Hz, {who} latency p50 by kind [ms]: {kinds}; forecasts "
+                  f"{r[who]['forecasts']}")
+        print(f"{r['rate_hz']:g} Hz, p99 of every run [ms]: {r['p99_ms_of_every_run']}")
 
 
 if __name__ == "__main__":

@@ -43,8 +43,13 @@ class _Model:
     @property
     def description(self):
         if self._doc is None and self.given:
+            from .command_system import given_parameters
             from .dynamics.description import describe
-            self._doc = describe(self.simulation, parameters=self.params)
+            from .host.parameter_policy import check
+            # the plant's noise too, as eps/description carries it: a forecast's ensemble
+            noise = given_parameters(self.args).get("noise.process", 0.0)
+            self._doc = describe(self.simulation, parameters={
+                **self.params, "noise.process": check("noise.process", noise)})
         return self._doc
 
     def reading(self):

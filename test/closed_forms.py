@@ -40,9 +40,9 @@ def euler_crossing_time(inertia, omega):
     tau = lambda t.  Each parametrization runs forward with its dn component positive
     and omega_2 rising through 0; two symmetries of Euler's equations that keep the
     zeros of omega_2 bring a state there: (w1, w2, w3) -> (-w1, w2, -w3) and
-    (w1, -w2, -w3) (and their product).  From the amplitude phi0 of the state (sn = sin phi0, cn = cos
-    phi0, 0 < phi0 < pi), the next zero of sn is at tau = 2 K(k): the time is
-    (2 K - F(phi0, k)) / lambda.
+    (w1, -w2, -w3) (and their product).  From the amplitude phi0 of the state
+    (sn = sin phi0, cn = cos phi0, 0 < phi0 < pi), the next zero of sn is at
+    tau = 2 K(k): the time is (2 K - F(phi0, k)) / lambda.
     """
     from scipy.special import ellipkinc
     I1, I2, I3 = inertia

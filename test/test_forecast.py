@@ -89,11 +89,12 @@ def test_the_euler_tops_forecast_is_jacobis_solution_and_its_axis_turn_the_measu
     """Near the middle axis, the time to the crossing (omega_2 = 0) is (2K - F(phi0, k))
     / lambda; the forecast from each event's state equals it to 1e-6 relative, and the
     forecast axis turn is the one the flip then measures."""
-    I = np.array([1.0, 2.0, 3.0])
+    moments = np.array([1.0, 2.0, 3.0])
+    i1, i2, i3 = moments
 
     def field(_, w):
-        return [(I[1] - I[2]) * w[1] * w[2] / I[0], (I[2] - I[0]) * w[2] * w[0] / I[1],
-                (I[0] - I[1]) * w[0] * w[1] / I[2]]
+        return [(i2 - i3) * w[1] * w[2] / i1, (i3 - i1) * w[2] * w[0] / i2,
+                (i1 - i2) * w[0] * w[1] / i3]
 
     def crossing(_, w):
         return w[1]
@@ -103,7 +104,7 @@ def test_the_euler_tops_forecast_is_jacobis_solution_and_its_axis_turn_the_measu
         w0 = rng.standard_normal(3) * [0.3, 1.0, 0.3]
         sol = solve_ivp(field, (0.0, 200.0), w0, method="DOP853", rtol=1e-13, atol=1e-14,
                         events=crossing)
-        assert euler_crossing_time(I, w0) == pytest.approx(sol.t_events[0][0], rel=1e-10)
+        assert euler_crossing_time(moments, w0) == pytest.approx(sol.t_events[0][0], rel=1e-10)
 
     model = eps.catalog_model("euler_top")
     checked = 0
@@ -117,7 +118,7 @@ def test_the_euler_tops_forecast_is_jacobis_solution_and_its_axis_turn_the_measu
                 continue
             k = int(round(event.t / 0.01))
             assert path.t[k] == event.t
-            expected = euler_crossing_time(I, path.omega[k])
+            expected = euler_crossing_time(moments, path.omega[k])
             assert event.values["forecast_kind"] == "flip"
             assert event.values["forecast_crossing"] - event.t == \
                 pytest.approx(expected, rel=1e-6), event

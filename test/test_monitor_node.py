@@ -571,3 +571,51 @@ def test_monitor_exits_cleanly_on_sigterm_and_refuses_a_bad_start(probe, start_m
     assert "Traceback" not in bad.log()
 
 
+
+
+def test_the_forecast_goes_out_with_its_events_and_is_scored_and_counted(probe, start_pair):
+    """Euler top near its middle axis, through DDS: the unstable_steady and the departure on
+    eps/events carry the forecast crossing, which is Jacobi's elliptic solution from the
+    state they were triggered by (to 1e-6 relative); the flip carries its score; the
+    monitor's /diagnostics counts forecasts made and scored; forecast.horizon 0 stops
+    them, and a negative horizon is refused with its range."""
+    from closed_forms import euler_crossing_time
+    sim, mon, watch = start_pair({"system": "euler_top", "real_time_factor": 20.0}, state=False)
+    spacing = 20.0 / RATE
+    omega0 = [0.01, 1.0, 0.01]
+    revision, doc = restart_at(probe, sim, watch, mon, omega0)
+    events = watch.wait_events(["unstable_steady", "departure", "flip"], revision, monitor=mon)
+    check_common(events, "euler_top", revision)
+    # the simulator's states on its grid: the library's run from the same start
+    offline = Simulation(catalog.build({"system": "euler_top"}), initial_omega=omega0)
+    for event in events[:2]:
+        offline.advance_to(event.f("sim_time") - doc["trajectory_start"])
+        expected = euler_crossing_time([1.0, 2.0, 3.0], offline.omega)
+        assert event.f("forecast_crossing") - event.f("sim_time") == \
+            pytest.approx(expected, rel=1e-6), event.values
+        assert (event.values["forecast_kind"], event.values["forecast_half"]) == ("flip", "-1")
+        assert "forecast_axis_turn" in event.values
+    flip = events[2]
+    assert flip.values["forecast_landed"] == "true"
+    # the detector's crossing is linear between states `spacing` apart
+    assert abs(flip.f("forecast_error")) < spacing
+    assert "forecast: a flip onto half -1 of line" in events[1].message
+    assert "as forecast" in flip.message
+
+    def counted():
+        status = watch.tracking(mon)
+        return status is not None and int(status["forecasts_scored"]) >= 1
+    probe.spin_until(counted, 30, f"a scored forecast on /diagnostics ({mon.log()})")
+    status = watch.tracking(mon)
+    assert int(status["forecasts_made"]) >= 2
+    # (the pair's first run counts too: every flip of both is scored)
+    assert 0.0 < float(status["forecast_median_abs_error"]) < spacing
+    assert status["forecast_inside_share"] == "nan"      # no noise: no interval
+
+    refused = probe.set_one(mon.node, "forecast.horizon", -1.0)
+    assert not refused.successful and "forecast.horizon" in refused.reason and \
+        "3600" in refused.reason, refused.reason
+    assert probe.set_one(mon.node, "forecast.horizon", 0.0).successful
+    revision, doc = restart_at(probe, sim, watch, mon, omega0)
+    events = watch.wait_events(["unstable_steady", "departure"], revision, monitor=mon)
+    assert not any(k.startswith("forecast") for e in events for k in e.values), events

@@ -469,6 +469,46 @@ def test_rerun_draws_every_state_and_event_of_each_recording_on_its_clock(tmp_pa
         for x in events:
             marks = rec.series(f"/plots/angle/{x['kind']}")
             assert (int(round(float(x["sim_time"]) * 1e9)), [float(x["angle"])]) in marks, x
+        # each forecast turn at its forecast time, at the model's angle then
+        forecast = [x for x in events if math.isfinite(float(x.get("forecast_crossing",
+                                                                       "nan")))]
+        assert forecast
+        turns = rec.series("/plots/angle/forecast_turn")
+        for x in forecast:
+            assert (int(round(float(x["forecast_crossing"]) * 1e9)),
+                    [float(x["forecast_angle"])]) in turns, x
+        assert not rec.series("/plots/angle/forecast_low")      # no noise: no interval
         for empty in ("/plots/effort", "/plots/noise", "/plots/reaction"):
             assert not rec.series(empty), empty
         assert len(rec.rows["/phase/trajectory"]) > 0
+
+
+def test_a_noisy_models_forecast_interval_is_drawn_at_its_ends(tmp_path, capsys):
+    """A params file with noise.process: the departures' forecasts are ensembles; --rerun
+    draws each forecast turn at its median time and its interval's ends at the 5 % and
+    95 % times, at the model's angle."""
+    from recordings import Recording
+    rng = np.random.default_rng(5)
+    item = toss(rng, axis=1, misalignment_deg=0.0)
+    path = write_csv(tmp_path / "toss.csv", item.t, item.omega)
+    params = tmp_path / "noisy.yaml"
+    params.write_text("/**:\n  ros__parameters:\n    system: euler_top\n    euler_top:\n"
+                      f"      inertia: {[float(x) for x in np.diag(MOMENTS).ravel()]}\n"
+                      "    noise:\n      process: 1.0e-5\n")
+    out = tmp_path / "toss.rrd"
+    assert main(["monitor", path, "--params-file", str(params), "--json", "--members", "19",
+                 "--rerun", str(out)]) == 0
+    printed = [json.loads(x) for x in capsys.readouterr().out.splitlines()]
+    noisy = [x for x in printed if "forecast_low" in x and
+             math.isfinite(float(x["forecast_high"]))]
+    assert noisy and all(x["forecast_members"] == "19" for x in noisy)
+    rec = Recording(out)
+    for name, key in (("forecast_turn", "forecast_crossing"), ("forecast_low", "forecast_low"),
+                      ("forecast_high", "forecast_high")):
+        marks = rec.series(f"/plots/angle/{name}")
+        for x in noisy:
+            assert (int(round(float(x[key]) * 1e9)), [float(x["forecast_angle"])]) in marks, \
+                (name, x)
+    for x in noisy:
+        assert float(x["forecast_low"]) <= float(x["forecast_crossing"]) <= \
+            float(x["forecast_high"])

@@ -33,6 +33,7 @@ import json
 import math
 from collections import Counter
 from concurrent.futures import Future
+from functools import partial
 
 import numpy as np
 from scipy.optimize import brentq
@@ -90,29 +91,23 @@ class Forecaster:
     members : int
         Ensemble size when the model has process noise (1: the noise-free
         continuation only).
-    pool : concurrent.futures.Executor, optional
-        Where forecasts run (the monitor node's worker thread, so that the state
-        stream is never held up); None: at once, in the caller's thread.  A pool
-        that is still busy when a newer forecast is asked for drops the one
-        waiting behind it (its event goes out with ``forecast_superseded``): a
-        noisy motion that chatters at the tolerance never builds up a queue.
+    worker : object, optional
+        Where forecasts run: its ``submit(job)`` returns a Future of ``job()`` (the
+        monitor node's :class:`eps_ros.host.forecast_worker.ForecastWorker`, so that
+        the state stream is never held up); None: at once, in the caller's thread.
 
     """
 
-    def __init__(self, horizon=HORIZON, members=MEMBERS, pool=None):
+    def __init__(self, horizon=HORIZON, members=MEMBERS, worker=None):
         self.horizon = real("horizon", horizon, 0.0, MAX_HORIZON, True)
         self.members = whole("members", members, 1, MAX_MEMBERS)
-        self.pool = pool
+        self.worker = worker
         self._simulation = None     # (system, method, dt, Simulation): built once per model
-        self._waiting = None        # the pool's forecast not started yet
 
     def submit(self, fork, t, omega):
         """Return a Future of the forecast values from the state (t, omega) a fork holds."""
-        if self.pool is not None:
-            if self._waiting is not None:
-                self._waiting.cancel()      # no effect once it runs
-            self._waiting = self.pool.submit(self.forecast, fork, t, omega)
-            return self._waiting
+        if self.worker is not None:
+            return self.worker.submit(partial(self.forecast, fork, t, omega))
         future = Future()
         try:
             future.set_result(self.forecast(fork, t, omega))

@@ -19,7 +19,6 @@ import math
 import sys
 import time
 from collections import Counter, deque
-from concurrent.futures import ThreadPoolExecutor
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
@@ -35,6 +34,7 @@ from ..dynamics.description import DescriptionError, SteadyLines, read_descripti
 from ..dynamics.forecast import HORIZON, Forecaster, ForecastScore, marks
 from ..dynamics.reversal import POSE_GROUPS, ReversalDetector
 from ..event_report import event_values, sentence
+from ..host.forecast_worker import ForecastWorker
 from ..host.parameter_policy import (
     MONITOR_PARAMETERS,
     ParameterPolicy,
@@ -84,16 +84,16 @@ class MonitorNode(Node):
 
     def __init__(self):
         self._log_lines = deque()   # first: destroy_node may run if construction fails
-        self.mirror = self.log = self._pool = None
+        self.mirror = self.log = self._worker = None
         super().__init__(NODE_NAME)
         declare_all(self, MONITOR_PARAMETERS)
         self.params = {spec.name: parameter_value(self, spec.name) for spec in MONITOR_PARAMETERS}
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.detector = None        # made with the first usable description
-        # forecasts run on one worker thread: the state stream never waits for one
-        self._pool = ThreadPoolExecutor(1, thread_name_prefix="forecast")
+        # forecasts run on a worker thread: the state stream never waits for one
+        self._worker = ForecastWorker()
         self.forecaster = Forecaster(self.params["forecast.horizon"] or HORIZON,
-                                     self.params["forecast.members"], self._pool)
+                                     self.params["forecast.members"], self._worker)
         self.score = ForecastScore()
         self.simulator_paused = False
         self._unmatched_since = None
@@ -365,8 +365,8 @@ class MonitorNode(Node):
 
     def destroy_node(self):
         """Write the event lines still queued, then destroy the node."""
-        if self._pool is not None:
-            self._pool.shutdown(wait=False, cancel_futures=True)
+        if self._worker is not None:
+            self._worker.shutdown()
         self._flush_log()
         self.mirror = close_mirror(self.mirror, self.log)
         super().destroy_node()
