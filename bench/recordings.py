@@ -8,7 +8,10 @@ the monitor does (the fields it needs, decoded where they lie); and of the whole
 offline monitor (:func:`watch`: reading, detection, events), with its real-time
 factor (recorded seconds per wall second) and the peak of Python's allocations
 (tracemalloc) for both lengths: streaming means the peak does not grow with the
-recording.  Writes bench/results/recordings.json.  Usage: python bench/recordings.py [--seconds 60]
+recording.  Then the same monitor with its forecasts (the default of ``eps-ros
+monitor``: each unstable_steady and departure integrates the model, at the
+recording's dt of 1 ms, to its turn).  Writes bench/results/recordings.json.
+Usage: python bench/recordings.py [--seconds 60]
 """
 
 import argparse
@@ -27,6 +30,7 @@ from test_recordings import stamped, write_bag  # noqa: E402
 
 from eps_ros.dynamics import catalog  # noqa: E402
 from eps_ros.dynamics.description import describe  # noqa: E402
+from eps_ros.dynamics.forecast import Forecaster  # noqa: E402
 from eps_ros.dynamics.simulation import Simulation  # noqa: E402
 from eps_ros.recordings import open_recording  # noqa: E402
 from eps_ros.recordings.watch import watch  # noqa: E402
@@ -89,6 +93,11 @@ def measure(path, seconds):
     out["events"] = [e.kind for _, e, _ in events]
     out["monitor_over_read"] = out["monitor_s"] / out["read_alone_s"]
     out["real_time_factor"] = seconds / out["monitor_s"]
+    started = time.perf_counter()
+    forecast = list(watch(open_recording(path), forecaster=Forecaster()))
+    out["monitor_forecasting_s"] = time.perf_counter() - started
+    out["forecasts"] = sum("forecast_crossing" in e.values for _, e, _ in forecast)
+    out["forecasting_over_monitor"] = out["monitor_forecasting_s"] / out["monitor_s"]
     tracemalloc.start()
     list(watch(open_recording(path)))
     out["peak_alloc_MiB"] = tracemalloc.get_traced_memory()[1] / 2 ** 20
@@ -112,7 +121,9 @@ def main():
                   f"monitor "
                   f"{run['monitor_s']:.2f} s ({run['monitor_over_read']:.2f} x reading, "
                   f"{run['real_time_factor']:.0f} x real time), peak allocations "
-                  f"{run['peak_alloc_MiB']:.1f} MiB, events {run['events']}")
+                  f"{run['peak_alloc_MiB']:.1f} MiB, events {run['events']}; with its "
+                  f"{run['forecasts']} forecasts {run['monitor_forecasting_s']:.2f} s "
+                  f"({run['forecasting_over_monitor']:.2f} x the monitor without)")
     with open(os.path.join(HERE, "results", "recordings.json"), "w") as out:
         json.dump(results, out, indent=2)
 

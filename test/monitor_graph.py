@@ -103,13 +103,19 @@ class Watch:
         return self.tracking(monitor)
 
     def wait_events(self, expected, revision, timeout=60.0, monitor=None):
-        """Spin until the events of ``revision`` begin with the kinds ``expected``."""
+        """Spin until the events of ``revision`` begin with the kinds ``expected``; return
+        them.  The ``forecast`` a tracking start makes is left out unless expected."""
+        def found():
+            events = events_of(self.events, revision)
+            return events if "forecast" in expected else \
+                [e for e in events if e.kind != "forecast"]
+
         def ready():
-            return kinds(events_of(self.events, revision))[:len(expected)] == list(expected)
+            return kinds(found())[:len(expected)] == list(expected)
         self.probe.spin_until(ready, timeout,
                               f"events {expected} (have {kinds(events_of(self.events))}; "
                               f"{monitor.log() if monitor else ''})")
-        return events_of(self.events, revision)
+        return found()
 
     def state_at(self, t):
         """Return the latest eps/state message stamped t (a restart repeats stamps)."""

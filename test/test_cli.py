@@ -56,6 +56,19 @@ def test_analyze_error_is_one_line_and_status_2():
     assert "positive definite" in res.stderr and "Traceback" not in res.stderr
 
 
+@pytest.mark.parametrize("option,value,reason", [
+    ("--horizon", "-1", "--horizon must be in [0, 3600]; got -1.0"),
+    ("--horizon", "nan", "--horizon must be in [0, 3600]; got nan"),
+    ("--horizon", "4000", "--horizon must be in [0, 3600]; got 4000.0"),
+    ("--members", "0", "--members must be in [1, 10000]; got 0"),
+])
+def test_monitors_forecast_options_are_checked_in_one_line(option, value, reason):
+    res = run("monitor", "examples/data/racquet", "--params-file", "config/racquet.yaml",
+              option, value, check=False)
+    assert res.returncode == 2 and res.stdout == ""
+    assert res.stderr.strip() == f"eps-ros: error: {reason}", res.stderr
+
+
 def test_analyze_and_simulate_take_a_custom_system_file_or_a_params_file_by_content(tmp_path):
     """`eps-ros analyze FILE` as a new user types it: a custom system file is custom.file, a
     params file --params-file (the same JSON either way); neither is one line, status 2."""

@@ -313,3 +313,98 @@ def test_the_running_score_is_the_median_error_and_the_share_inside():
     assert score.values() == {"forecasts_made": 2, "forecasts_scored": 3,
                               "forecast_median_abs_error": 0.2,
                               "forecast_inside_share": pytest.approx(2 / 3)}
+
+
+def test_the_nodes_worker_keeps_one_waiting_rests_after_each_and_runs_below_the_node():
+    """ForecastWorker: beyond MAX_WAITING jobs waiting, the oldest is superseded (its
+    future resolves at once, to forecast_superseded); after a job of c CPU seconds the
+    next starts at least c (1 / share - 1) later; the thread runs 10 nicer than the node;
+    a shutdown stops a forecast under way."""
+    import os
+    import threading
+    import time
+
+    from eps_ros.host.forecast_worker import MAX_WAITING, NICENESS, SUPERSEDED, ForecastWorker
+    worker = ForecastWorker(share=0.5)
+    try:
+        release, started = threading.Event(), []
+
+        def blocking():
+            started.append(os.getpriority(os.PRIO_PROCESS, threading.get_native_id()))
+            release.wait(60)
+            return {"job": "a"}
+        a = worker.submit(blocking)
+        while not started:          # a runs: what comes next waits behind it
+            time.sleep(0.01)
+        b = worker.submit(lambda: {"job": "b"})
+        rest = [worker.submit(lambda k=k: {"job": k}) for k in range(MAX_WAITING)]
+        assert b.cancelled() or b.result(60) == SUPERSEDED     # the oldest waiting
+        release.set()
+        assert a.result(60) == {"job": "a"}
+        assert [f.result(60) for f in rest] == [{"job": k} for k in range(MAX_WAITING)]
+        assert started[0] == os.getpriority(os.PRIO_PROCESS, 0) + NICENESS
+
+        times = []
+
+        def busy():
+            start = time.thread_time()
+            while time.thread_time() - start < 0.05:
+                pass
+            times.append(time.monotonic())
+            return {}
+
+        def stamp():
+            times.append(time.monotonic())
+            return {}
+        worker.submit(busy).result(60)
+        worker.submit(stamp).result(60)
+        assert times[1] - times[0] >= 0.05 * (1 / 0.5 - 1) * 0.99
+    finally:
+        worker.shutdown()
+    # a forecast under way when the worker shuts down stops (the next step sees it)
+    worker = ForecastWorker()
+    forecaster = Forecaster(3600.0, worker=worker)
+    path = eps.trajectory(eps.catalog_model("euler_top"), 0.1, initial_omega=[0.02, 0.02, 1.0])
+    detector = eps.ReversalDetector(read_description(path.description), forecaster=forecaster)
+    detector.observe_state(path.t[0], path.omega[0])       # the long axis: no turn, ever
+    future = detector._queue[0].forecast
+    while not future.running():
+        time.sleep(0.01)
+    time.sleep(0.1)                 # past its start: integrating
+    worker.shutdown()
+    assert "shutting down" in str(future.exception(60))
+    assert detector.poll()[0].values["forecast_failed"] == "the monitor is shutting down"
+
+
+def test_a_detector_with_a_worker_gives_its_events_in_order_once_their_forecasts_are_done():
+    """The node's path: the detector holds an event until its forecast (on the worker) is
+    done, and the events behind it too; poll() then returns them in order, with the
+    values the in-line forecaster gives (each state given once the last is through)."""
+    import time
+
+    from eps_ros.host.forecast_worker import ForecastWorker
+    path = eps.trajectory(eps.catalog_model("euler_top"), 30.0,
+                          initial_omega=[0.01, 1.0, 0.01])
+    lines = read_description(path.description)
+    inline = []
+    detector = eps.ReversalDetector(lines, forecaster=Forecaster())
+    for t, omega, pose in zip(path.t, path.omega, path.pose):
+        inline += detector.observe_state(t, omega) + detector.observe_pose(t, tuple(pose))
+    worker = ForecastWorker()
+    held = 0
+    try:
+        detector = eps.ReversalDetector(lines, forecaster=Forecaster(worker=worker))
+        live = []
+        for t, omega, pose in zip(path.t, path.omega, path.pose):
+            live += detector.observe_state(t, omega) + detector.observe_pose(t, tuple(pose))
+            held = max(held, detector.waiting)
+            deadline = time.monotonic() + 60.0
+            while detector.waiting and time.monotonic() < deadline:
+                time.sleep(0.005)
+                live += detector.poll()
+    finally:
+        worker.shutdown()
+    assert held >= 1            # an event did wait for its forecast
+    assert [(e.kind, e.t) for e in live] == [(e.kind, e.t) for e in inline]
+    assert [e.values for e in live] == [e.values for e in inline]
+    assert any("forecast_error" in e.values for e in live)

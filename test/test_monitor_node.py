@@ -152,7 +152,7 @@ def test_suslov_quiet_on_the_stable_half_then_reverse_swings_the_axis(probe, sta
     start = stable + np.array([0.0, 0.02, 0.0])                   # 0.014 rad off, stable side
     revision, doc = restart_at(probe, sim, watch, mon, start)
     watch.wait_monitored(mon, doc["trajectory_start"] + 20.0)     # 20 s of sim time tracked
-    assert kinds(events_of(watch.events, revision)) == []
+    assert kinds(quiet(events_of(watch.events, revision))) == []
     assert probe.call(Trigger, sim.topic("eps/reverse")).success
     events = watch.wait_events(["unstable_steady", "departure", "reversal"], revision,
                                monitor=mon)
@@ -504,14 +504,15 @@ def test_bad_states_and_descriptions_are_counted_logged_once_and_survived(probe,
         probe.spin(0.01)
     # still tracking the good description: the unstable half is reported.  The good
     # states stopped for seconds meanwhile: if the first ones were tracked (they may
-    # overtake the description), that is reported as a gap first
+    # overtake the description), that is reported as a gap first (with the forecast each
+    # tracking start makes)
     for _ in range(5):
         state(-stable)
     probe.spin_until(lambda: "unstable_steady" in kinds(events_of(watch.events, 0)),
                      what=f"unstable_steady ({mon.log()})")
     events = events_of(watch.events, 0)
     first = kinds(events).index("unstable_steady")
-    assert set(kinds(events)[:first]) <= {"gap"}, kinds(events)
+    assert set(kinds(events)[:first]) <= {"gap", "forecast"}, kinds(events)
     assert events[first].hardware_id == "suslov"
 
     def counts():
@@ -580,8 +581,10 @@ def test_the_forecast_goes_out_with_its_events_and_is_scored_and_counted(probe, 
     monitor's /diagnostics counts forecasts made and scored; forecast.horizon 0 stops
     them, and a negative horizon is refused with its range."""
     from closed_forms import euler_crossing_time
-    sim, mon, watch = start_pair({"system": "euler_top", "real_time_factor": 20.0}, state=False)
-    spacing = 20.0 / RATE
+    # real_time_factor 5: 2.5 wall s from a departure to its flip, far more than a
+    # forecast takes on a loaded machine (so none is replaced by a newer one)
+    sim, mon, watch = start_pair({"system": "euler_top", "real_time_factor": 5.0}, state=False)
+    spacing = 5.0 / RATE
     omega0 = [0.01, 1.0, 0.01]
     revision, doc = restart_at(probe, sim, watch, mon, omega0)
     events = watch.wait_events(["unstable_steady", "departure", "flip"], revision, monitor=mon)

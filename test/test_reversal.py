@@ -167,6 +167,12 @@ def good_description():
     (lambda d: d["steady_motions"][0].update(direction=[0.0, 0.0]), "direction must be 3"),
     (lambda d: d.update(revision="3"), "revision must be an integer"),
     (lambda d: d.update(structure_constants=[[1, 2], [3, 4]]), "invalid"),
+    # what a forecast integrates the model with
+    (lambda d: d.update(method="euler"), "method must be one of gauss4"),
+    (lambda d: d.update(dt=0.0), "dt a positive number"),
+    (lambda d: d.update(dt=float("inf")), "dt a positive number"),
+    (lambda d: d.update(parameters={"noise.process": -1.0}), r"noise.process must be a number"),
+    (lambda d: d.update(parameters={"noise.process": "loud"}), r"noise.process must be a number"),
 ])
 def test_malformed_descriptions_are_refused_with_the_reason(edit, reason):
     doc = good_description()

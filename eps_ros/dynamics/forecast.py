@@ -92,9 +92,10 @@ class Forecaster:
         Ensemble size when the model has process noise (1: the noise-free
         continuation only).
     worker : object, optional
-        Where forecasts run: its ``submit(job)`` returns a Future of ``job()`` (the
-        monitor node's :class:`eps_ros.host.forecast_worker.ForecastWorker`, so that
-        the state stream is never held up); None: at once, in the caller's thread.
+        Where forecasts run: its ``submit(job)`` returns a Future of ``job()``, and a
+        forecast under way stops (raising ModelError) once its ``closed`` is true (the
+        monitor node's ``ForecastWorker``, so that the
+        state stream is never held up); None: at once, in the caller's thread.
 
     """
 
@@ -133,6 +134,10 @@ class Forecaster:
             values.update(nominal)
         return values
 
+    def _check_open(self):
+        if self.worker is not None and self.worker.closed:
+            raise ModelError("the monitor is shutting down")
+
     # -- the noise-free continuation -----------------------------------------
     def _model_simulation(self, lines, omega):
         from .catalog import Model
@@ -161,6 +166,7 @@ class Forecaster:
         origin = change = turn = None
         settled = False
         for _ in range(steps):
+            self._check_open()
             sim.step()
             t = t0 + sim.t
             times.append(t)
@@ -248,6 +254,7 @@ class Forecaster:
         crossings, lands = [math.inf] * B, ["none"] * B
         done = 0
         while done < steps and alive:
+            self._check_open()
             block = []
             for _ in range(min(BLOCK, steps - done)):
                 run.advance(1)

@@ -585,6 +585,11 @@ class ReversalDetector:
         """Return the events now complete: those whose forecast a worker has just finished."""
         return self._drain()
 
+    @property
+    def waiting(self):
+        """Return how many events are held (for a pose, or for their forecast)."""
+        return len(self._queue)
+
     def _drain(self):
         out = []
         while self._queue:

@@ -11,9 +11,13 @@ at a time on one thread that
 - runs at a lower priority (niceness +10 on Linux, where a thread is its own task)
   and lets the interpreter switch threads every millisecond (Python's default is
   5 ms), so a state callback waits at most about that long for the GIL;
-- keeps at most one forecast waiting: a newer request replaces it, and the one
-  replaced resolves at once to ``forecast_superseded`` (its event still goes out), so
-  a motion chattering at the tolerance never builds up a queue.
+- keeps at most :data:`MAX_WAITING` forecasts waiting: a newer request then
+  replaces the oldest, which resolves to ``forecast_superseded`` (its event still
+  goes out), so a motion chattering at the tolerance never builds up a queue, while
+  the few forecasts of an ordinary turn (first state, unstable_steady, departure)
+  are all made;
+- stops at once when the node shuts down: a forecast under way is abandoned (it
+  checks :attr:`closed` between steps) and a rest is cut short.
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ import os
 import sys
 import threading
 import time
+from collections import deque
 from concurrent.futures import ThreadPoolExecutor
 
 #: The worker's niceness above the node's.
@@ -32,6 +37,8 @@ SWITCH_INTERVAL = 1e-3
 SHARE = 0.5
 #: What a forecast replaced before it started resolves to.
 SUPERSEDED = {"forecast_superseded": True}
+#: Forecasts waiting at most (beside the one running).
+MAX_WAITING = 4
 
 
 def _lower_priority():
@@ -50,30 +57,38 @@ class ForecastWorker:
         self._pool = ThreadPoolExecutor(1, thread_name_prefix="forecast",
                                         initializer=_lower_priority)
         self._lock = threading.Lock()
-        self._waiting = None        # (Future, its job's flags) of the job not started
+        self._waiting = deque()     # (Future, its job's flags) of the jobs not started
         self._rest_until = 0.0      # monotonic time before which the next job waits
+        self._closing = threading.Event()
+
+    @property
+    def closed(self):
+        """Return True once :meth:`shutdown` was called (a job under way should stop)."""
+        return self._closing.is_set()
 
     def submit(self, job):
-        """Return a Future of ``job()``; a job still waiting is replaced by this one."""
+        """Return a Future of ``job()``; beyond MAX_WAITING the oldest waiting is replaced."""
         with self._lock:
-            if self._waiting is not None:
-                future, flags = self._waiting
+            if len(self._waiting) >= MAX_WAITING:
+                future, flags = self._waiting.popleft()
                 if not future.cancel():          # resting already: it will see the flag
                     flags["superseded"] = True
             flags = {"superseded": False}
             future = self._pool.submit(self._run, job, flags)
-            self._waiting = (future, flags)
+            self._waiting.append((future, flags))
         return future
 
     def _run(self, job, flags):
         rest = self._rest_until - time.monotonic()
         if rest > 0.0:
-            time.sleep(rest)
+            self._closing.wait(rest)
         with self._lock:
-            if flags["superseded"]:
+            if flags["superseded"] or self.closed:
                 return dict(SUPERSEDED)
-            if self._waiting is not None and self._waiting[1] is flags:
-                self._waiting = None        # it runs now: a newer job waits behind it
+            for entry in self._waiting:
+                if entry[1] is flags:       # it runs now: newer jobs wait behind it
+                    self._waiting.remove(entry)
+                    break
         start = time.thread_time()
         try:
             return job()
@@ -82,5 +97,6 @@ class ForecastWorker:
             self._rest_until = time.monotonic() + cost * (1.0 / self.share - 1.0)
 
     def shutdown(self):
-        """Stop: the job running ends on its own, the waiting one is cancelled."""
+        """Stop: the waiting jobs are cancelled, a rest is cut short, the job running stops."""
+        self._closing.set()
         self._pool.shutdown(wait=False, cancel_futures=True)

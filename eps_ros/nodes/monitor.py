@@ -438,7 +438,8 @@ class MonitorNode(Node):
                       angle_tolerance=self.params["angle_tolerance"],
                       dwell_time=self.params["dwell_time"])
         values["dropped_messages"] = self.sender.dropped
-        values.update(self.score.values(), forecast_horizon=self.params["forecast.horizon"])
+        values.update(self.score.values(), forecast_horizon=self.params["forecast.horizon"],
+                      held_events=self.detector.waiting if self.detector is not None else 0)
         # stamped with the sim time of the last state tracked (before any, the description's),
         # so every stamp of both nodes is on the one clock, with or without use_sim_time
         self.sender.send(self.pub_diagnostics, diagnostics(
