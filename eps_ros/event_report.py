@@ -80,6 +80,9 @@ def _forecast_said(v):
 
 def _score_said(v):
     """Return how a turn compares with its forecast ('' when none was made of it)."""
+    if "forecast_missed" in v:
+        return "; the forecast saw no turn within its horizon" + (
+            ": it missed this one" if v["forecast_missed"] else ", rightly")
     if "forecast_landed" not in v:
         return ""
     text = "; " + ("as forecast" if v["forecast_landed"] else "not where forecast")

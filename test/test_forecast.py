@@ -131,6 +131,46 @@ def test_the_euler_tops_forecast_is_jacobis_solution_and_its_axis_turn_the_measu
     assert checked >= 6
 
 
+def test_the_sleighs_forecast_heading_change_is_the_measured_one_and_a_pi_a():
+    """The Chaplygin sleigh (E(2)): the departure's forecast turns the heading by what
+    the reversal then measures, A (pi - alpha_d - alpha_a) with A^2 = 1 + J0 / (m xi^2)
+    (docs/monitor.md), and lands on the opposite half."""
+    sleigh = eps.catalog_model("chaplygin_sleigh", {"sleigh.xi": 0.4, "sleigh.inertia": 0.3})
+    path = eps.trajectory(sleigh, 40.0, initial_omega=[-1.0, 0.0, 1e-6])
+    events = eps.reversal_events(path)
+    departure = next(e for e in events if e.kind == "departure")
+    reversal = next(e for e in events if e.kind == "reversal")
+    a = math.sqrt(1.0 + 0.3 / (1.0 * 0.4 ** 2))
+    expected = a * (math.pi - departure.angle - reversal.angle)
+    assert abs(reversal.values["heading_change"]) == pytest.approx(expected, rel=1e-6)
+    assert departure.values["forecast_heading_change"] == \
+        pytest.approx(reversal.values["heading_change"], abs=1e-9)
+    assert departure.values["forecast_kind"] == "reversal"
+    assert reversal.values["forecast_landed"] is True
+
+
+def test_a_flip_on_a_family_is_forecast_onto_the_family_though_it_arrives_beyond_the_horizon():
+    """The free so(4) body (config/systems/free_so4.yaml) leaves its unstable family member
+    and flips onto the opposite member: the crossing comes 18 s after the departure, the
+    arrival 37 s after it.  With a horizon of 30 s the forecast still names the family
+    and the crossing (the arrival may take as long again); with 15 s it says no turn,
+    and the flip then says that forecast missed nothing (it crossed beyond 15 s)."""
+    model = eps.custom_model(str(Path(__file__).parents[1] / "config" / "systems" /
+                                 "free_so4.yaml"))
+    path = eps.trajectory(model, 46.0, dt=0.01)
+    events = eps.reversal_events(path)
+    departure = next(e for e in events if e.kind == "departure")
+    flip = next(e for e in events if e.kind == "flip")
+    assert flip.values["crossing_time"] - departure.t < 30.0 < flip.t - departure.t
+    assert departure.values["forecast_family"] == flip.half.family
+    assert departure.values["forecast_kind"] == "flip"
+    assert flip.values["forecast_landed"] is True
+    assert abs(flip.values["forecast_error"]) < 1e-6
+    short = eps.reversal_events(path, horizon=15.0)
+    assert next(e for e in short if e.kind == "departure").values["forecast_kind"] == "none"
+    assert next(e for e in short if e.kind == "flip").values["forecast_missed"] is False
+
+
 def test_with_several_lines_the_forecast_lands_where_the_motion_does():
     """A random p = 3 system with three steady lines (two asymptotically stable halves,
     four unstable ones): from 60 random starts near an unstable half, the forecast of

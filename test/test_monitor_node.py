@@ -515,12 +515,12 @@ def test_bad_states_and_descriptions_are_counted_logged_once_and_survived(probe,
     assert set(kinds(events)[:first]) <= {"gap", "forecast"}, kinds(events)
     assert events[first].hardware_id == "suslov"
 
-    def counts():
-        tr = watch.tracking(mon)
-        return tr and (int(tr["ignored_states"]), int(tr["ignored_descriptions"]),
-                       int(tr["unmatched_states"]) >= 50)
-    probe.spin_until(lambda: counts() == (300, 12, True), timeout=30,
-                     what=f"ignored counts {watch.tracking(mon)}")
+    # every state sent has been taken once the last one is tracked: 300 bad ones, and the
+    # unmatched ones that came over 1 s (UNMATCHED_GRACE) after the first of them
+    tr = watch.wait_monitored(mon, t[0])
+    unmatched = int(tr["unmatched_states"])
+    assert unmatched >= 50 and int(tr["ignored_descriptions"]) == 12, tr
+    assert 300 < int(tr["ignored_states"]) < 300 + unmatched, tr
     log = mon.log()
     # a repeated cause is logged once per LOG_INTERVAL: once, unless the sends (awaited one
     # by one at the diagnostics' 1 Hz) spanned more than an interval on a slow machine

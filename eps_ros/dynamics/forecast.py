@@ -165,7 +165,11 @@ class Forecaster:
         times, states = [t0], [sim.z]
         origin = change = turn = None
         settled = False
-        for _ in range(steps):
+        # the crossing must come within the horizon; the arrival that completes the turn
+        # may take as long again (a slow approach to the half it lands on)
+        for k in range(min(2 * steps, MAX_STEPS)):
+            if k == steps and fork.origin is None:
+                break
             self._check_open()
             sim.step()
             t = t0 + sim.t
@@ -186,6 +190,8 @@ class Forecaster:
             if fork.settled:
                 settled = True
                 break
+        if turn is not None and turn.values["crossing_time"] > t0 + steps * lines.integration[1]:
+            turn = None             # it crosses, but beyond the horizon
         if turn is None:
             return {"forecast_crossing": math.inf, "forecast_kind": "none",
                     "forecast_settled": settled}
@@ -252,11 +258,11 @@ class Forecaster:
         forks = [fork.fork(t0) for _ in range(B)]
         alive = list(range(B))
         crossings, lands = [math.inf] * B, ["none"] * B
-        done = 0
-        while done < steps and alive:
+        done, limit, most = 0, t0 + steps * dt, min(2 * steps, MAX_STEPS)
+        while done < most and alive:
             self._check_open()
             block = []
-            for _ in range(min(BLOCK, steps - done)):
+            for _ in range(min(BLOCK, most - done)):
                 run.advance(1)
                 done += 1
                 block.append((t0 + done * dt, run.omega.tolist()))
@@ -279,7 +285,10 @@ class Forecaster:
                     finished = turn is not None or bound is not None or twin.settled
                     if finished:
                         break
-                if not finished:
+                if crossings[member] > limit:
+                    crossings[member], lands[member] = math.inf, "none"
+                # past the horizon only a member in transit is followed on, to its arrival
+                if not finished and (done < steps or twin.origin is not None):
                     keep.append(row)
             alive = [alive[row] for row in keep]
             run.keep(np.array(keep, dtype=int))
@@ -337,12 +346,21 @@ def _kind_of(fork, mode):
     return "reversal" if target.stability == "asymptotically_stable" else "flip"
 
 
-def score(forecast, turn):
-    """Return the score of a turn against the last forecast of it: error, inside, landed."""
+def score(forecast, made_at, turn):
+    """Return the score of a turn against the last forecast of it, made at sim time made_at.
+
+    A forecast of a turn: ``forecast_landed`` (where it said), ``forecast_error`` (the
+    crossing minus the forecast one) and, under noise, ``forecast_inside``.  A forecast
+    of no turn within its horizon: ``forecast_missed``, true when the turn crossed within
+    that horizon after all.
+    """
     if "forecast_crossing" not in forecast:
         return {}
+    crossing = turn.values.get("crossing_time", math.nan)
+    if forecast.get("forecast_kind", "none") == "none":
+        return {"forecast_missed": bool(crossing <= made_at + forecast["forecast_horizon"])}
     values = {"forecast_landed": landing_of(forecast) == landing(turn.half)}
-    crossing, predicted = turn.values.get("crossing_time", math.nan), forecast["forecast_crossing"]
+    predicted = forecast["forecast_crossing"]
     if math.isfinite(predicted) and math.isfinite(crossing):
         values["forecast_error"] = crossing - predicted
     if "forecast_low" in forecast and math.isfinite(crossing):

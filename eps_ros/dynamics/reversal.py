@@ -601,7 +601,8 @@ class ReversalDetector:
             if item.forecast is not None:
                 item.event.values.update(_forecast_values(item))
             if item.scored_by is not None:
-                item.event.values.update(score(_forecast_values(item.scored_by), item.event))
+                item.event.values.update(score(_forecast_values(item.scored_by),
+                                               item.scored_by.event.t, item.event))
             out.append(item.event)
         return out
 
