@@ -24,6 +24,9 @@ def sentence(event, system):
 
 def _said(event, system):
     v, where = event.values, place(event.half)
+    if event.kind == "forecast" and "forecast_of" in v:
+        return f"{system}: the forecast from the {v['forecast_of']} at t = {event.t:.6g} s, " \
+            "late"
     if event.kind == "forecast":
         return f"{system} is tracked from t = {event.t:.6g} s, near the {event.half.stability} " \
             f"{where} (angle {event.angle:.3g} rad)"
@@ -57,6 +60,8 @@ def _forecast_said(v):
     """Return what a forecast says, as the end of an event's sentence ('' without one)."""
     if "forecast_failed" in v:
         return f"; no forecast: {v['forecast_failed']}"
+    if "forecast_late" in v:
+        return "; its forecast follows (the forecaster is busy)"
     if "forecast_superseded" in v:
         return "; not forecast (the forecaster was busy: a newer state's forecast replaced it)"
     if "forecast_crossing" not in v:

@@ -50,9 +50,10 @@ def kinds(events):
 
 def quiet(events):
     """Return the events but the first state's forecast that no turn comes (what a quiet
-    motion still reports: its forecast is made when tracking starts)."""
+    motion still reports: its forecast is made when tracking starts; on a loaded machine
+    it may go out late, without its keys, and follow as a second forecast event)."""
     return [e for e in events if not (e.kind == "forecast" and
-                                      e.values["forecast_kind"] == "none")]
+                                      e.values.get("forecast_kind", "none") == "none")]
 
 
 class Watch:

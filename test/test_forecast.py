@@ -448,3 +448,31 @@ def test_a_detector_with_a_worker_gives_its_events_in_order_once_their_forecasts
     assert [(e.kind, e.t) for e in live] == [(e.kind, e.t) for e in inline]
     assert [e.values for e in live] == [e.values for e in inline]
     assert any("forecast_error" in e.values for e in live)
+
+
+def test_an_event_that_waits_too_long_goes_out_and_its_forecast_follows():
+    """forecast_wait (the node's 2 s): an event whose forecast is not done by then goes out
+    with forecast_late, and the forecast follows as a forecast event of the same stamp
+    (forecast_of names the event)."""
+    import time
+
+    from eps_ros.host.forecast_worker import ForecastWorker
+    path = eps.trajectory(eps.catalog_model("euler_top"), 0.1, initial_omega=[0.02, 0.02, 1.0])
+    lines = read_description(path.description)
+    worker = ForecastWorker()
+    try:
+        # the long axis for up to 600 s of the model: far longer than the wait
+        detector = eps.ReversalDetector(lines, forecaster=Forecaster(600.0, worker=worker))
+        detector.forecast_wait = 0.05
+        assert detector.observe_state(path.t[0], path.omega[0]) == []     # it waits
+        events, deadline = [], time.monotonic() + 60.0
+        while len(events) < 2 and time.monotonic() < deadline:
+            time.sleep(0.01)
+            events += detector.poll()
+    finally:
+        worker.shutdown()
+    first, late = events
+    assert first.kind == "forecast" and first.values == {"forecast_late": True}
+    assert late.kind == "forecast" and late.t == first.t
+    assert late.values["forecast_of"] == "forecast"
+    assert late.values["forecast_crossing"] == math.inf or "forecast_failed" in late.values

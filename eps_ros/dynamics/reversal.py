@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import copy
 import math
+import time
 from collections import deque
 from dataclasses import dataclass, field
 
@@ -150,6 +151,7 @@ class _Queued:
     states_waited: int = 0
     forecast: object = None  # a Future of the forecast values it carries
     scored_by: object = None  # the _Queued whose forecast this turn is scored against
+    deadline: float = None   # monotonic time after which it goes out without its forecast
 
 
 def angle_between(a, b):
@@ -192,6 +194,10 @@ class ReversalDetector:
         self.dwell_time = float(dwell_time)
         self.lines = lines
         self.forecaster = forecaster
+        # wall seconds an event waits for its forecast before it goes out without it (its
+        # forecast then follows as a ``forecast`` event); None: as long as it takes
+        self.forecast_wait = None
+        self._late = []            # _Queued events that went out before their forecast
         self._poses = deque(maxlen=64)   # [t, pose or a function returning it, resolved]
         # the latest states and poses as given: a restarted trajectory's first ones may
         # come before its description (set_lines tracks them again)
@@ -326,8 +332,10 @@ class ReversalDetector:
         if not self._wanted:
             return
         future = self.forecaster.submit(self.fork(t), t, omega)
+        deadline = None if self.forecast_wait is None else \
+            time.monotonic() + self.forecast_wait
         for item in self._wanted:
-            item.forecast = future
+            item.forecast, item.deadline = future, deadline
         self._foreseen, self._wanted = self._wanted[-1], []
 
     def fork(self, t):
@@ -340,7 +348,8 @@ class ReversalDetector:
         """
         twin = copy.copy(self)
         twin.lines, twin.forecaster = self.lines.copy(), None
-        twin._queue, twin._wanted, twin._foreseen = deque(), [], None
+        twin._queue, twin._wanted, twin._foreseen, twin._late = deque(), [], None, []
+        twin.forecast_wait = None
         twin._recent, twin._poses = deque(maxlen=1), deque(maxlen=64)
         # the model's step may be longer than the stream's: its spacing is its own
         twin._spacing, twin._spaced, twin._fresh = None, 0, False
@@ -591,19 +600,41 @@ class ReversalDetector:
         return len(self._queue)
 
     def _drain(self):
-        out = []
+        out, now = [], None
         while self._queue:
             item = self._queue[0]
-            if item.origin is not None or (item.forecast is not None and
-                                           not item.forecast.done()):
+            if item.origin is not None:
                 break
+            ready = item.forecast is None or item.forecast.done()
+            if not ready:
+                now = time.monotonic() if now is None else now
+                if item.deadline is None or now < item.deadline:
+                    break
+                # it has waited long enough: out it goes, its forecast follows when done
+                item.event.values["forecast_late"] = True
+                self._late.append(item)
             self._queue.popleft()
-            if item.forecast is not None:
+            if item.forecast is not None and ready:
                 item.event.values.update(_forecast_values(item))
-            if item.scored_by is not None:
-                item.event.values.update(score(_forecast_values(item.scored_by),
-                                               item.scored_by.event.t, item.event))
+            scored = item.scored_by
+            if scored is not None and scored.forecast.done():
+                item.event.values.update(score(_forecast_values(scored), scored.event.t,
+                                               item.event))
             out.append(item.event)
+        return out + self._late_forecasts()
+
+    def _late_forecasts(self):
+        """Return a ``forecast`` event for each late forecast now done (stamped as its event)."""
+        out, waiting = [], []
+        for item in self._late:
+            if not item.forecast.done():
+                waiting.append(item)
+                continue
+            event = item.event
+            out.append(Event("forecast", event.t, event.half, event.angle, event.energy,
+                             event.revision,
+                             {"forecast_of": event.kind, **_forecast_values(item)}))
+        self._late = waiting
         return out
 
     def _turn(self, origin, half):

@@ -74,6 +74,8 @@ GAP_MIN = 1.0
 #: States that do not match the description are normal for a moment (a new simulator's
 #: first states overtake its latched description); only this long a run is a problem [s].
 UNMATCHED_GRACE = 1.0
+#: Wall seconds an event waits for its forecast; then it goes out and the forecast follows.
+FORECAST_WAIT = 2.0
 #: The message class of each sensor input.type.
 SENSOR_MESSAGES = {"joint_state": JointState, "imu": Imu, "twist": TwistStamped,
                    "odometry": Odometry}
@@ -227,6 +229,7 @@ class MonitorNode(Node):
         if self.detector is None:
             self.detector = ReversalDetector(lines, self.params["angle_tolerance"],
                                              self.params["dwell_time"], self._forecasting())
+            self.detector.forecast_wait = FORECAST_WAIT
         else:
             again = self.detector.set_lines(lines)
         self._unmatched_since = None
