@@ -48,6 +48,11 @@ def kinds(events):
     return [e.kind for e in events]
 
 
+def stated(events):
+    """Return the events a state made: all but the late forecasts that follow an event."""
+    return [e for e in events if "forecast_of" not in e.values]
+
+
 def quiet(events):
     """Return the events but the first state's forecast that no turn comes (what a quiet
     motion still reports: its forecast is made when tracking starts; on a loaded machine

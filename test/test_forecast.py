@@ -358,19 +358,18 @@ def test_the_running_score_is_the_median_error_and_the_share_inside():
 def test_the_nodes_worker_keeps_one_waiting_rests_after_each_and_runs_below_the_node():
     """ForecastWorker: beyond MAX_WAITING jobs waiting, the oldest is superseded (its
     future resolves at once, to forecast_superseded); after a job of c CPU seconds the
-    next starts at least c (1 / share - 1) later; the thread runs 10 nicer than the node;
+    next starts at least c (1 / share - 1) later;
     a shutdown stops a forecast under way."""
-    import os
     import threading
     import time
 
-    from eps_ros.host.forecast_worker import MAX_WAITING, NICENESS, SUPERSEDED, ForecastWorker
+    from eps_ros.host.forecast_worker import MAX_WAITING, SUPERSEDED, ForecastWorker
     worker = ForecastWorker(share=0.5)
     try:
         release, started = threading.Event(), []
 
         def blocking():
-            started.append(os.getpriority(os.PRIO_PROCESS, threading.get_native_id()))
+            started.append(threading.get_native_id())
             release.wait(60)
             return {"job": "a"}
         a = worker.submit(blocking)
@@ -382,7 +381,6 @@ def test_the_nodes_worker_keeps_one_waiting_rests_after_each_and_runs_below_the_
         release.set()
         assert a.result(60) == {"job": "a"}
         assert [f.result(60) for f in rest] == [{"job": k} for k in range(MAX_WAITING)]
-        assert started[0] == os.getpriority(os.PRIO_PROCESS, 0) + NICENESS
 
         times = []
 

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from closed_forms import euler_half_period, suslov_rate, suslov_transit
 from diagnostic_msgs.msg import DiagnosticArray
-from monitor_graph import STREAM, Watch, events_of, kinds, kinetic_angle, quiet
+from monitor_graph import STREAM, Watch, events_of, kinds, kinetic_angle, quiet, stated
 from rcl_interfaces.srv import DescribeParameters
 from ros_graph import LATCHED, PROMPT_EXIT, MonitorProcess
 from scipy.integrate import solve_ivp
@@ -356,13 +356,14 @@ def test_monitor_joins_late_follows_a_restarted_simulator_and_a_system_switch(
     assert "heading_change" in events[2].values
     # paused: no states come, and the monitor knows why (the description says so): OK
     assert probe.call(SetBool, sim2.topic("eps/pause"), SetBool.Request(data=True)).success
-    seen, reports = len(events_of(watch.events)), len(mon.statuses(watch.diagnostics))
+    seen = len(stated(events_of(watch.events)))
+    reports = len(mon.statuses(watch.diagnostics))
     # three more reports (1 Hz) span more than the 2 s of silence that would be a WARN
     probe.spin_until(lambda: len(mon.statuses(watch.diagnostics)) >= reports + 3,
                      what="three tracking reports while paused")
     tracking = watch.tracking(mon)
     assert tracking["level"] == 0 and tracking["message"] == "the simulator is paused"
-    assert len(events_of(watch.events)) == seen
+    assert len(stated(events_of(watch.events))) == seen
     assert probe.call(SetBool, sim2.topic("eps/pause"), SetBool.Request(data=False)).success
     # another dimension: n = 6
     assert probe.set_one(sim2.node, "system", "suslov_son").successful

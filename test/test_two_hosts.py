@@ -147,7 +147,7 @@ def test_a_rate_limited_link_at_1_khz_delivers_what_it_can_and_the_monitor_says_
     # what the monitor says: its counts on /diagnostics; whatever it reports is no transit
     said = tracking(record)
     assert said and int(said[-1]["values"]["states"]) > 0
-    assert set(record.kinds()) <= {"forecast", "unstable_steady", "departure", "gap"}
+    assert set(record.kinds()) <= {"unstable_steady", "departure", "gap"}
     # the simulator goes on: a message DDS refuses to send to the slow reader is dropped
     assert sim.poll() is None
     assert "Traceback" not in (tmp_path / "simulator.log").read_text()

@@ -182,8 +182,10 @@ class Record:
                 for r in self.lines("events") for s in r["statuses"]]
 
     def kinds(self, revision=None):
+        """The kinds of the events of ``revision`` (all: None), the forecasts left out."""
         return [e["kind"] for e in self.events()
-                if revision is None or int(e["revision"]) == revision]
+                if (revision is None or int(e["revision"]) == revision) and
+                e["kind"] != "forecast"]
 
     def descriptions(self):
         return [r["doc"] for r in self.lines("description")]

@@ -8,9 +8,9 @@ at a time on one thread that
 
 - uses at most ``share`` of a core: after a forecast that took c seconds of the
   thread's CPU it rests c (1 / share - 1) seconds before the next;
-- runs at a lower priority (niceness +10 on Linux, where a thread is its own task)
-  and lets the interpreter switch threads every millisecond (Python's default is
-  5 ms), so a state callback waits at most about that long for the GIL;
+- lets the interpreter switch threads every millisecond (Python's default is 5 ms),
+  so a state callback waits at most about that long for the GIL.  It runs at the
+  node's priority: a nicer thread starved on a busy machine (every forecast late);
 - keeps at most :data:`MAX_WAITING` forecasts waiting: a newer request then
   replaces the oldest, which resolves to ``forecast_superseded`` (its event still
   goes out), so a motion chattering at the tolerance never builds up a queue, while
@@ -22,15 +22,12 @@ at a time on one thread that
 
 from __future__ import annotations
 
-import os
 import sys
 import threading
 import time
 from collections import deque
 from concurrent.futures import ThreadPoolExecutor
 
-#: The worker's niceness above the node's.
-NICENESS = 10
 #: The interpreter's switch interval in the node [s].
 SWITCH_INTERVAL = 1e-3
 #: The share of one core the forecasts may use.
@@ -41,21 +38,13 @@ SUPERSEDED = {"forecast_superseded": True}
 MAX_WAITING = 4
 
 
-def _lower_priority():
-    try:
-        os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), NICENESS)
-    except (AttributeError, OSError):
-        pass        # elsewhere the worker runs at the node's priority
-
-
 class ForecastWorker:
     """Run forecast jobs on one background thread (see the module docstring)."""
 
     def __init__(self, share=SHARE):
         self.share = float(share)
         sys.setswitchinterval(SWITCH_INTERVAL)
-        self._pool = ThreadPoolExecutor(1, thread_name_prefix="forecast",
-                                        initializer=_lower_priority)
+        self._pool = ThreadPoolExecutor(1, thread_name_prefix="forecast")
         self._lock = threading.Lock()
         self._waiting = deque()     # (Future, its job's flags) of the jobs not started
         self._rest_until = 0.0      # monotonic time before which the next job waits

@@ -75,7 +75,7 @@ GAP_MIN = 1.0
 #: first states overtake its latched description); only this long a run is a problem [s].
 UNMATCHED_GRACE = 1.0
 #: Wall seconds an event waits for its forecast; then it goes out and the forecast follows.
-FORECAST_WAIT = 2.0
+FORECAST_WAIT = 10.0
 #: The message class of each sensor input.type.
 SENSOR_MESSAGES = {"joint_state": JointState, "imu": Imu, "twist": TwistStamped,
                    "odometry": Odometry}
