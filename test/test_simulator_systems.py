@@ -16,6 +16,7 @@ from std_srvs.srv import SetBool, Trigger
 
 from eps_ros.dynamics.catalog import SYSTEMS
 from eps_ros.host.stamps import sim_time
+from eps_ros.nodes.graph import STREAM
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -60,7 +61,9 @@ def test_sleigh_total_turn_seen_on_odom_is_pi_A(probe, start_simulator):
         # on the unstable half-line xi*u < 0, a tiny turning rate starts the reversal
         "initial.omega": [-1.0, 0.0, 1e-9], "integration.dt": 0.01,
         "real_time_factor": 25.0})
-    odom = probe.listen(Odometry, sim.topic("eps/odom"))
+    # every message is needed (the yaw is unwrapped across them): the stream's own depth,
+    # not the probe's default 10, which a loaded machine overflows
+    odom = probe.listen(Odometry, sim.topic("eps/odom"), STREAM)
     # at 25x real time the start is over before discovery: restart once we listen
     probe.spin_until(lambda: len(odom) > 0, what="eps/odom")
     reset = probe.call(Trigger, sim.topic("eps/reset"))
