@@ -71,13 +71,42 @@ class EnsembleRun:
             else:
                 self.z = self.stepper.integrate(self.z, self.dt, steps)
         self.steps += int(steps)
+        self._check_finite()
+
+    def path(self, steps):
+        """Take ``steps`` steps of every member and return their states, (B, steps + 1, p).
+
+        The whole run is one call (:meth:`FixedStepMethod.path`): the noise of every
+        step is drawn first, in the order :meth:`advance` draws it step by step, so
+        the members are the same to rounding.
+        """
+        steps = int(steps)
+        noise = None
+        if self.sigma > 0.0:
+            noise = np.stack([self._noise_force() for _ in range(steps)], axis=1) \
+                if self.command is not None else self._noise_forces(steps)
+        with np.errstate(over="ignore", invalid="ignore"):
+            out = self.stepper.path(self.z, self.dt, steps, noise)
+        self.z = out[:, -1]
+        self.steps += steps
+        self._check_finite()
+        return out
+
+    def _check_finite(self):
+        """Raise ModelError naming the members that left the floats (never return NaN)."""
         if not np.isfinite(self.z).all():
-            # an explicit method does not know it has left the solution: never return NaN
+            # an explicit method does not know it has left the solution
             bad = np.flatnonzero(~np.isfinite(self.z).all(axis=1))
             raise ModelError(f"member(s) {bad[:5].tolist()}{' ...' if bad.size > 5 else ''} of "
                              f"the ensemble left the floats before t = {self.steps * self.dt:.6g}"
                              f" s with {self.stepper.name} at dt = {self.dt!r} s: lower dt, "
                              "|omega| or the effort")
+
+    def _noise_forces(self, steps):
+        """Return the reduced forces of ``steps`` steps at once, (B, steps, p), unforced."""
+        B = self.z.shape[0]
+        u = self.rng.standard_normal((steps, B, self.system.n)) * (self.sigma / np.sqrt(self.dt))
+        return (np.clip(u, -MAX_EFFORT, MAX_EFFORT) @ self._reduce.T).transpose(1, 0, 2)
 
     def _noise_force(self):
         """Return each member's reduced force over the next step: its draw plus the command."""

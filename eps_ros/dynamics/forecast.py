@@ -40,6 +40,7 @@ from scipy.optimize import brentq
 
 from .arguments import real, whole
 from .errors import ModelError
+from .group import attitude_path, magnus_path
 from .noise import MAX_SEED, streams
 
 #: Default horizon [s] and the largest one.
@@ -50,10 +51,13 @@ MEMBERS, MAX_MEMBERS = 50, 10000
 MAX_STEPS = 200_000
 #: The interval of a noisy forecast: these quantiles of the members' crossings.
 QUANTILES = (0.05, 0.95)
+#: Groups whose forecasts carry the model's pose (as ``reversal.POSE_GROUPS``).
+POSE_GROUPS = ("se2", "so3")
 #: The kinds of event a turn is (what a forecast forecasts and the score scores).
 TURNS = ("reversal", "flip", "transition")
-#: Steps the ensemble takes between looks at which members are done.
-BLOCK = 25
+#: Model steps integrated and followed as one block (a forecast stops after the block of
+#: its turn): long enough that a block costs little more than its numpy passes.
+CHUNK = 1024
 
 
 def order_quantile(values, q):
@@ -158,54 +162,71 @@ class Forecaster:
         return sim
 
     def _nominal(self, fork, t0, omega, steps):
-        """Integrate the model from omega and follow it with ``fork``; return the values."""
+        """Integrate the model from omega and follow it with ``fork``; return the values.
+
+        The model's path comes a chunk of steps at a time (:meth:`FixedStepMethod.path`,
+        one compiled loop where numba is installed), with its poses
+        (:func:`group.magnus_path`), and the fork takes each chunk as one block
+        (:meth:`ReversalDetector.observe_states`), stopping at the first turn or once
+        the motion has settled.
+        """
         lines = fork.lines
         sim = self._model_simulation(lines, omega)
-        so3, se2 = lines.group == "so3", lines.group == "se2"
-        times, states = [t0], [sim.z]
-        origin = change = turn = None
-        settled = False
+        method, dt = lines.integration
+        system = lines.system
+        z = np.asarray(sim.z, dtype=float)
+        pose = None if lines.group not in POSE_GROUPS else \
+            (0.0 if lines.group == "se2" else np.array([0.0, 0.0, 0.0, 1.0]))
+        times, states = [np.array([t0])], [z[None, :]]
+        turn, settled, done = None, False, 0
+        most = min(2 * steps, MAX_STEPS)
+
+        def until(detector, events):
+            return any(e.kind in TURNS for e in events) or detector.settled
+
         # the crossing must come within the horizon; the arrival that completes the turn
         # may take as long again (a slow approach to the half it lands on)
-        for k in range(min(2 * steps, MAX_STEPS)):
-            if k == steps and fork.origin is None:
+        while done < most:
+            if done >= steps and fork.origin is None:
                 break
             self._check_open()
-            sim.step()
-            t = t0 + sim.t
-            times.append(t)
-            states.append(sim.z)
-            before = fork.line_now()
-            events = fork.observe_state(t, tuple(sim.omega.tolist()))
-            if so3 or se2:
-                pose = sim.pose.values()
-                events += fork.observe_pose(t, pose[2] if se2 else tuple(pose))
-            after = fork.line_now()
-            if before is not None and after is not None and before[0] != after[0]:
-                change = (len(times) - 2, before[1], after[1])
+            count = min(CHUNK, (steps if done < steps else most) - done)
+            Z = sim.method.path(z, dt, count)[0]
+            t = t0 + dt * np.arange(done + 1, done + count + 1)
+            poses, pose = self._poses(lines, Z, dt, pose)
+            events = fork.observe_states(t, system.full_omega(Z[1:]), poses, until)
+            taken = fork.taken
+            times.append(t[:taken])
+            states.append(Z[1:taken + 1])
             turn = next((e for e in events if e.kind in TURNS), None)
             if turn is not None:
                 break
-            origin = fork.origin or origin
             if fork.settled:
                 settled = True
                 break
-        if turn is not None and turn.values["crossing_time"] > t0 + steps * lines.integration[1]:
+            done, z = done + count, Z[-1]
+        times, states = np.concatenate(times).tolist(), np.concatenate(states)
+        if turn is not None and turn.values["crossing_time"] > t0 + steps * dt:
             turn = None             # it crosses, but beyond the horizon
         if turn is None:
             return {"forecast_crossing": math.inf, "forecast_kind": "none",
                     "forecast_settled": settled}
         crossing, at = turn.values["crossing_time"], None
+        origin = fork.arrived_from
         if turn.kind != "transition" and origin is not None:
             half = origin.half
             crossing, at = self._refined(sim, lines, times, states, crossing,
                                          lambda w: lines.cosine(w, half))
-        elif turn.kind == "transition" and change is not None and \
-                change[1].family is None and change[2].family is None:
-            old, new = change[1], change[2]
-            crossing, at = self._refined(sim, lines, times, states, crossing,
-                                         lambda w: abs(lines.cosine(w, new)) -
-                                         abs(lines.cosine(w, old)), sign=-1.0)
+        elif turn.kind == "transition":
+            k = bisect.bisect_right(times, crossing) - 1
+            old, new = (lines.nearest(tuple(system.full_omega(states[j]).tolist()))
+                        for j in (k, min(k + 1, len(times) - 1)))
+            if old is not None and new is not None and old[0].family is None and \
+                    new[0].family is None:
+                old, new = old[0], new[0]
+                crossing, at = self._refined(sim, lines, times, states, crossing,
+                                             lambda w: abs(lines.cosine(w, new)) -
+                                             abs(lines.cosine(w, old)), sign=-1.0)
         values = {"forecast_crossing": crossing, "forecast_kind": turn.kind,
                   "forecast_line": turn.half.line, "forecast_half": turn.half.half}
         nearest = lines.nearest(at) if at is not None else None
@@ -217,6 +238,21 @@ class Forecaster:
             if key in turn.values:
                 values["forecast_" + key] = turn.values[key]
         return values
+
+    @staticmethod
+    def _poses(lines, Z, dt, pose):
+        """Return the poses of the path Z's states after its first, and the last, from ``pose``.
+
+        E(2): the unwrapped yaw (the heading's increments summed); SO(3): attitudes.
+        """
+        if pose is None:
+            return None, None
+        omega = magnus_path(lines.system, Z, dt)
+        if lines.group == "se2":
+            yaw = pose + np.cumsum(omega[:, 2])
+            return yaw, float(yaw[-1])
+        q = attitude_path(pose, omega)[1:]
+        return q, q[-1]
 
     @staticmethod
     def _refined(sim, lines, times, states, crossing, criterion, sign=1.0):
@@ -248,43 +284,52 @@ class Forecaster:
 
     # -- under process noise ---------------------------------------------------
     def _ensemble(self, fork, t0, omega, steps, nominal):
-        """Follow ``members`` noisy continuations, each with its own fork; return the values."""
+        """Follow ``members`` noisy continuations, each with its own fork; return the values.
+
+        The members advance together, a chunk of steps at a time, as one array
+        (:meth:`FixedStepMethod.path` with a force per member and step, drawn as
+        :class:`batch.EnsembleRun` draws it); each member's chunk goes to its fork as
+        one block.  A member is followed until its turn, until it is past the crossing
+        and held by the opposite half (:meth:`ReversalDetector.bound_for`), or until
+        it has settled.
+        """
         from .batch import EnsembleRun
         lines = fork.lines
         method, dt = lines.integration
         B = self.members
         run = EnsembleRun(lines.system, np.tile(np.asarray(omega, float), (B, 1)), method, dt,
                           sigma=lines.process_noise, rng=streams(self.seed(lines, t0, omega))[0])
-        forks = [fork.fork(t0) for _ in range(B)]
+        forks = [fork.fork(t0, poses=False) for _ in range(B)]
         alive = list(range(B))
         crossings, lands = [math.inf] * B, ["none"] * B
         done, limit, most = 0, t0 + steps * dt, min(2 * steps, MAX_STEPS)
+
+        def until(detector, events):
+            return any(e.kind in TURNS for e in events) or \
+                detector.bound_for() is not None or detector.settled
+
         while done < most and alive:
             self._check_open()
-            block = []
-            for _ in range(min(BLOCK, most - done)):
-                run.advance(1)
-                done += 1
-                block.append((t0 + done * dt, run.omega.tolist()))
+            count = min(CHUNK, most - done)
+            Z = run.path(count)
+            t = t0 + dt * np.arange(done + 1, done + count + 1)
+            W = lines.system.full_omega(Z[:, 1:])
+            done += count
             keep = []
             for row, member in enumerate(alive):
                 twin = forks[member]
-                finished = False
-                for t, omegas in block:
-                    events = twin.observe_state(t, omegas[row]) + twin.release()
-                    turn = next((e for e in events if e.kind in TURNS), None)
-                    bound = twin.bound_for() if turn is None else None
-                    if turn is not None:
-                        crossings[member] = turn.values["crossing_time"]
-                        lands[member] = landing(turn.half)
-                    elif bound is not None:
-                        # past the crossing and held by the opposite half: only the noise
-                        # could still undo that, and the rest of the way is the costly part
-                        crossings[member] = twin.origin.crossing
-                        lands[member] = landing(bound)
-                    finished = turn is not None or bound is not None or twin.settled
-                    if finished:
-                        break
+                events = twin.observe_states(t, W[row], None, until)
+                turn = next((e for e in events if e.kind in TURNS), None)
+                bound = twin.bound_for() if turn is None else None
+                if turn is not None:
+                    crossings[member] = turn.values["crossing_time"]
+                    lands[member] = landing(turn.half)
+                elif bound is not None:
+                    # past the crossing and held by the opposite half: only the noise
+                    # could still undo that, and the rest of the way is the costly part
+                    crossings[member] = twin.origin.crossing
+                    lands[member] = landing(bound)
+                finished = turn is not None or bound is not None or twin.settled
                 if crossings[member] > limit:
                     crossings[member], lands[member] = math.inf, "none"
                 # past the horizon only a member in transit is followed on, to its arrival

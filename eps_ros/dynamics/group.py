@@ -293,3 +293,51 @@ class MatrixPose(Pose):
         if not self.orthogonal:
             return 0.0
         return float(np.abs(self.g.T @ self.g - np.eye(self.g.shape[0])).max())
+
+
+def magnus_path(system, Z, h):
+    """Return the Magnus steps Omega (steps x n) of a whole path Z (steps + 1 x p) of step h.
+
+    The same fourth-order step as :class:`MagnusStep` (the cubic Hermite of each step at
+    its two Gauss nodes, then k/2 (A + B) + sqrt(3)/12 k^2 [A, B]), for every step at once.
+    """
+    Z = np.asarray(Z, dtype=float)
+    F = system.field(Z)
+    z0, z1, f0, f1 = Z[:-1], Z[1:], F[:-1], F[1:]
+    nodes = []
+    for c in GAUSS_NODES:
+        w0, w1, w2, w3 = hermite_weights(c)
+        nodes.append(system.full_omega(w0 * z0 + w1 * h * f0 + w2 * z1 + w3 * h * f1))
+    A, B = nodes
+    bracket = np.einsum("ijk,ri,rj->rk", system.algebra.c, A, B)
+    return 0.5 * h * (A + B) + (math.sqrt(3.0) / 12.0 * h * h) * bracket
+
+
+def attitude_path(q0, steps_omega):
+    """Return the attitudes (steps + 1 x 4) q0, q0 exp(Omega_1), ... of Magnus steps Omega.
+
+    The products are formed as a prefix scan (log2(steps) passes over the whole
+    path) and each renormalised, so the path is the sequential one to rounding.
+    """
+    v = np.asarray(steps_omega, dtype=float)
+    angle = np.sqrt(np.einsum("ij,ij->i", v, v))
+    small = angle < 1e-4
+    k = np.where(small, 0.5 - angle * angle / 48.0,
+                 np.sin(0.5 * angle) / np.where(small, 1.0, angle))
+    Q = np.column_stack([k[:, None] * v, np.cos(0.5 * angle)])
+    Q = np.vstack([np.asarray(q0, dtype=float)[None, :], Q])
+    shift = 1
+    while shift < len(Q):
+        Q[shift:] = _quat_products(Q[:-shift], Q[shift:])
+        shift *= 2
+    return Q / np.linalg.norm(Q, axis=1)[:, None]
+
+
+def _quat_products(q, r):
+    """Return the Hamilton products q_i r_i of two arrays of quaternions (x, y, z, w)."""
+    x1, y1, z1, w1 = q.T
+    x2, y2, z2, w2 = r.T
+    return np.column_stack([w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+                            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+                            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2])

@@ -40,12 +40,17 @@ import copy
 import math
 import time
 from collections import deque
+from itertools import chain, repeat
 from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.signal import lfilter
 
 from .arguments import instance, real
 from .description import HalfLine
 from .forecast import HORIZON, MAX_HORIZON, MEMBERS, TURNS, Forecaster, failed, score
 from .group import quat_rotate
+from .state_block import MARGIN, StateBlock
 
 #: Groups whose pose arrives on eps/odom: arrivals measure heading_change (se2), axis_turn (so3).
 POSE_GROUPS = ("se2", "so3")
@@ -75,6 +80,10 @@ HOLD_ANGLE = 0.5
 #: hyperplane crossed and the opposite half holding the motion.
 PASS_RISE = 0.02
 
+
+#: States a block first looks ahead for a quiet run, and the most it looks ahead at once
+#: (each run found quiet to its end looks four times as far next).
+QUIET_WINDOW, MAX_QUIET_WINDOW = 64, 65536
 
 #: Stabilities that the linearisation leaves open: no events are built on them.
 UNDECIDED = ("neutral", "degenerate")
@@ -225,6 +234,8 @@ class ReversalDetector:
         self._fresh = True         # no state tracked yet: the next one is forecast
         self._foreseen = None      # the _Queued of the last forecast, until a turn scores it
         self._wanted = []          # _Queued events of this state that want its forecast
+        self.arrived_from = None   # the _Origin of the latest arrival
+        self.taken = 0             # states the latest observe_states took
 
     # -- input ----------------------------------------------------------------
     def set_lines(self, lines):
@@ -309,6 +320,190 @@ class ReversalDetector:
         self._track(t, tuple(map(float, omega)))
         return self._drain()
 
+    def observe_states(self, t, omega, pose=None, until=None):
+        """Take N states (and their poses) at once; return the events now complete, in order.
+
+        The same as ``observe_state(t[k], omega[k])`` (then ``observe_pose(t[k],
+        pose[k])`` when poses are given) for k = 0 .. N-1, and the same events, key by
+        key.  The geometry of the whole block is computed in numpy
+        (:class:`StateBlock`); the rules step one state at a time only where one of
+        them could decide something (near a threshold, a line changing, a crossing, a
+        gap, a pose awaited), and pass over the runs of states between in one step.
+
+        Parameters
+        ----------
+        t : array_like
+            N sim times [s], non-decreasing within a trajectory.
+        omega : array_like
+            N x n full omegas.
+        pose : array_like, optional
+            N poses: yaw [rad] (E(2)) or quaternions (x, y, z, w) (SO(3)), or functions
+            returning them (as :meth:`observe_pose` takes).
+
+        """
+        t = np.asarray(t, dtype=float).reshape(-1)
+        W = np.asarray(omega, dtype=float).reshape(t.size, -1)
+        events, k, N = [], 0, t.size
+        block, window = None, QUIET_WINDOW
+        self.taken = 0
+        while k < N:
+            run = 0
+            if N - k > 1:
+                block = block if block is not None else StateBlock(self.lines, W)
+                run = self._quiet(block, t, k, min(N, k + window), pose)
+            if run:
+                self._pass(block, t, W, pose, k, k + run)
+                window = min(4 * window, MAX_QUIET_WINDOW) if run == window else QUIET_WINDOW
+                k += run
+                continue
+            now = self.observe_state(t[k], W[k])
+            if pose is not None:
+                now += self.observe_pose(t[k], pose[k])
+            events += now
+            k += 1
+            window = QUIET_WINDOW
+            if until is not None and until(self, now):
+                break
+        self.taken = k
+        return events
+
+    def _quiet(self, block, t, k, end, pose):
+        """Return how many states from k on no rule decides anything at (0: step state k).
+
+        "Nothing": the nearest line stays the same one, the motion is no nearer nor
+        farther from a held, near or dwelling half than leaves every test as it is, the
+        origin's hyperplane is not crossed, the spacing of states has no gap, and no
+        pose is awaited.  Every threshold keeps :data:`MARGIN` to spare.
+        """
+        if self._last_t is None or self._spacing is None or self._changed_from is not None \
+                or (self._fresh and self.forecaster is not None) or self._waiting():
+            return 0
+        rows = slice(k, end)
+        tb = t[rows]
+        prev = np.concatenate(([self._last_t], tb[:-1]))
+        steps = tb - prev
+        quiet = steps >= 0.0
+        quiet &= self._no_gap(steps)
+        lines, tol = self.lines, self.angle_tolerance
+        origin = self.origin
+        if pose is not None and origin is not None and origin.pose is None:
+            return 0
+        if lines.trackable:
+            if self._line is None:
+                return 0
+            key = self._line[0]
+            code = -1 - key[1] if isinstance(key, tuple) else key
+            quiet &= ~block.rest[rows] & ~block.close[rows] & (block.key[rows] == code)
+            angle = block.angle[rows]
+            limit = max(HOLD_ANGLE, tol)
+            hold = self.hold
+            if hold is not None:
+                held = block.angle_to(hold.half, rows)
+                quiet &= held < limit - MARGIN
+                if not (hold.tight or hold.passed):
+                    least = np.minimum.accumulate(np.concatenate(([hold.least], held)))[:-1]
+                    quiet &= (held >= tol + MARGIN) & (held < least + PASS_RISE - MARGIN)
+            else:
+                starts = ~block.family[rows] & block.decided[rows] & (angle < limit + MARGIN)
+                quiet &= ~starts
+            if self.near is not None:
+                quiet &= block.angle_to(self.near, rows) < tol - MARGIN
+            elif self._candidate is None:
+                quiet &= (angle >= tol + MARGIN) | (~block.family[rows] & ~block.decided[rows])
+            else:
+                half, since = self._candidate
+                same = (block.key[rows] == code) & (block.sign[rows] == half.sign) & \
+                    ~block.family[rows] & (half.family is None)
+                quiet &= same & (angle < tol - MARGIN) & block.decided[rows] & \
+                    (tb - since < self.dwell_time - MARGIN)
+            if origin is not None:
+                c = block.cosine_to(origin.half, rows)
+                c0 = np.concatenate(([origin.side[1]], c[:-1]))
+                quiet &= ~((c0 > 0.0) & (c <= 0.0)) & (np.abs(c) > MARGIN)
+        stop = np.flatnonzero(~quiet)
+        return int(stop[0]) if stop.size else end - k
+
+    def _no_gap(self, steps):
+        """Return, per step, that it is surely no gap (as observe_state judges it)."""
+        moving = steps != 0.0
+        floor = self.lines.state_spacing or 0.0
+        if not moving.any():
+            return np.ones(steps.size, dtype=bool)
+        # the running spacing is a mean of the last one and the steps since: never below
+        # the least of them, so a block whose every step is below GAP_SPACINGS times that
+        # has no gap
+        least = max(min(self._spacing, float(steps[moving].min())), floor)
+        if least > 0.0 and steps.max() < GAP_SPACINGS * least * (1.0 - MARGIN):
+            return np.ones(steps.size, dtype=bool)
+        spacing = np.full(steps.size, self._spacing)
+        spaced = self._spaced + np.cumsum(moving) - moving
+        # the running spacing before each step: s += 0.25 (step - s) over the moves
+        after = lfilter([0.25], [1.0, -0.75], steps[moving], zi=[0.75 * self._spacing])[0]
+        spacing[moving] = np.concatenate(([self._spacing], after[:-1]))
+        usual = np.maximum(spacing, floor)
+        judged = (spaced >= SPACING_STATES) & (usual > 0.0)
+        return ~judged | (steps < GAP_SPACINGS * usual * (1.0 - MARGIN))
+
+    def _pass(self, block, t, W, pose, a, b):
+        """Take states a .. b-1, at which no rule decides anything, in one step."""
+        tb = t[a:b]
+        first = max(a, b - self._recent.maxlen // (2 if pose is not None else 1))
+        times = t[first:b].tolist()
+        if pose is None:
+            self._recent.extend(zip(repeat("state"), times, W[first:b]))
+        else:
+            self._recent.extend(chain.from_iterable(zip(
+                zip(repeat("state"), times, W[first:b]),
+                zip(repeat("pose"), times, pose[first:b]))))
+        steps = np.diff(np.concatenate(([self._last_t], tb)))
+        moves = steps[steps != 0.0]
+        if moves.size:
+            # s += 0.25 (x - s) over the moves x, summed: 0.75^m s + 0.25 sum 0.75^(m-j) x_j
+            weights = 0.75 ** np.arange(moves.size - 1, -1, -1, dtype=float)
+            self._spacing = float(0.75 ** moves.size * self._spacing +
+                                  0.25 * (weights @ moves))
+            self._spaced += int(moves.size)
+        self._last_t = float(tb[-1])
+        t_last, w_last = float(tb[-1]), tuple(map(float, W[b - 1]))
+        if self.lines.trackable:
+            found = self.lines.nearest(w_last)
+            self.last = found
+            half = found[0]
+            if self.origin is not None:
+                self.origin.side = (t_last, self.lines.cosine(w_last, self.origin.half))
+            self._line = (self._line[0], self._line[1], t_last, w_last, half)
+            hold = self.hold
+            if hold is not None:
+                hold.angle = found[1] if half.key == hold.half.key else \
+                    self.lines.angle(w_last, hold.half)
+                if not (hold.tight or hold.passed):
+                    held = block.angle_to(hold.half, slice(a, b))
+                    r = a + int(np.argmin(held))
+                    hold.least = min(hold.least, self.lines.angle(tuple(map(float, W[r])),
+                                                                  hold.half))
+                    self.lines.nearest(w_last)      # the last state's answers cached again
+            self._fresh = False
+        else:
+            self.last = None
+        if pose is not None:
+            self._pass_poses(t, pose, a, b)
+
+    def _pass_poses(self, t, pose, a, b):
+        """Take the poses a .. b-1 of quiet states (none is awaited, no origin without one)."""
+        for r in range(max(a, b - self._poses.maxlen), b):
+            self._poses.append([float(t[r]), pose[r], False])
+        if self.lines.group != "se2" or self._yaw is None or self.origin is None:
+            return
+        values = [self._value([0.0, pose[r], False]) for r in range(a, b)] \
+            if callable(pose[a]) else np.asarray(pose[a:b], dtype=float).tolist()
+        yaw, when = self._yaw, self._yaw_t
+        for r, value in zip(range(a, b), values):
+            if value is not None:
+                # successive odometry messages turn by far less than pi
+                yaw += math.remainder(value - yaw, 2.0 * math.pi)
+                when = float(t[r])
+        self._yaw, self._yaw_t = yaw, when
+
     def _track(self, t, omega):
         found = self.lines.nearest(omega) if self.lines.trackable else None
         self.last = found
@@ -338,16 +533,20 @@ class ReversalDetector:
             item.forecast, item.deadline = future, deadline
         self._foreseen, self._wanted = self._wanted[-1], []
 
-    def fork(self, t):
+    def fork(self, t, poses=True):
         """Return a copy of this detector that follows a continuation of the motion from t.
 
         The forecast's (``eps_ros.dynamics.forecast``): it tracks the model's states from the
         state at t on, with the same rules, and reports what this detector would;
         the pose is the model's own, the identity at t, so a transit that departs
         at t has its pose there.  It has its own queue, cache and no forecaster.
+        ``poses=False``: it is given no poses, and reports each arrival at once
+        without a pose key (a member of a noisy ensemble).
         """
         twin = copy.copy(self)
         twin.lines, twin.forecaster = self.lines.copy(), None
+        if not poses:
+            twin.lines.group = "none"
         twin._queue, twin._wanted, twin._foreseen, twin._late = deque(), [], None, []
         twin.forecast_wait = None
         twin._recent, twin._poses = deque(maxlen=1), deque(maxlen=64)
@@ -659,6 +858,7 @@ class ReversalDetector:
 
     def _arrive(self, t, half, angle, energy):
         origin, self.origin = self.origin, None
+        self.arrived_from = origin      # what a forecast refines the crossing on
         kind = self._turn(origin.half, half)
         if kind is None:
             return           # back where it left from: no turn to report

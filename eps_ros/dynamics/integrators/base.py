@@ -76,6 +76,58 @@ class FixedStepMethod:
         """Return the state (a tuple) one step of size h after the tuple z."""
         raise NotImplementedError
 
+    def path(self, z, h, steps, noise=None, compiled=True):
+        """Return every state of ``steps`` steps from each row of z: (B, steps + 1, p).
+
+        ``noise`` (B, steps, p), optional: a reduced force per row and step, added to
+        the held one (:meth:`force`), as a noisy ensemble draws it.  With numba
+        installed (and ``compiled``) the whole run is one compiled loop
+        (:mod:`.path_kernel`, the same method to rounding); otherwise, or when its
+        sweeps stop contracting, the method's own steps, one call per step.
+        """
+        Z = np.array(z, dtype=float, ndmin=2)
+        steps = int(steps)
+        if noise is not None:
+            noise = np.ascontiguousarray(noise, dtype=float).reshape(Z.shape[0], steps, -1)
+        kernel = self._path_kernel() if compiled else None
+        if kernel is not None:
+            held = np.zeros(Z.shape[1]) if self.forcing is None else np.array(self.forcing)
+            out, row, _ = kernel(np.ascontiguousarray(Z), float(h), steps, self.A, self.b,
+                                 bool(np.triu(self.A).any()), self.system.Q_pairs,
+                                 *(np.ascontiguousarray(i) for i in self.system.pairs),
+                                 self.system.D, held, np.zeros((0, 0, 0)) if noise is None
+                                 else noise, 40)
+            if row < 0:
+                return out
+        return self._python_path(Z, float(h), steps, noise)
+
+    def _path_kernel(self):
+        """Return the compiled path of this method's tableau, or None (no numba, no tableau)."""
+        from .compiled import path_kernel
+        return path_kernel() if getattr(self, "A", None) is not None else None
+
+    def _python_path(self, Z, h, steps, noise):
+        """Return :meth:`path` by the method's own steps (one Python call per step)."""
+        out = np.empty((Z.shape[0], steps + 1, Z.shape[1]))
+        out[:, 0] = Z
+        held = self.forcing
+        single = Z.shape[0] == 1 and noise is None
+        zt = tuple(Z[0].tolist())
+        try:
+            for k in range(steps):
+                if single:
+                    zt = self.step_tuple(zt, h)
+                    out[0, k + 1] = zt
+                    continue
+                if noise is not None:
+                    self.force_each(noise[:, k] + (0.0 if held is None else np.array(held)))
+                Z = self.step_batch(Z, h)
+                out[:, k + 1] = Z
+        finally:
+            if noise is not None:
+                self.force(held)
+        return out
+
     def integrate(self, z, h, steps):
         """Return the state after ``steps`` steps (no intermediate output)."""
         z = np.asarray(z, dtype=float)

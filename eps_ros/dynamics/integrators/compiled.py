@@ -108,3 +108,24 @@ def ensemble_kernel(method):
         spec.loader.exec_module(module)
         _kernels[key] = module.ensemble
     return _kernels[key]
+
+
+#: The compiled path of any Runge-Kutta tableau (made on first use, None without numba).
+_path = []
+
+
+def path_kernel():
+    """Return the compiled ``rk_path`` (every state of a run of steps), or None without numba.
+
+    One function for every tableau and system (they are its arguments, not code
+    written out), so it is compiled once per machine (~3 s, cached on disk by numba)
+    whatever the system: a forecast (:mod:`..forecast`) calls it with a new model at
+    every description.
+    """
+    if not _path:
+        if not available():
+            _path.append(None)
+        else:
+            from . import path_kernel as module
+            _path.append(module.rk_path)
+    return _path[0]
