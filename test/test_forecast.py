@@ -37,15 +37,12 @@ def _forecasts(events):
     return [e for e in events if "forecast_crossing" in e.values]
 
 
-def _until_first_turn(lines, states, forecaster, **detector):
-    """Feed (t, omega) to a detector with ``forecaster``; return the events to the first turn."""
+def _until_first_turn(lines, t, omega, forecaster, **detector):
+    """Feed the states to a detector with ``forecaster``, as one block; return the events
+    to the first turn."""
     detector = eps.ReversalDetector(lines, forecaster=forecaster, **detector)
-    events = []
-    for t, omega in states:
-        events += detector.observe_state(t, omega)
-        if any(e.kind in TURNS for e in events):
-            break
-    return events
+    return detector.observe_states(t, omega, until=lambda _, events: any(
+        e.kind in TURNS for e in events))
 
 
 def test_the_suslov_tops_forecast_crossing_is_its_closed_form():
@@ -199,7 +196,7 @@ def test_with_several_lines_the_forecast_lands_where_the_motion_does():
         sol = solve_ivp(lambda _, z: system.field(z), (0.0, ts[-1]),
                         system.reduce_omega(w * math.sqrt(2.0)), method="DOP853",
                         rtol=1e-11, atol=1e-12, t_eval=ts)
-        events = _until_first_turn(lines, zip(sol.t, system.full_omega(sol.y.T)), forecaster)
+        events = _until_first_turn(lines, sol.t, system.full_omega(sol.y.T), forecaster)
         turns = [e for e in events if e.kind in TURNS]
         if not turns:
             continue
@@ -236,12 +233,15 @@ def test_a_noisy_forecasts_interval_holds_the_crossing_nine_times_in_ten():
     assert lines.angle(start, lines.nearest(unstable)[0]) == pytest.approx(0.1)
     forecaster = Forecaster(15.0, members=19)
     inside, errors = [], []
-    for seed in range(1, 201):
-        path = eps.trajectory(model, 10.0, initial_omega=start, dt=dt, process_noise=sigma,
-                              seed=seed)
-        lines = read_description(path.description)
-        assert lines.process_noise == sigma and lines.integration == ("gauss4", dt)
-        events = _until_first_turn(lines, zip(path.t, path.omega), forecaster)
+    # the 200 runs as one batch: each member takes its own draws, as a plant run with its
+    # own seed would (test_a_noisy_ensemble_member_is_the_plants_own_noisy_run)
+    path = eps.trajectory(model, dt, initial_omega=start, dt=dt, process_noise=sigma, seed=1)
+    lines = read_description(path.description)
+    assert lines.process_noise == sigma and lines.integration == ("gauss4", dt)
+    t, runs = eps.ensemble(system, np.tile(start, (200, 1)), 10.0, dt=dt, process_noise=sigma,
+                           seed=1)
+    for run in range(200):
+        events = _until_first_turn(lines, t, runs[:, run], forecaster)
         assert [e.kind for e in events] == ["forecast", "departure", "reversal"], \
             [(e.kind, e.t, e.angle) for e in events]
         forecast, turn = events[1], events[2]
@@ -474,3 +474,24 @@ def test_an_event_that_waits_too_long_goes_out_and_its_forecast_follows():
     assert late.kind == "forecast" and late.t == first.t
     assert late.values["forecast_of"] == "forecast"
     assert late.values["forecast_crossing"] == math.inf or "forecast_failed" in late.values
+
+
+@pytest.mark.parametrize("system, start", [
+    ("euler_top", [0.01, 1.0, 0.01]), ("chaplygin_sleigh", None), ("suslov", None)])
+def test_without_numba_a_forecast_is_the_same_to_rounding(monkeypatch, system, start):
+    """Without numba (the ``fast`` extra not installed) a forecast steps the described
+    method in Python: slower, with the same crossing (1e-9 relative), landing and turn
+    in space as the compiled path's."""
+    from eps_ros.dynamics.integrators import compiled
+    path = eps.trajectory(eps.catalog_model(system), 30.0, initial_omega=start)
+    fast = [e.values for e in _forecasts(eps.reversal_events(path))]
+    monkeypatch.setattr(compiled, "_path", [None])      # as when numba cannot be imported
+    slow = [e.values for e in _forecasts(eps.reversal_events(path))]
+    assert len(fast) == len(slow) >= 2
+    for a, b in zip(fast, slow):
+        assert a.keys() == b.keys()
+        for key, value in a.items():
+            if isinstance(value, float) and math.isfinite(value):
+                assert b[key] == pytest.approx(value, rel=1e-9, abs=1e-9), key
+            else:
+                assert b[key] == value, key

@@ -241,3 +241,41 @@ def test_quaternion_from_a_rotation_matrix_is_scipys_and_inverts_quat_to_matrix(
         np.testing.assert_allclose(quat_to_matrix(q), R, atol=1e-15)
         ref = Rotation.from_matrix(R).as_quat()
         assert min(np.abs(q - ref).max(), np.abs(q + ref).max()) < 1e-15
+
+
+@pytest.mark.parametrize("name", sorted(METHODS))
+@pytest.mark.parametrize("system", ["euler_top", "caratheodory_sleigh", "suslov_son"])
+def test_a_compiled_path_is_the_methods_own_steps(name, system):
+    """FixedStepMethod.path as one compiled loop gives every state the method's own
+    steps give, one Python call each (the path without numba), to rounding: unforced
+    on one state, and on a batch with a held force and a force per member and step."""
+    sysm = model(system).system
+    method = make_method(name, sysm)
+    rng = np.random.default_rng(3)
+    z = rng.standard_normal((3, sysm.p))
+    scale = 1.0 + np.abs(z).max()
+    one = method.path(z[0], 0.01, 400)
+    assert one.shape == (1, 401, sysm.p)
+    np.testing.assert_allclose(one, method.path(z[0], 0.01, 400, compiled=False),
+                               rtol=0, atol=1e-13 * scale)
+    method.force(0.3 * rng.standard_normal(sysm.p))
+    noise = 0.5 * rng.standard_normal((3, 200, sysm.p))
+    many = method.path(z, 0.01, 200, noise)
+    np.testing.assert_allclose(many, method.path(z, 0.01, 200, noise, compiled=False),
+                               rtol=0, atol=1e-12 * scale)
+    # the held force is kept after a noisy path
+    np.testing.assert_allclose(method.path(z, 0.01, 5)[:, -1], method.integrate(z, 0.01, 5),
+                               rtol=0, atol=1e-13 * scale)
+
+
+def test_a_path_whose_sweeps_stall_is_taken_by_newton():
+    """A step too large for the fixed-point sweeps: the compiled path hands the run to the
+    method's own steps, whose Newton fallback solves the stage equations."""
+    sysm = model("euler_top").system
+    method = make_method("gauss4", sysm)
+    z = np.array([3.0, 10.0, 4.0])      # h L ~ 2 (test_large_step_falls_back_to_newton)
+    path = method.path(z, 0.15, 3)
+    expected = z
+    for k in range(3):
+        expected = method.step_batch(expected[None, :], 0.15)[0]
+        np.testing.assert_allclose(path[0, k + 1], expected, rtol=1e-12)

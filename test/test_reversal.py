@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from closed_forms import euler_half_period, suslov_rate, suslov_transit
 
+from eps_ros import dynamics as eps
 from eps_ros.dynamics import catalog
 from eps_ros.dynamics.description import SCHEMA, DescriptionError, describe, read_description
 from eps_ros.dynamics.reversal import ReversalDetector
@@ -402,3 +403,69 @@ def test_a_restarts_states_before_its_late_description_are_tracked_again():
     assert [kind for kind, _, _ in on_time][:3] == ["unstable_steady", "departure", "reversal"]
     assert on_time[0][1] == after[0][0]
     assert run(late=True) == on_time
+
+
+def _fed(path, lines, chunk, **detector):
+    """Return the events of a trajectory fed one state (chunk None) or a block at a time."""
+    detector = ReversalDetector(lines, **detector)
+    group, columns = lines.group, path.pose_columns
+    poses = None
+    if group == "se2":
+        poses = np.array([math.remainder(y, 2.0 * math.pi)
+                          for y in path.pose[:, columns.index("yaw")]])
+    elif group == "so3":
+        poses = np.asarray(path.pose, dtype=float)
+    events = []
+    if chunk is None:
+        for k, (t, omega) in enumerate(zip(path.t, path.omega)):
+            events += detector.observe_state(t, omega)
+            if poses is not None:
+                events += detector.observe_pose(t, poses[k] if group == "se2" else
+                                                tuple(poses[k]))
+        return events
+    for a in range(0, len(path.t), chunk):
+        events += detector.observe_states(path.t[a:a + chunk], path.omega[a:a + chunk],
+                                          None if poses is None else poses[a:a + chunk])
+    return events
+
+
+def _keyed(events):
+    return [(e.kind, e.t, e.half.key, e.angle, e.energy, e.revision, sorted(e.values.items()))
+            for e in events]
+
+
+@pytest.mark.parametrize("system, seconds, noise", [
+    ("suslov", 30.0, 0.0), ("chaplygin_sleigh", 40.0, 0.0), ("euler_top", 60.0, 0.0),
+    ("caratheodory_sleigh", 40.0, 0.0), ("suslov_son", 30.0, 0.0),
+    ("euler_top", 60.0, 0.05), ("chaplygin_sleigh", 40.0, 0.03)])
+def test_a_block_of_states_gives_the_events_of_the_states_one_by_one(system, seconds, noise):
+    """observe_states over blocks of 1, 7, 500 and all the states reports what
+    observe_state does state by state, key by key and to the last bit: with the
+    tolerance and dwell at their defaults and wide, on every catalog group (poses
+    included), under process noise (a motion chattering at the tolerance)."""
+    path = eps_trajectory(system, seconds, noise)
+    lines = read_description(path.description)
+    for detector in ({}, {"angle_tolerance": 0.2, "dwell_time": 0.3}):
+        expected = _keyed(_fed(path, lines, None, **detector))
+        assert expected, (system, detector)
+        for chunk in (1, 7, 500, len(path.t)):
+            assert _keyed(_fed(path, lines, chunk, **detector)) == expected, (chunk, detector)
+
+
+def eps_trajectory(system, seconds, noise):
+    return eps.trajectory(catalog.catalog_model(system), seconds, process_noise=noise, seed=3)
+
+
+def test_a_block_with_a_gap_and_a_restart_in_it_is_the_states_one_by_one():
+    """A hole in sim time (a gap) and time running backwards (a restart) inside one
+    block are found where the one-state path finds them, with the same events."""
+    path = eps.trajectory(catalog.catalog_model("suslov"), 30.0)
+    lines = read_description(path.description)
+    keep = (path.t < 4.0) | (path.t > 6.0)            # a 2 s hole during the transit
+    t = np.concatenate([path.t[keep], path.t[:800]])   # then the run again from 0
+    omega = np.concatenate([path.omega[keep], path.omega[:800]])
+    one = ReversalDetector(lines)
+    expected = [e for k in range(len(t)) for e in one.observe_state(t[k], omega[k])]
+    assert "gap" in [e.kind for e in expected]
+    block = ReversalDetector(lines)
+    assert _keyed(block.observe_states(t, omega)) == _keyed(expected)

@@ -919,7 +919,8 @@ def reversal_events(trajectory, angle_tolerance=0.05, dwell_time=0.0, horizon=HO
     """Return the events the monitor would report on a :class:`Trajectory`.
 
     The same :class:`ReversalDetector` the ``eps_monitor`` node runs, fed each
-    sample's state and then its pose, as eps/state and eps/odom bring them.
+    sample's state and then its pose, as eps/state and eps/odom bring them (as one
+    block: :meth:`ReversalDetector.observe_states`).
 
     Parameters
     ----------
@@ -956,12 +957,11 @@ def reversal_events(trajectory, angle_tolerance=0.05, dwell_time=0.0, horizon=HO
     lines = read_description(trajectory.description)
     detector = ReversalDetector(lines, angle_tolerance, dwell_time, forecaster)
     columns = trajectory.pose_columns
-    events = []
-    for t, omega, pose in zip(trajectory.t, trajectory.omega, trajectory.pose):
-        events += detector.observe_state(t, omega)
-        if lines.group == "se2":
-            yaw = pose[columns.index("yaw")]
-            events += detector.observe_pose(t, math.remainder(yaw, 2.0 * math.pi))
-        elif lines.group == "so3":
-            events += detector.observe_pose(t, tuple(pose))
-    return events
+    poses = None
+    if lines.group == "se2":
+        poses = [math.remainder(yaw, 2.0 * math.pi)
+                 for yaw in trajectory.pose[:, columns.index("yaw")]]
+    elif lines.group == "so3":
+        poses = np.asarray(trajectory.pose, dtype=float)
+    # the whole trajectory as one block: the same events as state by state
+    return detector.observe_states(trajectory.t, trajectory.omega, poses)

@@ -37,11 +37,39 @@ def window_text(window):
     return ":".join("" if math.isinf(x) else repr(float(x)) for x in window)
 
 
+#: States a window's detector takes as one block (:meth:`ReversalDetector.observe_states`).
+BLOCK = 4096
+#: The pose of a state whose pose has not come (yet).
+_NO_POSE = object()
+
+
 class _Track:
-    """One window's detector, made at its first state (after each segment border)."""
+    """One window's detector, made at its first state (after each segment border).
+
+    States wait in ``pending`` (each with the pose of its own stamp, which a recording
+    gives just after it) and go to the detector as one block when BLOCK are in or the
+    stream turns to something else: a pose of another stamp, a description, a border.
+    """
 
     def __init__(self, window):
         self.window, self.detector = window, None
+        self.pending = []       # [t, omega, pose or _NO_POSE]
+
+    def feed(self):
+        """Give the pending states to the detector; return the events."""
+        events, pending, self.pending = [], self.pending, []
+        start = 0
+        while start < len(pending):
+            posed = pending[start][2] is not _NO_POSE
+            end = start
+            while end < len(pending) and (pending[end][2] is not _NO_POSE) == posed:
+                end += 1
+            run = pending[start:end]
+            events += self.detector.observe_states(
+                [row[0] for row in run], [row[1] for row in run],
+                [row[2] for row in run] if posed else None)
+            start = end
+        return events
 
 
 def watch(recording, description=None, windows=(), rotation=None, angle_tolerance=0.05,
@@ -77,9 +105,12 @@ def watch(recording, description=None, windows=(), rotation=None, angle_toleranc
     pose = None         # the latest attitude, for the trace (a yaw alone is not drawn)
 
     def finish(track):
-        events = track.detector.release() if track.detector is not None else []
+        events = track.feed() + track.detector.release() if track.detector is not None else []
         track.detector = None
         return [(track.window, event, lines) for event in events]
+
+    def fed(track):
+        return [(track.window, event, lines) for event in track.feed()]
 
     for kind, t, value in recording.items():
         if kind == "segment":
@@ -90,6 +121,7 @@ def watch(recording, description=None, windows=(), rotation=None, angle_toleranc
             lines = read_description(value)
             for track in tracks:
                 if track.detector is not None:
+                    yield from fed(track)
                     for event in track.detector.set_lines(lines):
                         yield track.window, event, lines
             continue
@@ -112,11 +144,21 @@ def watch(recording, description=None, windows=(), rotation=None, angle_toleranc
                 if track.detector is None:
                     track.detector = ReversalDetector(lines, angle_tolerance, dwell_time,
                                                       forecaster)
+                if trace is None:
+                    # states wait for their pose and go in blocks
+                    track.pending.append([t, omega, _NO_POSE])
+                    if len(track.pending) >= BLOCK:
+                        yield from fed(track)
+                    continue
                 events = track.detector.observe_state(t, omega)
-                if trace is not None and track.detector.last is not None:
+                if track.detector.last is not None:
                     trace.append((t, list(omega), track.detector.last[1], pose))
             elif track.detector is not None:
-                events = track.detector.observe_pose(t, value)
+                pending = track.pending
+                if pending and pending[-1][0] == t and pending[-1][2] is _NO_POSE:
+                    pending[-1][2] = value        # the pose of the state just taken
+                    continue
+                events = track.feed() + track.detector.observe_pose(t, value)
             else:
                 continue
             for event in events:
