@@ -40,8 +40,8 @@ import copy
 import math
 import time
 from collections import deque
-from itertools import chain, repeat
 from dataclasses import dataclass, field
+from itertools import chain, repeat
 
 import numpy as np
 from scipy.signal import lfilter
@@ -339,6 +339,10 @@ class ReversalDetector:
         pose : array_like, optional
             N poses: yaw [rad] (E(2)) or quaternions (x, y, z, w) (SO(3)), or functions
             returning them (as :meth:`observe_pose` takes).
+        until : callable, optional
+            ``until(detector, events)`` is asked after each state at which a rule
+            decided something (with that state's events): when it is true the block
+            stops there, and :attr:`taken` says how many of its states were taken.
 
         """
         t = np.asarray(t, dtype=float).reshape(-1)

@@ -42,8 +42,7 @@ class StateBlock:
             size = np.abs(W).max(axis=1) if W.size else np.zeros(len(W))
             self.rest = ~((size > 0.0) & (size < np.inf))
             U = W / np.where(self.rest, 1.0, size)[:, None]
-            I = lines.inertia
-            self.U, self.IU = U, U @ I.T
+            self.U, self.IU = U, U @ lines.inertia.T
             self.nu = np.einsum("ij,ij->i", U, self.IU)
             self.energy = 0.5 * size * size * self.nu
         N = len(W)

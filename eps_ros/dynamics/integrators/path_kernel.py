@@ -20,7 +20,7 @@ _EPS = np.finfo(np.float64).eps
 
 @numba.njit(cache=True)
 def _field(y, Qp, first, second, D, g, out):
-    """out = Q(y, y) - D y + g (eq. 4.1 with a held force g), Q over the pairs i <= j."""
+    """Out = Q(y, y) - D y + g (eq. 4.1 with a held force g), Q over the pairs i <= j."""
     p, pairs = Qp.shape
     for a in range(p):
         acc = g[a]
