@@ -40,7 +40,7 @@ from scipy.optimize import brentq
 
 from .arguments import real, whole
 from .errors import ModelError
-from .group import attitude_path, magnus_path
+from .group import AttitudePath, magnus_path
 from .noise import MAX_SEED, streams
 
 #: Default horizon [s] and the largest one.
@@ -56,8 +56,9 @@ POSE_GROUPS = ("se2", "so3")
 #: The kinds of event a turn is (what a forecast forecasts and the score scores).
 TURNS = ("reversal", "flip", "transition")
 #: Model steps integrated and followed as one block (a forecast stops after the block of
-#: its turn): long enough that a block costs little more than its numpy passes.
-CHUNK = 1024
+#: its turn): the first block, long enough that it costs little more than its numpy
+#: passes; each next one twice the last, up to MAX_CHUNK.
+CHUNK, MAX_CHUNK = 1024, 8192
 
 
 def order_quantile(values, q):
@@ -178,7 +179,7 @@ class Forecaster:
         pose = None if lines.group not in POSE_GROUPS else \
             (0.0 if lines.group == "se2" else np.array([0.0, 0.0, 0.0, 1.0]))
         times, states = [np.array([t0])], [z[None, :]]
-        turn, settled, done = None, False, 0
+        turn, settled, done, chunk = None, False, 0, CHUNK
         most = min(2 * steps, MAX_STEPS)
 
         def until(detector, events):
@@ -190,7 +191,9 @@ class Forecaster:
             if done >= steps and fork.origin is None:
                 break
             self._check_open()
-            count = min(CHUNK, (steps if done < steps else most) - done)
+            # a chunk twice the last (the first short: most turns come soon)
+            chunk = min(2 * chunk, MAX_CHUNK) if done else CHUNK
+            count = min(chunk, (steps if done < steps else most) - done)
             Z = sim.method.path(z, dt, count)[0]
             t = t0 + dt * np.arange(done + 1, done + count + 1)
             poses, pose = self._poses(lines, Z, dt, pose)
@@ -243,7 +246,8 @@ class Forecaster:
     def _poses(lines, Z, dt, pose):
         """Return the poses of the path Z's states after its first, and the last, from ``pose``.
 
-        E(2): the unwrapped yaw (the heading's increments summed); SO(3): attitudes.
+        E(2): the unwrapped yaw (the heading's increments summed); SO(3): the
+        attitudes, each computed if the detector asks for it (:class:`AttitudePath`).
         """
         if pose is None:
             return None, None
@@ -251,8 +255,8 @@ class Forecaster:
         if lines.group == "se2":
             yaw = pose + np.cumsum(omega[:, 2])
             return yaw, float(yaw[-1])
-        q = attitude_path(pose, omega)[1:]
-        return q, q[-1]
+        attitudes = AttitudePath(pose, omega)     # computed where the detector asks
+        return attitudes, attitudes
 
     @staticmethod
     def _refined(sim, lines, times, states, crossing, criterion, sign=1.0):

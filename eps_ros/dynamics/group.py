@@ -309,7 +309,10 @@ def magnus_path(system, Z, h):
         w0, w1, w2, w3 = hermite_weights(c)
         nodes.append(system.full_omega(w0 * z0 + w1 * h * f0 + w2 * z1 + w3 * h * f1))
     A, B = nodes
-    bracket = np.einsum("ijk,ri,rj->rk", system.algebra.c, A, B)
+    n = A.shape[1]
+    # [A, B]_k = sum_ij c_ij^k A_i B_j, as one product (a three-operand einsum is slow)
+    bracket = (A[:, :, None] * B[:, None, :]).reshape(-1, n * n) @ \
+        system.algebra.c.reshape(n * n, n)
     return 0.5 * h * (A + B) + (math.sqrt(3.0) / 12.0 * h * h) * bracket
 
 
@@ -319,18 +322,72 @@ def attitude_path(q0, steps_omega):
     The products are formed as a prefix scan (log2(steps) passes over the whole
     path) and each renormalised, so the path is the sequential one to rounding.
     """
-    v = np.asarray(steps_omega, dtype=float)
-    angle = np.sqrt(np.einsum("ij,ij->i", v, v))
-    small = angle < 1e-4
-    k = np.where(small, 0.5 - angle * angle / 48.0,
-                 np.sin(0.5 * angle) / np.where(small, 1.0, angle))
-    Q = np.column_stack([k[:, None] * v, np.cos(0.5 * angle)])
-    Q = np.vstack([np.asarray(q0, dtype=float)[None, :], Q])
+    Q = np.vstack([np.asarray(q0, dtype=float)[None, :],
+                   _quat_exps(np.asarray(steps_omega, dtype=float))])
     shift = 1
     while shift < len(Q):
         Q[shift:] = _quat_products(Q[:-shift], Q[shift:])
         shift *= 2
     return Q / np.linalg.norm(Q, axis=1)[:, None]
+
+
+class AttitudePath:
+    """The attitudes along one stretch of a path, each computed only when asked for.
+
+    ``start`` is the attitude before the stretch (x, y, z, w), or the AttitudePath
+    before it; ``steps_omega`` its Magnus steps.  Indexing gives a function
+    returning the attitude after that step (what :meth:`ReversalDetector.observe_pose`
+    takes): a forecast needs the pose of two states of thousands, so the prefix
+    scan runs only on a stretch that holds one of them, and a stretch's last
+    attitude is its steps' product (a pairwise reduction).
+    """
+
+    def __init__(self, start, steps_omega):
+        self._start, self._omega = start, np.asarray(steps_omega, dtype=float)
+        self._all = self._last = None
+
+    def __len__(self):
+        """Return the number of steps."""
+        return len(self._omega)
+
+    def __getitem__(self, k):
+        """Return the function giving the attitude after step k (a list for a slice)."""
+        if isinstance(k, slice):
+            return [self[j] for j in range(*k.indices(len(self)))]
+        return lambda: tuple(self.attitudes()[k].tolist())
+
+    def _first(self):
+        start = self._start
+        return start.last() if isinstance(start, AttitudePath) else np.asarray(start, float)
+
+    def attitudes(self):
+        """Return every attitude of the stretch (steps x 4)."""
+        if self._all is None:
+            self._all = attitude_path(self._first(), self._omega)[1:]
+        return self._all
+
+    def last(self):
+        """Return the attitude after the last step."""
+        if self._all is not None:
+            return self._all[-1]
+        if self._last is None:
+            Q = _quat_exps(self._omega)
+            while len(Q) > 1:
+                odd = Q[-1:] if len(Q) % 2 else Q[:0]
+                Q = np.vstack([_quat_products(Q[0:-1:2] if len(Q) % 2 else Q[0::2],
+                                              Q[1::2]), odd])
+            q = _quat_products(self._first()[None, :], Q)[0] if len(Q) else self._first()
+            self._last = q / np.linalg.norm(q)
+        return self._last
+
+
+def _quat_exps(v):
+    """Return the unit quaternions exp(v_i / 2) of rotation vectors v (steps x 3)."""
+    angle = np.sqrt(np.einsum("ij,ij->i", v, v))
+    small = angle < 1e-4
+    k = np.where(small, 0.5 - angle * angle / 48.0,
+                 np.sin(0.5 * angle) / np.where(small, 1.0, angle))
+    return np.column_stack([k[:, None] * v, np.cos(0.5 * angle)])
 
 
 def _quat_products(q, r):

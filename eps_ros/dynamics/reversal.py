@@ -326,7 +326,7 @@ class ReversalDetector:
         The same as ``observe_state(t[k], omega[k])`` (then ``observe_pose(t[k],
         pose[k])`` when poses are given) for k = 0 .. N-1, and the same events, key by
         key.  The geometry of the whole block is computed in numpy
-        (:class:`StateBlock`); the rules step one state at a time only where one of
+        (``StateBlock``, :mod:`eps_ros.dynamics.state_block`); the rules step one state at a time only where one of
         them could decide something (near a threshold, a line changing, a crossing, a
         gap, a pose awaited), and pass over the runs of states between in one step.
 
@@ -342,7 +342,7 @@ class ReversalDetector:
         until : callable, optional
             ``until(detector, events)`` is asked after each state at which a rule
             decided something (with that state's events): when it is true the block
-            stops there, and :attr:`taken` says how many of its states were taken.
+            stops there, and ``taken`` says how many of its states were taken.
 
         """
         t = np.asarray(t, dtype=float).reshape(-1)
