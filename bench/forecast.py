@@ -34,7 +34,7 @@ def departure(name, params, dt, noise=0.0):
     path = eps.trajectory(model, 40.0, dt=dt, process_noise=noise, seed=2)
     lines = read_description(path.description)
     detector = eps.ReversalDetector(lines)
-    for k, (t, omega) in enumerate(zip(path.t, path.omega)):
+    for t, omega in zip(path.t, path.omega):
         if any(e.kind == "departure" for e in detector.observe_state(t, omega)):
             return lines, detector, float(t), omega
     raise RuntimeError(f"{name}: no departure in 40 s")
