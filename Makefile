@@ -68,6 +68,7 @@ bench: venv
 	$(PY) bench/run.py
 	$(PY) bench/steady.py
 	$(PY) bench/node.py
+	$(PY) bench/forecast.py
 	$(PY) bench/monitor.py
 	$(PY) bench/mirror.py
 	$(PY) bench/hosts.py

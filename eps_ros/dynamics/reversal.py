@@ -325,8 +325,8 @@ class ReversalDetector:
 
         The same as ``observe_state(t[k], omega[k])`` (then ``observe_pose(t[k],
         pose[k])`` when poses are given) for k = 0 .. N-1, and the same events, key by
-        key.  The geometry of the whole block is computed in numpy (``StateBlock``,
-        :mod:`eps_ros.dynamics.state_block`); the rules step one state at a time only
+        key.  The geometry of the whole block is computed in numpy (``StateBlock``
+        of ``eps_ros.dynamics.state_block``); the rules step one state at a time only
         where one of them could decide something (near a threshold, a line changing, a
         crossing, a gap, a pose awaited), and pass over the runs of states between in
         one step.
