@@ -66,6 +66,8 @@ NODE_NAME = "eps_monitor"
 SILENCE = 2.0
 #: Event lines are logged this often [s], off the message callbacks.
 LOG_PERIOD = 0.05
+#: Events waiting for their forecast are looked at this often [s] (a forecast takes ms).
+POLL_PERIOD = 0.005
 #: No state for GAP_PERIODS of the stream's own period, and at least GAP_MIN seconds, is a
 #: gap (a partition, a stalled publisher): tracking restarts and a transit under way is
 #: not measured across it.  GAP_MIN is well above this kind of machine's stalls (50-200 ms).
@@ -129,6 +131,9 @@ class MonitorNode(Node):
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0, self._publish_diagnostics, clock=steady)
         self.create_timer(LOG_PERIOD, self._every_log_period, clock=steady)
+        # events whose forecast the worker has done go out within POLL_PERIOD (the
+        # EventsExecutor has no guard conditions for the worker to wake it with)
+        self.create_timer(POLL_PERIOD, self._on_forecast_done, clock=steady)
         self.get_logger().info(
             f"{waiting}; angle_tolerance {self.params['angle_tolerance']:g} "
             f"rad, dwell_time {self.params['dwell_time']:g} s")
@@ -384,9 +389,11 @@ class MonitorNode(Node):
             self._silence_reported = True
             self._publish(self.detector.gap(self._last_state_t), None)
 
+    def _on_forecast_done(self):
+        if self.detector is not None and self.detector.waiting:
+            self._publish(self.detector.poll(), None)
+
     def _every_log_period(self):
-        if self.detector is not None:
-            self._publish(self.detector.poll(), None)    # events whose forecast is done
         self._check_silence()
         self._flush_log()
 
