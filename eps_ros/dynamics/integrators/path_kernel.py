@@ -35,6 +35,16 @@ def _field(y, Qp, first, second, D, g, out):
 
 
 @numba.njit(cache=True)
+def _stage(z, h, A, K, i, upto, y):
+    """Write the stage value y = z + h sum_{j < upto} A_ij K_j (upto: i explicit, s implicit)."""
+    for q in range(z.shape[0]):
+        acc = 0.0
+        for j in range(upto):
+            acc += A[i, j] * K[j, q]
+        y[q] = z[q] + h * acc
+
+
+@numba.njit(cache=True)
 def rk_path(Z, h, steps, A, b, implicit, Qp, first, second, D, force, noise, max_sweeps):
     """Return (states (B, steps + 1, p), failed row, failed step): ``steps`` steps of each row.
 
@@ -60,11 +70,7 @@ def rk_path(Z, h, steps, A, b, implicit, Qp, first, second, D, force, noise, max
                 g[q] = force[q] + noise[r, k, q] if noisy else force[q]
             if not implicit:
                 for i in range(s):
-                    for q in range(p):
-                        acc = 0.0
-                        for j in range(i):
-                            acc += A[i, j] * K[j, q]
-                        y[q] = z[q] + h * acc
+                    _stage(z, h, A, K, i, i, y)
                     _field(y, Qp, first, second, D, g, K[i])
             else:
                 _field(z, Qp, first, second, D, g, K[0])
@@ -79,11 +85,7 @@ def rk_path(Z, h, steps, A, b, implicit, Qp, first, second, D, force, noise, max
                 done = False
                 for _ in range(max_sweeps):
                     for i in range(s):
-                        for q in range(p):
-                            acc = 0.0
-                            for j in range(s):
-                                acc += A[i, j] * K[j, q]
-                            y[q] = z[q] + h * acc
+                        _stage(z, h, A, K, i, s, y)
                         _field(y, Qp, first, second, D, g, new[i])
                     diff = 0.0
                     for i in range(s):
