@@ -81,10 +81,7 @@ class EnsembleRun:
         the members are the same to rounding.
         """
         steps = int(steps)
-        noise = None
-        if self.sigma > 0.0:
-            noise = np.stack([self._noise_force() for _ in range(steps)], axis=1) \
-                if self.command is not None else self._noise_forces(steps)
+        noise = self._noise_forces(steps) if self.sigma > 0.0 else None
         with np.errstate(over="ignore", invalid="ignore"):
             out = self.stepper.path(self.z, self.dt, steps, noise)
         self.z = out[:, -1]
@@ -103,16 +100,18 @@ class EnsembleRun:
                              "|omega| or the effort")
 
     def _noise_forces(self, steps):
-        """Return the reduced forces of ``steps`` steps at once, (B, steps, p), unforced."""
-        B = self.z.shape[0]
-        u = self.rng.standard_normal((steps, B, self.system.n)) * (self.sigma / np.sqrt(self.dt))
-        return (np.clip(u, -MAX_EFFORT, MAX_EFFORT) @ self._reduce.T).transpose(1, 0, 2)
+        """Return each member's reduced force over the next ``steps`` steps, (B, steps, p).
 
-    def _noise_force(self):
-        """Return each member's reduced force over the next step: its draw plus the command."""
-        u = self.rng.standard_normal((self.z.shape[0], self.system.n)) * \
+        Its draw plus the command; drawn step-major, so one call for k steps takes
+        the numbers k calls for one step take.
+        """
+        u = self.rng.standard_normal((steps, self.z.shape[0], self.system.n)) * \
             (self.sigma / np.sqrt(self.dt))
         if self.command is not None:
             u += self.command
         # a draw beyond the force bound is held at it, as the plant holds it
-        return np.clip(u, -MAX_EFFORT, MAX_EFFORT) @ self._reduce.T
+        return (np.clip(u, -MAX_EFFORT, MAX_EFFORT) @ self._reduce.T).transpose(1, 0, 2)
+
+    def _noise_force(self):
+        """Return each member's reduced force over the next step, (B, p)."""
+        return self._noise_forces(1)[:, 0]

@@ -51,7 +51,8 @@ MEMBERS, MAX_MEMBERS = 50, 10000
 MAX_STEPS = 200_000
 #: The interval of a noisy forecast: these quantiles of the members' crossings.
 QUANTILES = (0.05, 0.95)
-#: Groups whose forecasts carry the model's pose (as ``reversal.POSE_GROUPS``).
+#: Groups whose pose arrives on eps/odom: arrivals measure heading_change (se2), axis_turn
+#: (so3), and forecasts carry the model's pose (the detector's, ``reversal.POSE_GROUPS``).
 POSE_GROUPS = ("se2", "so3")
 #: The kinds of event a turn is (what a forecast forecasts and the score scores).
 TURNS = ("reversal", "flip", "transition")

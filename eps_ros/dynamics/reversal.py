@@ -48,12 +48,19 @@ from scipy.signal import lfilter
 
 from .arguments import instance, real
 from .description import HalfLine
-from .forecast import HORIZON, MAX_HORIZON, MEMBERS, TURNS, Forecaster, failed, score
+from .forecast import (
+    HORIZON,
+    MAX_HORIZON,
+    MEMBERS,
+    POSE_GROUPS,
+    TURNS,
+    Forecaster,
+    failed,
+    score,
+)
 from .group import quat_rotate
 from .state_block import MARGIN, StateBlock
 
-#: Groups whose pose arrives on eps/odom: arrivals measure heading_change (se2), axis_turn (so3).
-POSE_GROUPS = ("se2", "so3")
 #: States after an arrival without a matching pose before it is reported without one.
 POSE_WAIT_STATES = 2
 #: States and poses kept to track again when a late description restarts the trajectory
@@ -442,12 +449,18 @@ class ReversalDetector:
             return np.ones(steps.size, dtype=bool)
         spacing = np.full(steps.size, self._spacing)
         spaced = self._spaced + np.cumsum(moving) - moving
-        # the running spacing before each step: s += 0.25 (step - s) over the moves
-        after = lfilter([0.25], [1.0, -0.75], steps[moving], zi=[0.75 * self._spacing])[0]
-        spacing[moving] = np.concatenate(([self._spacing], after[:-1]))
+        spacing[moving] = np.concatenate(([self._spacing],
+                                          self._running_spacing(steps[moving])[:-1]))
         usual = np.maximum(spacing, floor)
         judged = (spaced >= SPACING_STATES) & (usual > 0.0)
         return ~judged | (steps < GAP_SPACINGS * usual * (1.0 - MARGIN))
+
+    def _running_spacing(self, moves):
+        """Return the usual spacing after each of the nonzero steps ``moves``.
+
+        observe_state's s += 0.25 (step - s), from the current spacing, as one filter.
+        """
+        return lfilter([0.25], [1.0, -0.75], moves, zi=[0.75 * self._spacing])[0]
 
     def _pass(self, block, t, W, pose, a, b):
         """Take states a .. b-1, at which no rule decides anything, in one step."""
@@ -463,10 +476,7 @@ class ReversalDetector:
         steps = np.diff(np.concatenate(([self._last_t], tb)))
         moves = steps[steps != 0.0]
         if moves.size:
-            # s += 0.25 (x - s) over the moves x, summed: 0.75^m s + 0.25 sum 0.75^(m-j) x_j
-            weights = 0.75 ** np.arange(moves.size - 1, -1, -1, dtype=float)
-            self._spacing = float(0.75 ** moves.size * self._spacing +
-                                  0.25 * (weights @ moves))
+            self._spacing = float(self._running_spacing(moves)[-1])
             self._spaced += int(moves.size)
         self._last_t = float(tb[-1])
         t_last, w_last = float(tb[-1]), tuple(map(float, W[b - 1]))
@@ -486,7 +496,6 @@ class ReversalDetector:
                     r = a + int(np.argmin(held))
                     hold.least = min(hold.least, self.lines.angle(tuple(map(float, W[r])),
                                                                   hold.half))
-                    self.lines.nearest(w_last)      # the last state's answers cached again
             self._fresh = False
         else:
             self.last = None

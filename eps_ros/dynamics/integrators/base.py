@@ -96,7 +96,7 @@ class FixedStepMethod:
                                  bool(np.triu(self.A).any()), self.system.Q_pairs,
                                  *(np.ascontiguousarray(i) for i in self.system.pairs),
                                  self.system.D, held, np.zeros((0, 0, 0)) if noise is None
-                                 else noise, 40)
+                                 else noise, getattr(self, "max_sweeps", 0))
             if row < 0:
                 return out
         return self._python_path(Z, float(h), steps, noise)
@@ -111,6 +111,7 @@ class FixedStepMethod:
         out = np.empty((Z.shape[0], steps + 1, Z.shape[1]))
         out[:, 0] = Z
         held = self.forcing
+        base = 0.0 if held is None else np.array(held)
         single = Z.shape[0] == 1 and noise is None
         zt = tuple(Z[0].tolist())
         try:
@@ -120,7 +121,7 @@ class FixedStepMethod:
                     out[0, k + 1] = zt
                     continue
                 if noise is not None:
-                    self.force_each(noise[:, k] + (0.0 if held is None else np.array(held)))
+                    self.force_each(noise[:, k] + base)
                 Z = self.step_batch(Z, h)
                 out[:, k + 1] = Z
         finally:
