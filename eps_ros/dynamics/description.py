@@ -183,6 +183,9 @@ class FamilyMember:
     def __init__(self, lines, family, direction):
         self._lines, self.family, self.direction = lines, family, direction
         self._stability = None
+        # the direction at |d|_I = 1 and I times it (SteadyLines.unit, .cosine), when first
+        # asked: a member's direction is fixed
+        self.unit = self.metric = None
 
     @property
     def key(self):
@@ -241,6 +244,12 @@ class SteadyLines:
             self._metric[h.key] = tuple(map(float, self.inertia @ d))     # I d / |d|_I
         self._lines = [h for h in self.halves if h.sign > 0]
         self._families = [self._family_geometry(*f) for f in self.families]
+        # a linear family's span as tuples (its columns U_j and I U_j): one state's angle
+        # to it in plain Python, as a line's (:meth:`_family_angle`)
+        self._spans = [None if U is None else
+                       (tuple(tuple(map(float, col)) for col in U.T),
+                        tuple(tuple(map(float, col)) for col in (self.inertia @ U).T))
+                       for U, _ in self._families]
 
     def _family_geometry(self, span, points):
         """Return (U, points): U I-orthonormal on a linear family's span, else the points."""
@@ -365,8 +374,10 @@ class SteadyLines:
     def unit(self, half):
         """Return the half's direction scaled to |d|_I = 1, as a tuple."""
         if half.family is not None:
-            d = half.direction
-            return tuple(map(float, d / math.sqrt(d @ self.inertia @ d)))
+            if half.unit is None:
+                d = half.direction
+                half.unit = tuple(map(float, d / math.sqrt(d @ self.inertia @ d)))
+            return half.unit
         return self._unit[half.key]
 
     @staticmethod
@@ -401,7 +412,7 @@ class SteadyLines:
         """
         w, u, iu, _, _ = self._state(omega)
         if half.family is not None:
-            return self._family_angle(half.family, w)[0]
+            return self._family_angle(half.family, u, iu)[0]
         if u is None:
             u, iu = w, tuple(_dot(row, w) for row in self._rows)
         return self._line_angle(u, iu, half.key, _dot(self._metric[half.key], u))
@@ -423,34 +434,49 @@ class SteadyLines:
         _, u, _, nu, _ = self._state(omega)
         if u is None:
             return 0.0
-        metric = self._metric[half.key] if half.family is None else \
-            tuple(map(float, self.inertia @ np.asarray(self.unit(half))))
+        if half.family is None:
+            metric = self._metric[half.key]
+        else:
+            if half.metric is None:
+                half.metric = tuple(map(float, self.inertia @ np.asarray(self.unit(half))))
+            metric = half.metric
         return _dot(metric, u) / math.sqrt(nu)
 
     def family_geometry(self, k):
         """Return (U, points) of family k: U I-orthonormal on its span (or None), I-unit points."""
         return self._families[k]
 
-    def _family_angle(self, k, omega):
-        """Return (angle, nearest member at |d|_I = 1) from omega to family k's real part.
+    def _family_angle(self, k, u, iu):
+        """Return (angle, nearest member at |d|_I = 1) from u (with I u) to family k's real part.
 
         A linear family: the angle to its span in the kinetic metric (the member is
-        the I-orthogonal projection).  A non-linear one: to the nearest of its real
-        sample points, up to sign.
+        the I-orthogonal projection U c, c = U^T I w, U I-orthonormal), from the
+        perpendicular part itself as for a line.  A non-linear one: to the nearest of
+        its real sample points, up to sign.
         """
-        U, points = self._families[k]
-        w = np.asarray(omega, float)
-        w = w / np.max(np.abs(w))
-        norm = math.sqrt(max(float(w @ self.inertia @ w), 0.0))
-        if U is not None:
-            c = U.T @ self.inertia @ w
-            member = U @ c
-            perp = w - member
-            size = float(np.linalg.norm(c))
-            angle = math.atan2(math.sqrt(max(float(perp @ self.inertia @ perp), 0.0)), size)
-            return angle, (member / size if size > 0.0 else U[:, 0])
+        if u is None:
+            return math.pi, None
+        span = self._spans[k]
+        if span is not None:
+            columns, metrics = span
+            c = [_dot(col, iu) for col in columns]
+            perp, iperp = list(u), list(iu)
+            for cj, col, icol in zip(c, columns, metrics):
+                perp = [x - cj * y for x, y in zip(perp, col)]
+                iperp = [x - cj * y for x, y in zip(iperp, icol)]
+            size = math.sqrt(_dot(c, c))
+            angle = math.atan2(math.sqrt(max(_dot(perp, iperp), 0.0)), size)
+            if size == 0.0:
+                return angle, np.array(columns[0])
+            member = [0.0] * len(u)
+            for cj, col in zip(c, columns):
+                member = [m + cj / size * y for m, y in zip(member, col)]
+            return angle, np.array(member)
+        _, points = self._families[k]
         if not len(points):
             return math.pi, None
+        w = np.array(u)
+        norm = math.sqrt(max(_dot(u, iu), 0.0))
         c = points @ self.inertia @ w
         j = int(np.argmax(np.abs(c)))
         member = points[j] * math.copysign(1.0, c[j])
@@ -485,7 +511,7 @@ class SteadyLines:
         energy = 0.5 * size * size * nu
         found = None
         for k in range(len(self._families)):
-            angle, member = self._family_angle(k, u)
+            angle, member = self._family_angle(k, u, iu)
             if member is not None and (found is None or angle < found[1]):
                 found = (FamilyMember(self, k, member), angle)
         if not self._lines:
