@@ -70,6 +70,7 @@ bench: venv
 	$(PY) bench/node.py
 	$(PY) bench/forecast.py
 	$(PY) bench/monitor.py
+	$(PY) bench/sensor.py
 	$(PY) bench/mirror.py
 	$(PY) bench/hosts.py
 	$(PY) bench/lockstep.py

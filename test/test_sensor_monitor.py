@@ -9,6 +9,7 @@ import math
 import time
 
 import numpy as np
+import pytest
 from monitor_graph import Watch, events_of
 from ros_graph import MonitorProcess
 from scipy.spatial.transform import Rotation
@@ -63,14 +64,19 @@ def _prime(probe, watch, monitor, publisher, omega, t=-100.0):
     return reports()[-1]
 
 
+@pytest.mark.parametrize("rate", [RATE, 5000.0], ids=["one by one", "in blocks"])
 def test_an_imu_topic_is_watched_as_the_params_files_body(tmp_path, probe, start_monitor,
-                                                           capsys):
+                                                           capsys, rate):
     """Two tosses about the middle axis, published as sensor_msgs/Imu from a sensor 3 degrees
     off the principal axes: the monitor (input.type imu) reports each flip, at the exact
-    crossing within one sample, with the events eps-ros monitor gives on the same samples."""
+    crossing within one sample, with the events eps-ros monitor gives on the same samples.
+
+    A 100 Hz sensor's messages are tracked one by one as they come; a 5 kHz sensor's in
+    blocks (the node's ``sensor_blocks``), with the same events.
+    """
     rng = np.random.default_rng(3)
-    first = toss(rng, axis=1)
-    second = toss(rng, axis=1, sensor=first.sensor)     # one body, one sensor
+    first = toss(rng, axis=1, rate=rate)
+    second = toss(rng, axis=1, rate=rate, sensor=first.sensor)     # one body, one sensor
     params = _params_file(tmp_path / "racquet.yaml", first.sensor)
     # the second toss 10 s after the first: each is a window of its own offline
     samples = [(10.0 * k + t, w) for k, item in enumerate((first, second))
@@ -82,11 +88,14 @@ def test_an_imu_topic_is_watched_as_the_params_files_body(tmp_path, probe, start
     watch = Watch(probe, mon.namespace, state=False)
     publisher = probe.node.create_publisher(Imu, mon.topic("imu/data"), 10)
     primed = _prime(probe, watch, mon, publisher, samples[0][1])
-    for t, w in samples:
+    start = time.monotonic()
+    for k, (t, w) in enumerate(samples):
         publisher.publish(_imu(t, w))
-        time.sleep(1.0 / RATE)      # the sensor's own rate, not a wait for an outcome
+        # the sensor's own rate (a schedule, not a wait for an outcome)
+        time.sleep(max(0.0, start + (k + 1) / rate - time.monotonic()))
     status = watch.wait_monitored(mon, samples[-1][0])
     assert int(status["states"]) == primed + len(samples), status
+    assert (int(status["sensor_blocks"]) > 0) == (rate > 2000.0), status
     assert status["system"] == "euler_top" and int(status["ignored_states"]) == 0, status
     # the state that primed the monitor was tracked, and forecast, long before the tosses
     live = [e for e in events_of(watch.events) if e.stamp >= samples[0][0]]
@@ -107,8 +116,11 @@ def test_an_imu_topic_is_watched_as_the_params_files_body(tmp_path, probe, start
     must = [10.0 * k + c for k, item in enumerate((first, second))
             for c in required(item, middle_axis_crossings(item))]
     # every flip at an exact crossing within a sample; every crossing the flight shows found
-    assert len(must) >= 2 and all(min(abs(c - x) for x in exact) < 1.0 / RATE for c in flips)
-    assert all(any(abs(c - x) < 1.0 / RATE for c in flips) for x in must), (flips, must)
+    # within a sample at 100 Hz; at 5 kHz the gyroscope noise (0.03 rad/s against
+    # |d omega_2 / dt| of 50-120 rad/s^2 at a crossing: ~0.5 ms) is more than a sample: 10 ms
+    near = 1.0 / RATE
+    assert len(must) >= 2 and all(min(abs(c - x) for x in exact) < near for c in flips)
+    assert all(any(abs(c - x) < near for c in flips) for x in must), (flips, must)
 
 
 def test_a_sensor_input_without_its_topic_or_with_a_bad_rotation_is_refused(

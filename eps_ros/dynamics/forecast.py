@@ -140,6 +140,19 @@ class Forecaster:
             values.update(nominal)
         return values
 
+    @staticmethod
+    def warm_up():
+        """Load the compiled path now (numba: ~0.4 s from its cache, ~3 s the first time).
+
+        One compiled loop serves every system and method, so one short run of any
+        model loads it; a monitor does this before its first state, which would
+        otherwise wait that long with the stream (and a 10 kHz sensor's queue) held.
+        """
+        from .catalog import catalog_model
+        from .simulation import Simulation
+        sim = Simulation(catalog_model("euler_top"))
+        sim.method.path(sim.z, sim.dt, 1)
+
     def _check_open(self):
         if self.worker is not None and self.worker.closed:
             raise ModelError("the monitor is shutting down")

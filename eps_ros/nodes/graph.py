@@ -20,12 +20,12 @@ LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
 #: The monitor's states in and events out: reliable and deep, so a 1 kHz burst is not dropped.
 STREAM = QoSProfile(depth=1000, history=HistoryPolicy.KEEP_LAST,
                     reliability=ReliabilityPolicy.RELIABLE)
-#: Service requests queue this deep before DDS drops one (rclpy's default is 10).
 #: A sensor's topic (input.type): best effort, which matches a publisher of either
-#: reliability (REP-2003's sensor data profile), and deep enough that a 1 kHz IMU's burst
-#: over a 0.1 s stall of this process is kept.
-SENSOR = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST,
+#: reliability (REP-2003's sensor data profile), and deep enough that a 10 kHz IMU's
+#: burst over a 0.1 s stall of this process is kept.
+SENSOR = QoSProfile(depth=1000, history=HistoryPolicy.KEEP_LAST,
                     reliability=ReliabilityPolicy.BEST_EFFORT)
+#: Service requests queue this deep before DDS drops one (rclpy's default is 10).
 SERVICE_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 #: A repeated cause (a refused publish, a refused input) is logged once per this many seconds.
 LOG_INTERVAL = 10.0

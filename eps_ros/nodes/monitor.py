@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import math
+import struct
 import sys
 import time
 from collections import Counter, deque
@@ -27,12 +28,14 @@ from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import String
 
 from ..dynamics.description import DescriptionError, SteadyLines, read_description
 from ..dynamics.forecast import HORIZON, Forecaster, ForecastScore, marks
 from ..dynamics.reversal import POSE_GROUPS, ReversalDetector
+from ..dynamics.state_queue import StateQueue
 from ..event_report import event_values, sentence
 from ..host.forecast_worker import ForecastWorker
 from ..host.parameter_policy import (
@@ -45,7 +48,7 @@ from ..host.repeated_log import RepeatedLog
 from ..host.sensor_model import SensorModel
 from ..host.stamps import seconds, sim_time
 from ..recordings import RecordingError, cdr
-from ..recordings.sensor import INPUT_TYPES, SensorFrame, SensorMessages, check_rotation
+from ..recordings.sensor import IMU, INPUT_TYPES, SensorFrame, SensorMessages, check_rotation
 from .graph import (
     LATCHED,
     LOG_INTERVAL,
@@ -66,8 +69,14 @@ NODE_NAME = "eps_monitor"
 SILENCE = 2.0
 #: Event lines are logged this often [s], off the message callbacks.
 LOG_PERIOD = 0.05
-#: Events waiting for their forecast are looked at this often [s] (a forecast takes ms).
+#: Events waiting for their forecast are looked at this often [s] (a forecast takes ms),
+#: and the sensor messages queued since the last look are tracked.
 POLL_PERIOD = 0.005
+#: A sensor whose messages come this close [s] (over 2 kHz) is tracked in blocks: its
+#: messages queue raw and go to the detector together, every POLL_PERIOD or
+#: SENSOR_BLOCK messages.  A slower one is tracked message by message, at once.
+FAST_PERIOD = 5e-4
+SENSOR_BLOCK = 256
 #: No state for GAP_PERIODS of the stream's own period, and at least GAP_MIN seconds, is a
 #: gap (a partition, a stalled publisher): tracking restarts and a transit under way is
 #: not measured across it.  GAP_MIN is well above this kind of machine's stalls (50-200 ms).
@@ -88,6 +97,7 @@ class MonitorNode(Node):
 
     def __init__(self):
         self._log_lines = deque()   # first: destroy_node may run if construction fails
+        self._inbox = []            # raw sensor messages not yet tracked
         self.mirror = self.log = self._worker = None
         super().__init__(NODE_NAME)
         declare_all(self, MONITOR_PARAMETERS)
@@ -103,6 +113,7 @@ class MonitorNode(Node):
         self._unmatched_since = None
         self.states = 0
         self.events = 0
+        self.sensor_blocks = 0      # sensor messages tracked together, more than one at once
         self.ignored = Counter()
         self._ignored_log = RepeatedLog(self.get_logger().warning, LOG_INTERVAL)
         self._last_state_wall = None
@@ -120,20 +131,23 @@ class MonitorNode(Node):
         self.pub_events = self.create_publisher(DiagnosticArray, "eps/events", STREAM)
         self.pub_diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self._odom = self.model = None
+        # the first eigenvalue call loads code (~20 ms), the first forecast its compiled
+        # path (~0.4 s): before any input, not on the first event
+        SteadyLines.warm_up()
+        Forecaster.warm_up()
         if self.params["input.type"] == "state":
             self.create_subscription(String, "eps/description", self._on_description, LATCHED)
             self.create_subscription(JointState, "eps/state", self._on_state, STREAM)
             waiting = "waiting for eps/description"
         else:
             waiting = self._watch_sensor()
-        # the first eigenvalue call loads code (~20 ms): not on the first event
-        SteadyLines.warm_up()
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0, self._publish_diagnostics, clock=steady)
         self.create_timer(LOG_PERIOD, self._every_log_period, clock=steady)
         # events whose forecast the worker has done go out within POLL_PERIOD (the
-        # EventsExecutor has no guard conditions for the worker to wake it with)
-        self.create_timer(POLL_PERIOD, self._on_forecast_done, clock=steady)
+        # EventsExecutor has no guard conditions for the worker to wake it with), and
+        # a fast sensor's queued messages are tracked
+        self.create_timer(POLL_PERIOD, self._every_poll_period, clock=steady)
         self.get_logger().info(
             f"{waiting}; angle_tolerance {self.params['angle_tolerance']:g} "
             f"rad, dwell_time {self.params['dwell_time']:g} s")
@@ -157,7 +171,10 @@ class MonitorNode(Node):
         if self.frame.R is not None and lines.n != 3:
             raise ParameterRefused("sensor.rotation", f"sensor.rotation turns an angular "
                                    f"velocity of 3 components; {lines.name} has n = {lines.n}")
-        self.create_subscription(SENSOR_MESSAGES[kind], topic, self._on_sensor, SENSOR)
+        # raw: the callback only queues a message (a 10 kHz IMU leaves no time for more);
+        # the queue is read and tracked as one block (:meth:`_track_sensor`)
+        self.create_subscription(SENSOR_MESSAGES[kind], topic, self._on_sensor, SENSOR,
+                                 raw=True)
         return f"watching {topic} ({kind}) as {lines.name}, from this node's parameters"
 
     @property
@@ -180,6 +197,8 @@ class MonitorNode(Node):
                 self.get_logger().error(f"parameter change refused: {exc}")
                 return SetParametersResult(successful=False, reason=str(exc))
             if rebuilt:
+                if self._inbox:
+                    self._track_sensor()    # the messages that came under the old model
                 self._follow(self.model.description())
         self.params.update(changes)
         self.forecaster.horizon = self.params["forecast.horizon"] or HORIZON
@@ -307,23 +326,69 @@ class MonitorNode(Node):
         self._unmatched_since = None
         return self._track(sim_time(msg), msg.velocity, msg.header.stamp, "eps/state velocity")
 
-    def _on_sensor(self, msg):
+    def _on_sensor(self, data):
         self._arrived()
-        try:
-            omega = self.frame.omega(self.sensor.omega(msg))
-            pose = self.sensor.pose(msg)
-        except RecordingError as exc:
-            return self._ignore("state", str(exc))
-        t = seconds(msg.header.stamp)
-        if not self._track(t, omega, msg.header.stamp, f"{self.sensor.source} omega"):
-            return None
-        if pose is None:     # no attitude (or not a finite one): the arrival is complete
-            return self._publish(self.detector.release(), None)
-        return self._publish(self.detector.observe_pose(
-            t, lambda: self.frame.attitude(pose)), None)
+        self._inbox.append(data)
+        if len(self._inbox) >= SENSOR_BLOCK or self._period is None or \
+                self._period > FAST_PERIOD:
+            self._track_sensor()
 
-    def _track(self, t, omega, header_stamp, what):
-        """Give one state to the detector; return False if it cannot be used."""
+    def _sensor_sample(self, data):
+        """Return (stamp, omega in the body frame, pose or None) of one sensor message.
+
+        The pose is a function (the attitude is turned into the body frame only if the
+        detector asks for it); None: the message has no usable attitude.
+
+        An Imu is read where its fields lie (:func:`eps_ros.recordings.cdr.imu`); the
+        other types are deserialised.  Raises RecordingError for a message that
+        cannot be used.
+        """
+        sensor = self.sensor
+        try:
+            if sensor.msgtype == IMU:
+                sec, nanosec, angular, quaternion = cdr.imu(data)
+                when = Time(sec=sec, nanosec=nanosec)
+                omega = list(angular)
+                pose = None if quaternion is None else sensor.attitude(quaternion)
+            else:
+                msg = deserialize_message(data, SENSOR_MESSAGES[self.params["input.type"]])
+                when, omega, pose = msg.header.stamp, sensor.omega(msg), sensor.pose(msg)
+        except (struct.error, IndexError, ValueError) as exc:
+            raise RecordingError(f"{sensor.source}: a message that is not a serialized "
+                                 f"{sensor.msgtype} ({exc})") from None
+        frame = self.frame
+        return when, frame.omega(omega), None if pose is None else \
+            (lambda: frame.attitude(pose))
+
+    def _track_sensor(self):
+        """Track the sensor messages queued since the last time, as one block."""
+        inbox, self._inbox = self._inbox, []
+        if self.detector is None:
+            return
+        self.sensor_blocks += len(inbox) > 1
+        queue, stamps = StateQueue(), {}
+        for data in inbox:
+            try:
+                when, omega, pose = self._sensor_sample(data)
+            except RecordingError as exc:
+                self._ignore("state", str(exc))
+                continue
+            if not self._usable(omega, f"{self.sensor.source} omega"):
+                continue
+            t = seconds(when)
+            stamps[t] = when
+            if pose is None:
+                queue.add(t, omega)
+            else:
+                queue.add(t, omega, pose)
+            self._last_state_t, self._last_stamp = t, when
+        # a state without an attitude: its arrival is complete without one (release)
+        self._publish(queue.feed(self.detector, release=True), stamps)
+        if self.mirror is not None and self.detector.last is not None:
+            self.mirror.angle(self._last_state_t, self.detector.last[1])
+
+    def _usable(self, omega, what):
+        """Return whether omega has the system's n finite values (else count it ignored)."""
         lines = self.lines
         if len(omega) != lines.n:
             self._ignore("state", f"{what} has {len(omega)} values; {lines.name} has "
@@ -332,8 +397,14 @@ class MonitorNode(Node):
         if not all(map(math.isfinite, omega)):
             self._ignore("state", f"{what} contains NaN or inf")
             return False
+        return True
+
+    def _track(self, t, omega, header_stamp, what):
+        """Give one state to the detector; return False if it cannot be used."""
+        if not self._usable(omega, what):
+            return False
         self._last_state_t, self._last_stamp = t, header_stamp
-        self._publish(self.detector.observe_state(t, omega), header_stamp)
+        self._publish(self.detector.observe_state(t, omega), {t: header_stamp})
         if self.mirror is not None and self.detector.last is not None:
             self.mirror.angle(t, self.detector.last[1])
         return True
@@ -353,7 +424,8 @@ class MonitorNode(Node):
         self._publish(self.detector.observe_pose(cdr.stamp(data), pose), None)
 
     # -- output ---------------------------------------------------------------
-    def _publish(self, events, header_stamp):
+    def _publish(self, events, stamps):
+        """Publish (and log, and mirror) events; ``stamps``: {t: the state's header stamp}."""
         for event in events:
             self.events += 1
             self.score.add(event)
@@ -361,8 +433,8 @@ class MonitorNode(Node):
             status = diagnostic_status(f"{self.get_name()}: {event.kind}", event.level, text,
                                        self.lines.name, event_values(event))
             # the triggering state's own stamp where we have it: exact, no float round trip
-            when = header_stamp if header_stamp is not None and \
-                seconds(header_stamp) == event.t else stamp(event.t)
+            when = stamps.get(event.t) if stamps else None
+            when = when if when is not None and seconds(when) == event.t else stamp(event.t)
             self.sender.send(self.pub_events, diagnostics(when, status))
             if self.mirror is not None:
                 self.mirror.event(seconds(when), event.kind, event.level, text, event.angle,
@@ -373,6 +445,8 @@ class MonitorNode(Node):
 
     def destroy_node(self):
         """Write the event lines still queued, then destroy the node."""
+        if self._inbox:
+            self._track_sensor()        # the last messages of a fast sensor
         if self._worker is not None:
             self._worker.shutdown()
         self._flush_log()
@@ -389,7 +463,9 @@ class MonitorNode(Node):
             self._silence_reported = True
             self._publish(self.detector.gap(self._last_state_t), None)
 
-    def _on_forecast_done(self):
+    def _every_poll_period(self):
+        if self._inbox:
+            self._track_sensor()
         if self.detector is not None and self.detector.waiting:
             self._publish(self.detector.poll(), None)
 
@@ -448,6 +524,7 @@ class MonitorNode(Node):
                       angle_tolerance=self.params["angle_tolerance"],
                       dwell_time=self.params["dwell_time"])
         values["dropped_messages"] = self.sender.dropped
+        values["sensor_blocks"] = self.sensor_blocks
         values.update(self.score.values(), forecast_horizon=self.params["forecast.horizon"],
                       held_events=self.detector.waiting if self.detector is not None else 0)
         # stamped with the sim time of the last state tracked (before any, the description's),

@@ -76,3 +76,18 @@ def odometry_orientation(data):
     reader.skip_string()                                  # child_frame_id
     reader.unpack("d", 8, 3)                              # pose.pose.position
     return reader.unpack("d", 8, 4)
+
+
+def imu(data):
+    """Return (sec, nanosec, angular_velocity, orientation or None) of a serialized sensor_msgs/Imu.
+
+    The orientation (x, y, z, w) is None when orientation_covariance[0] is -1: the
+    driver has no estimate (REP-145).
+    """
+    reader = _Reader(data, 8)
+    reader.skip_string()                                  # header.frame_id
+    orientation = reader.unpack("d", 8, 4)
+    covariance = reader.unpack("d", 8, 9)                 # orientation_covariance
+    angular = reader.unpack("d", 8, 3)
+    sec, nanosec = struct.unpack_from(_order(data) + "iI", data, _HEADER)
+    return sec, nanosec, angular, None if covariance[0] == -1.0 else orientation

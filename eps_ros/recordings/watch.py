@@ -14,6 +14,7 @@ import math
 
 from ..dynamics.description import read_description
 from ..dynamics.reversal import ReversalDetector
+from ..dynamics.state_queue import StateQueue
 from . import RecordingError
 from .sensor import SensorFrame
 
@@ -39,37 +40,23 @@ def window_text(window):
 
 #: States a window's detector takes as one block (:meth:`ReversalDetector.observe_states`).
 BLOCK = 4096
-#: The pose of a state whose pose has not come (yet).
-_NO_POSE = object()
 
 
 class _Track:
     """One window's detector, made at its first state (after each segment border).
 
-    States wait in ``pending`` (each with the pose of its own stamp, which a recording
+    States wait in ``queue`` (each with the pose of its own stamp, which a recording
     gives just after it) and go to the detector as one block when BLOCK are in or the
     stream turns to something else: a pose of another stamp, a description, a border.
     """
 
     def __init__(self, window):
         self.window, self.detector = window, None
-        self.pending = []       # [t, omega, pose or _NO_POSE]
+        self.queue = StateQueue()
 
     def feed(self):
-        """Give the pending states to the detector; return the events."""
-        events, pending, self.pending = [], self.pending, []
-        start = 0
-        while start < len(pending):
-            posed = pending[start][2] is not _NO_POSE
-            end = start
-            while end < len(pending) and (pending[end][2] is not _NO_POSE) == posed:
-                end += 1
-            run = pending[start:end]
-            events += self.detector.observe_states(
-                [row[0] for row in run], [row[1] for row in run],
-                [row[2] for row in run] if posed else None)
-            start = end
-        return events
+        """Give the queued states to the detector; return the events."""
+        return self.queue.feed(self.detector)
 
 
 def watch(recording, description=None, windows=(), rotation=None, angle_tolerance=0.05,
@@ -146,18 +133,16 @@ def watch(recording, description=None, windows=(), rotation=None, angle_toleranc
                                                       forecaster)
                 if trace is None:
                     # states wait for their pose and go in blocks
-                    track.pending.append([t, omega, _NO_POSE])
-                    if len(track.pending) >= BLOCK:
+                    track.queue.add(t, omega)
+                    if len(track.queue) >= BLOCK:
                         yield from fed(track)
                     continue
                 events = track.detector.observe_state(t, omega)
                 if track.detector.last is not None:
                     trace.append((t, list(omega), track.detector.last[1], pose))
             elif track.detector is not None:
-                pending = track.pending
-                if pending and pending[-1][0] == t and pending[-1][2] is _NO_POSE:
-                    pending[-1][2] = value        # the pose of the state just taken
-                    continue
+                if track.queue.pose_of_last(t, value):
+                    continue                      # the pose of the state just taken
                 events = track.feed() + track.detector.observe_pose(t, value)
             else:
                 continue

@@ -44,7 +44,7 @@ def _stage(z, h, A, K, i, upto, y):
         y[q] = z[q] + h * acc
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def rk_path(Z, h, steps, A, b, implicit, Qp, first, second, D, force, noise, max_sweeps):
     """Return (states (B, steps + 1, p), failed row, failed step): ``steps`` steps of each row.
 
