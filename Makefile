@@ -71,6 +71,7 @@ bench: venv
 	$(PY) bench/forecast.py
 	$(PY) bench/monitor.py
 	$(PY) bench/sensor.py
+	$(PY) bench/hold.py
 	$(PY) bench/mirror.py
 	$(PY) bench/hosts.py
 	$(PY) bench/lockstep.py
