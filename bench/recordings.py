@@ -10,8 +10,16 @@ factor (recorded seconds per wall second) and the peak of Python's allocations
 (tracemalloc) for both lengths: streaming means the peak does not grow with the
 recording.  Then the same monitor with its forecasts (the default of ``eps-ros
 monitor``: each unstable_steady and departure integrates the model, at the
-recording's dt of 1 ms, to its turn).  Writes bench/results/recordings.json.
-Usage: python bench/recordings.py [--seconds 60]
+recording's dt of 1 ms, to its turn).
+
+Then, as a user runs it: a 1 kHz sensor_msgs/Imu MCAP bag of a racquet flipping about
+its middle axis (bench/sensor.py's toss, ``--imu-seconds`` and four times that), and
+two whole processes on it in the same command: ``eps-ros monitor BAG --params-file
+config/racquet.yaml`` (forecasts at their defaults) and a bare rosbags read that
+deserialises every message; their wall times, the monitor's real-time factor and the
+peak resident memory of each (flat: the same for the longer bag).
+Writes bench/results/recordings.json.
+Usage: python bench/recordings.py [--seconds 60] [--imu-seconds 120]
 """
 
 import argparse
@@ -105,9 +113,74 @@ def measure(path, seconds):
     return out
 
 
+def make_imu_bag(folder, seconds):
+    """Write ``seconds`` of a 1 kHz racquet toss as sensor_msgs/Imu on /imu; return its path."""
+    from sensor import EPOCH, toss
+    t, omega, _ = toss(seconds, 1000.0)
+
+    def messages(types):
+        from test_recordings import _header
+        Imu, Vector3 = types["sensor_msgs/msg/Imu"], types["geometry_msgs/msg/Vector3"]
+        Quaternion = types["geometry_msgs/msg/Quaternion"]
+        import numpy as np
+        unknown = np.zeros(9)
+        unknown[0] = -1.0           # no orientation estimate (REP-145)
+        for tk, w in zip(EPOCH + t, omega):
+            tk = stamped(tk)
+            yield ("/imu", "sensor_msgs/msg/Imu", tk, Imu(
+                header=_header(types, tk), orientation=Quaternion(x=0.0, y=0.0, z=0.0, w=1.0),
+                orientation_covariance=unknown,
+                angular_velocity=Vector3(x=float(w[0]), y=float(w[1]), z=float(w[2])),
+                angular_velocity_covariance=np.zeros(9),
+                linear_acceleration=Vector3(x=0.0, y=0.0, z=0.0),
+                linear_acceleration_covariance=np.zeros(9)))
+    return write_bag(os.path.join(folder, f"imu{seconds:g}"), "mcap", messages)
+
+
+BARE_READ = """
+import sys
+from pathlib import Path
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import Stores, get_typestore
+with AnyReader([Path(sys.argv[1])], default_typestore=get_typestore(Stores.ROS2_KILTED)) as r:
+    for connection, _, raw in r.messages():
+        r.deserialize(raw, connection.msgtype)
+"""
+
+
+def whole_process(cmd):
+    """Return (wall seconds, peak resident MiB, stdout) of one process."""
+    import subprocess
+    started = time.perf_counter()
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    out = proc.stdout.read()
+    _, status, usage = os.wait4(proc.pid, 0)
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    if proc.returncode != 0:
+        raise RuntimeError(f"{cmd} exited {proc.returncode}")
+    return time.perf_counter() - started, usage.ru_maxrss / 1024.0, out
+
+
+def imu_bag(folder, seconds):
+    """Time eps-ros monitor and a bare rosbags read on a 1 kHz Imu bag, whole processes."""
+    path = make_imu_bag(folder, seconds)
+    bindir = os.path.dirname(sys.executable)
+    monitor_s, monitor_mib, out = whole_process(
+        [os.path.join(bindir, "eps-ros"), "monitor", path, "--params-file",
+         os.path.join(HERE, "..", "config", "racquet.yaml"), "--json"])
+    bare_s, bare_mib, _ = whole_process([sys.executable, "-c", BARE_READ, path])
+    events = [json.loads(line) for line in out.splitlines()]
+    return {"recorded_s": seconds, "monitor_s": monitor_s, "bare_read_s": bare_s,
+            "over_bare": monitor_s / bare_s, "real_time_factor": seconds / monitor_s,
+            "monitor_peak_MiB": monitor_mib, "bare_peak_MiB": bare_mib,
+            "flips": sum(e["kind"] == "flip" for e in events),
+            "forecasts": sum("forecast_crossing" in e for e in events)}
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=60.0)
+    ap.add_argument("--imu-seconds", type=float, default=120.0)
     args = ap.parse_args()
     results = {"machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} "
                           f"cores, Python {platform.python_version()}", "runs": []}
@@ -124,6 +197,15 @@ def main():
                   f"{run['peak_alloc_MiB']:.1f} MiB, events {run['events']}; with its "
                   f"{run['forecasts']} forecasts {run['monitor_forecasting_s']:.2f} s "
                   f"({run['forecasting_over_monitor']:.2f} x the monitor without)")
+        results["imu_bag"] = []
+        for seconds in (args.imu_seconds, 4 * args.imu_seconds):
+            run = imu_bag(folder, seconds)
+            results["imu_bag"].append(run)
+            print(f"{seconds:g} s Imu bag at 1 kHz, whole processes: eps-ros monitor "
+                  f"{run['monitor_s']:.2f} s ({run['real_time_factor']:.0f} x real time, "
+                  f"{run['flips']} flips, {run['forecasts']} forecasts), bare rosbags read "
+                  f"{run['bare_read_s']:.2f} s: {run['over_bare']:.2f} x; peak resident "
+                  f"{run['monitor_peak_MiB']:.0f} MiB (bare {run['bare_peak_MiB']:.0f} MiB)")
     with open(os.path.join(HERE, "results", "recordings.json"), "w") as out:
         json.dump(results, out, indent=2)
 

@@ -57,9 +57,12 @@ POSE_GROUPS = ("se2", "so3")
 #: The kinds of event a turn is (what a forecast forecasts and the score scores).
 TURNS = ("reversal", "flip", "transition")
 #: Model steps integrated and followed as one block (a forecast stops after the block of
-#: its turn): the first block, long enough that it costs little more than its numpy
-#: passes; each next one twice the last, up to MAX_CHUNK.
-CHUNK, MAX_CHUNK = 1024, 8192
+#: its turn): the first block short (a racquet's flip comes within ~40 steps at dt 10 ms),
+#: each next one twice the last, up to MAX_CHUNK.
+CHUNK, MAX_CHUNK = 256, 8192
+#: The block of an ensemble's steps: all members advance together, and each block costs
+#: a pass of every member's fork.
+ENSEMBLE_CHUNK = 1024
 
 
 def order_quantile(values, q):
@@ -328,7 +331,7 @@ class Forecaster:
 
         while done < most and alive:
             self._check_open()
-            count = min(CHUNK, most - done)
+            count = min(ENSEMBLE_CHUNK, most - done)
             Z = run.path(count)
             t = t0 + dt * np.arange(done + 1, done + count + 1)
             W = lines.system.full_omega(Z[:, 1:])

@@ -44,7 +44,6 @@ from dataclasses import dataclass, field
 from itertools import chain, repeat
 
 import numpy as np
-from scipy.signal import lfilter
 
 from .arguments import instance, real
 from .description import HalfLine
@@ -74,6 +73,8 @@ RECENT_ITEMS = 2048
 GAP_SPACINGS = 5.0
 #: States seen before the usual spacing is trusted.
 SPACING_STATES = 8
+#: The running spacing of a block is summed in runs this long (0.75^-512 ~ 1e64).
+SPACING_RUN = 512
 #: The largest angle_tolerance [rad] and dwell_time [s]: the monitor's parameters' bounds.
 MAX_ANGLE_TOLERANCE, MAX_DWELL_TIME = 0.5, 3600.0
 #: A motion within this kinetic angle of its nearest half-line is held by it [rad]: wide
@@ -458,9 +459,17 @@ class ReversalDetector:
     def _running_spacing(self, moves):
         """Return the usual spacing after each of the nonzero steps ``moves``.
 
-        observe_state's s += 0.25 (step - s), from the current spacing, as one filter.
+        observe_state's s += 0.25 (step - s), from the current spacing, in closed form:
+        s_k = 0.75^k (s_0 + 0.25 sum_{j <= k} m_j / 0.75^j), in runs of SPACING_RUN steps (so
+        0.75^-k stays far inside the floats; every term is positive: no cancellation).
         """
-        return lfilter([0.25], [1.0, -0.75], moves, zi=[0.75 * self._spacing])[0]
+        out, s = np.empty(moves.size), self._spacing
+        for a in range(0, moves.size, SPACING_RUN):
+            m = moves[a:a + SPACING_RUN]
+            power = 0.75 ** np.arange(1, m.size + 1)
+            out[a:a + m.size] = power * (s + 0.25 * np.cumsum(m / power))
+            s = out[a + m.size - 1]
+        return out
 
     def _pass(self, block, t, W, pose, a, b):
         """Take states a .. b-1, at which no rule decides anything, in one step."""

@@ -15,7 +15,7 @@ from functools import partial
 from pathlib import Path
 
 from . import RecordingError, cdr
-from .sensor import JOINT_STATE, SENSOR_TYPES, SensorMessages
+from .sensor import IMU, JOINT_STATE, SENSOR_TYPES, SensorMessages
 
 STRING = "std_msgs/msg/String"
 
@@ -106,6 +106,14 @@ class BagRecording:
                 if self.msgtype == JOINT_STATE:     # what the monitor needs, where it lies
                     t, names, velocity = cdr.joint_state(raw)
                     yield "state", t, self._sensor.by_name(names, velocity)
+                    continue
+                if self.msgtype == IMU:
+                    sec, nanosec, angular, quaternion = cdr.imu(raw)
+                    t = sec + 1e-9 * nanosec
+                    yield "state", t, list(angular)
+                    pose = None if quaternion is None else self._sensor.attitude(quaternion)
+                    if pose is not None:
+                        yield "pose", t, pose
                     continue
                 msg = self._reader.deserialize(raw, connection.msgtype)
                 t = _seconds(msg.header.stamp)
