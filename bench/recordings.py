@@ -149,16 +149,36 @@ with AnyReader([Path(sys.argv[1])], default_typestore=get_typestore(Stores.ROS2_
 
 
 def whole_process(cmd):
-    """Return (wall seconds, peak resident MiB, stdout) of one process."""
+    """Return (wall seconds, peak resident MiB, stdout) of one process.
+
+    The peak is the process's own VmHWM, read from /proc while it runs (a child's
+    ru_maxrss counts the parent's pages it was forked with).
+    """
     import subprocess
+    import threading
     started = time.perf_counter()
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    peak = [0.0]
+
+    def follow():
+        while proc.poll() is None:
+            try:
+                with open(f"/proc/{proc.pid}/status") as status:
+                    for line in status:
+                        if line.startswith("VmHWM:"):
+                            peak[0] = max(peak[0], int(line.split()[1]) / 1024.0)
+            except OSError:
+                return
+            time.sleep(0.02)
+
+    watcher = threading.Thread(target=follow)
+    watcher.start()
     out = proc.stdout.read()
-    _, status, usage = os.wait4(proc.pid, 0)
-    proc.returncode = os.waitstatus_to_exitcode(status)
+    proc.wait()
+    watcher.join()
     if proc.returncode != 0:
         raise RuntimeError(f"{cmd} exited {proc.returncode}")
-    return time.perf_counter() - started, usage.ru_maxrss / 1024.0, out
+    return time.perf_counter() - started, peak[0], out
 
 
 def imu_bag(folder, seconds):

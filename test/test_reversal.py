@@ -336,21 +336,22 @@ def test_a_gap_before_anything_is_tracked_says_nothing():
 
 
 def test_states_stamped_close_together_do_not_make_the_next_ordinary_step_a_gap():
-    """A late timer that fires twice in a row stamps two states ~1 ms of sim time apart.
+    """A late timer that fires twice in a row stamps two states 1/10 of a period apart.
 
     A run of such states pulls the running estimate of the spacing down; with the
     spacing the description gives (real_time_factor / publish_rate) as its floor, the
-    next ordinary step is no gap, and a real hole still is.
+    next ordinary step is no gap, and a real hole still is.  (At 10 Hz: every step
+    here is over GAP_MIN, below which no step is a gap.)
     """
     sim = Simulation(catalog.build({"system": "suslov"}), dt=0.01)
-    doc = describe(sim, parameters={"publish_rate": 100.0, "real_time_factor": 1.0})
+    doc = describe(sim, parameters={"publish_rate": 10.0, "real_time_factor": 1.0})
     bare = {k: v for k, v in doc.items() if k != "parameters"}
-    stamps = [0.01 * k for k in range(20)]
-    stamps += [stamps[-1] + 0.001 * k for k in range(1, 13)]          # twelve bunched states
-    stamps += [stamps[-1] + 0.01 * k for k in range(1, 20)]           # the ordinary spacing
+    stamps = [0.1 * k for k in range(20)]
+    stamps += [stamps[-1] + 0.01 * k for k in range(1, 13)]           # twelve bunched states
+    stamps += [stamps[-1] + 0.1 * k for k in range(1, 20)]            # the ordinary spacing
     described, undescribed = (ReversalDetector(read_description(json.loads(json.dumps(d))),
                                                TOL) for d in (doc, bare))
-    assert read_description(doc).state_spacing == 0.01
+    assert read_description(doc).state_spacing == 0.1
     w = sim.omega
     seen = {id(d): [] for d in (described, undescribed)}
     for t in stamps:
@@ -358,8 +359,29 @@ def test_states_stamped_close_together_do_not_make_the_next_ordinary_step_a_gap(
             seen[id(d)] += [e.kind for e in d.observe_state(t, w)]
     assert "gap" not in seen[id(described)]
     assert "gap" in seen[id(undescribed)]             # what a stream estimate alone says
-    hole = stamps[-1] + 0.2                           # 20 spacings: states were lost
+    hole = stamps[-1] + 2.0                           # 20 spacings: states were lost
     assert "gap" in [e.kind for e in described.observe_state(hole, w)]
+
+
+def test_a_kHz_sensor_that_loses_a_few_messages_has_no_gap():
+    """A 10 kHz stream that loses 1 to 150 messages at a time (a best-effort subscriber's
+    stall): no hole shorter than GAP_MIN (20 ms) is a gap, one by one or in a block; a
+    hole of 0.1 s (1000 messages) is."""
+    sim = Simulation(catalog.build({"system": "suslov"}), dt=0.01)
+    lines = read_description(json.loads(json.dumps(describe(sim))))
+    rng = np.random.default_rng(4)
+    stamps, t = [], 0.0
+    for _ in range(3000):
+        t += 1e-4 * (1 + (rng.integers(1, 150) if rng.random() < 0.01 else 0))
+        stamps.append(t)
+    stamps.append(stamps[-1] + 0.1)
+    w = np.tile(sim.omega, (len(stamps), 1))
+    one = ReversalDetector(lines, TOL)
+    kinds = [e.kind for t, x in zip(stamps, w) for e in one.observe_state(t, x)]
+    block = ReversalDetector(lines, TOL).observe_states(stamps, w)
+    assert kinds == [e.kind for e in block] and kinds.count("gap") == 1, kinds
+    gap = next(e for e in block if e.kind == "gap")
+    assert gap.t == stamps[-2], (gap.t, stamps[-2])
 
 
 def test_a_restarts_states_before_its_late_description_are_tracked_again():

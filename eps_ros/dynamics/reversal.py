@@ -71,6 +71,10 @@ RECENT_ITEMS = 2048
 #: row (a loaded machine) stamps two states close together, which must not make the next
 #: ordinary step look like a hole.
 GAP_SPACINGS = 5.0
+#: ... and never less than this [sim s]: a best-effort sensor at kHz rates loses that many
+#: messages in an ordinary stall of its subscriber (10 ms is 100 messages at 10 kHz), and
+#: no rule needs a finer time than a turn takes (over 0.1 s in the catalog and in tosses).
+GAP_MIN = 0.02
 #: States seen before the usual spacing is trusted.
 SPACING_STATES = 8
 #: The running spacing of a block is summed in runs this long (0.75^-512 ~ 1e64).
@@ -309,7 +313,8 @@ class ReversalDetector:
         elif self._last_t is not None:
             step = t - self._last_t
             usual = max(self._spacing or 0.0, self.lines.state_spacing or 0.0)
-            if self._spaced >= SPACING_STATES and step > GAP_SPACINGS * usual > 0.0:
+            if self._spaced >= SPACING_STATES and usual > 0.0 and \
+                    step > max(GAP_SPACINGS * usual, GAP_MIN):
                 self._gap(self._last_t, t, "sim_time_jump")
             elif step == 0.0:
                 pass    # a repeated stamp (a sensor's) is no spacing: 0 makes any step a jump
@@ -446,7 +451,7 @@ class ReversalDetector:
         # the least of them, so a block whose every step is below GAP_SPACINGS times that
         # has no gap
         least = max(min(self._spacing, float(steps[moving].min())), floor)
-        if least > 0.0 and steps.max() < GAP_SPACINGS * least * (1.0 - MARGIN):
+        if least > 0.0 and steps.max() < max(GAP_SPACINGS * least, GAP_MIN) * (1.0 - MARGIN):
             return np.ones(steps.size, dtype=bool)
         spacing = np.full(steps.size, self._spacing)
         spaced = self._spaced + np.cumsum(moving) - moving
@@ -454,7 +459,7 @@ class ReversalDetector:
                                           self._running_spacing(steps[moving])[:-1]))
         usual = np.maximum(spacing, floor)
         judged = (spaced >= SPACING_STATES) & (usual > 0.0)
-        return ~judged | (steps < GAP_SPACINGS * usual * (1.0 - MARGIN))
+        return ~judged | (steps < np.maximum(GAP_SPACINGS * usual, GAP_MIN) * (1.0 - MARGIN))
 
     def _running_spacing(self, moves):
         """Return the usual spacing after each of the nonzero steps ``moves``.
