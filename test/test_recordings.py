@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 import pytest
-from tosses import MOMENTS, middle_axis_crossings, required, toss
+from tosses import MOMENTS, middle_angle, middle_axis_crossings, reachable, toss
 
 from eps_ros import dynamics as eps
 from eps_ros.cli import main
@@ -49,8 +49,9 @@ def events_of(path, description, rotation=None):
 
 def test_every_flip_of_100_noisy_tosses_is_found_within_one_sample_and_none_invented(tmp_path):
     """Tosses about the middle axis: each reported crossing_time is an exact crossing within
-    one sample (the sensor frame given, or not), and every crossing whose arrival lies in the
-    flight is reported; the defaults, no tuning."""
+    one sample (the sensor frame given, or not), and every crossing after which the motion
+    is held by the opposite half within the flight is reported (arrived, or cut short by
+    the catch: ``arrived`` false); the defaults, no tuning."""
     rng = np.random.default_rng(2026)
     principal = racquet()
     found = needed = 0
@@ -59,7 +60,7 @@ def test_every_flip_of_100_noisy_tosses_is_found_within_one_sample_and_none_inve
         item = toss(rng, axis=1)
         path = write_csv(tmp_path / f"toss{k}.csv", item.t, item.omega)
         exact = middle_axis_crossings(item)
-        must = required(item, exact)
+        must = reachable(item, exact, item.t[-1])
         needed += len(must)
         for frame, description, rotation in (("given", principal, item.sensor.T),
                                              ("unknown", principal, None)):
@@ -73,8 +74,9 @@ def test_every_flip_of_100_noisy_tosses_is_found_within_one_sample_and_none_inve
             found += len(flips) if frame == "given" else 0
     assert needed >= 100 and found >= needed
     # the sensor frame given (its rotation undone), the crossing is where the exact one is
-    # to a tenth of a sample: what is left is the noise
-    assert worst["given"] <= 0.1 * SAMPLE
+    # to a tenth of a sample or so: what is left is the noise, 0.03 rad/s over |d omega_2/dt|
+    # of 30-120 rad/s^2 at a crossing, up to 1 ms (a tenth of a sample) per sigma
+    assert worst["given"] <= 0.15 * SAMPLE
 
 
 @pytest.mark.parametrize("axis", [0, 2])
@@ -219,8 +221,71 @@ def test_windows_restrict_a_recording_to_the_flight_and_are_tracked_on_their_own
     whole = events_of(path, racquet())
     late = [e for w, e, _ in watch(open_recording(path), racquet(), [(0.4, math.inf)])]
     assert late and all(e.t >= 0.4 for e in late)
-    # the window's first state starts tracking afresh: its first event is a departure
-    assert late[0].kind == "departure" and len(late) < len(whole)
+    # the window's first state starts tracking afresh, on its way from the half on whose
+    # side it is: its first turn is from there, not seen departing
+    assert late[0].kind == "flip" and late[0].values["departed"] is False
+    assert "duration" not in late[0].values and len(late) < len(whole)
+
+
+def _mid_swing(item, crossing):
+    """Return the first time before ``crossing`` the exact motion is 0.7 rad off its half."""
+    s = np.linspace(item.t[0], crossing, 4000)
+    sign = -math.copysign(1.0, float(item.solution(crossing + 1e-6)[1]))
+    away = middle_angle(item, s, sign)
+    return float(s[np.argmax(away >= 0.7)])
+
+
+def _cut_short(item, crossing):
+    """Return a time after ``crossing`` when the motion is held by the opposite half (three
+    samples within 0.42 rad) but has not reached its closest approach there, or None."""
+    s = np.linspace(crossing, item.t[-1], 4000)
+    sign = math.copysign(1.0, float(item.solution(crossing + 1e-6)[1]))
+    angle = middle_angle(item, s, sign)
+    inside = np.flatnonzero(angle < 0.42)
+    if not inside.size:
+        return None
+    end = float(s[inside[0]]) + 3 * SAMPLE
+    return end if end < float(s[np.argmin(angle)]) - SAMPLE else None
+
+
+def test_a_window_begun_mid_swing_or_ended_after_a_crossing_reports_every_crossing_in_it(
+        tmp_path):
+    """Tosses 0.1-0.3 and 0.3-0.6 rad off the middle axis, each watched in windows that begin
+    mid-swing (0.7 rad from the half it is leaving, before the first crossing) and that end
+    after a crossing, before the arrival: every crossing inside a window after which the
+    motion is held by the opposite half is reported, at the exact crossing within one
+    sample; a window's first is ``departed`` false, a cut one ``arrived`` false."""
+    rng = np.random.default_rng(48)
+    principal = racquet()
+    begun = cut = 0
+    for k in range(40):
+        item = toss(rng, axis=1, off=(0.1, 0.3) if k % 2 else (0.3, 0.6))
+        path = write_csv(tmp_path / f"toss{k}.csv", item.t, item.omega)
+        exact = middle_axis_crossings(item)
+        if not exact:
+            continue
+        windows = [(_mid_swing(item, exact[0]), math.inf)]
+        end = _cut_short(item, exact[0])
+        if end is not None:
+            windows.append((-math.inf, end))
+        for a, b in windows:
+            events = [e for _, e, _ in watch(open_recording(path), principal, [(a, b)],
+                                             rotation=item.sensor.T)]
+            flips = [e for e in events if e.kind == "flip"]
+            crossings = [e.values["crossing_time"] for e in flips]
+            assert all(min(abs(c - x) for x in exact) <= SAMPLE for c in crossings), \
+                (k, a, b, crossings, exact)
+            must = reachable(item, [c for c in exact if c > a], min(b, item.t[-1]))
+            assert all(any(abs(c - x) <= SAMPLE for c in crossings) for x in must), \
+                (k, a, b, crossings, must)
+            if math.isfinite(a) and must and exact[0] in must:
+                assert flips[0].values["departed"] is False, (k, flips[0].values)
+                begun += 1
+            if math.isfinite(b) and exact[0] in must:
+                assert flips[-1].values["arrived"] is False, (k, flips[-1].values)
+                assert "duration" not in flips[-1].values
+                cut += 1
+    assert begun >= 20 and cut >= 10, (begun, cut)
 
 
 @pytest.mark.parametrize("content, message", [
@@ -415,8 +480,11 @@ def test_fit_writes_a_params_file_the_monitor_and_the_simulator_accept(tmp_path,
     catalog.build({k: check(k, v) for k, v in params.items() if k in catalog.PARAMETER_BY_NAME})
     assert main(["monitor", "examples/data/racquet", "--params-file", str(out),
                  "--json"]) == 0
-    kinds = [json.loads(x)["kind"] for x in capsys.readouterr().out.splitlines()]
-    assert kinds.count("flip") == 4
+    flips = [x for x in map(json.loads, capsys.readouterr().out.splitlines())
+             if x["kind"] == "flip"]
+    # four arrive; the last crosses 0.19 s before the recording ends, held by the other
+    # half 0.15 rad from it: cut short by the end (arrived false)
+    assert len(flips) == 5 and [x.get("arrived") for x in flips] == [None] * 4 + ["false"]
 
 
 def _kinetic_angle_to_nearest(omega, description):

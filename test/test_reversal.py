@@ -277,17 +277,22 @@ def suslov_detector():
     return sim, ReversalDetector(lines, TOL)
 
 
-def test_missing_states_during_a_transit_are_a_gap_and_never_a_reversal():
+def test_missing_states_during_a_transit_are_a_gap_and_never_a_measured_reversal():
+    """States lost mid-transit before the crossing: the departure's transit is dropped.
+    The motion seen again on the unstable half's side has that half as its origin: its
+    crossing after the gap is a reversal, reported without a duration (departed false)."""
     sim, detector = suslov_detector()
     events = feed(detector, sim, 8.0)             # departure at t = 3.48 s
     assert kinds(events) == ["unstable_steady", "departure"]
     # 1.5 s of states lost mid-transit (a partition): the arrival is not measured
     events = feed(detector, sim, 40.0, skip=(8.0, 9.5))
-    assert kinds(events) == ["gap"]
-    gap = events[0]
+    assert kinds(events) == ["gap", "reversal"]
+    gap, seen = events
     assert gap.values["reason"] == "sim_time_jump" and gap.values["transit_dropped"]
     assert gap.t == pytest.approx(7.99) and gap.values["resumed_at"] == pytest.approx(9.5)
     assert gap.values["gap_seconds"] == pytest.approx(1.51)
+    assert seen.values["departed"] is False and "duration" not in seen.values
+    assert seen.values["crossing_time"] > 9.5 and seen.half.stability == "asymptotically_stable"
     # tracking resumed: omega -> -omega (eps/reverse) brings a reversal with the closed form
     sim.reverse()
     events = feed(detector, sim, 60.0)

@@ -42,16 +42,17 @@ def euler_field(_, w, moments=MOMENTS, drag=DRAG):
                      (i1 - i2) * w[0] * w[1] / i3]) - drag * w
 
 
-def toss(rng, axis=1, rate=100.0, noise=0.03, misalignment_deg=3.0, sensor=None):
+def toss(rng, axis=1, rate=100.0, noise=0.03, misalignment_deg=3.0, sensor=None,
+         off=(0.1, 0.3)):
     """Return a :class:`Toss` about principal ``axis`` (0, 1, 2), drawn from ``rng``.
 
-    |omega| 8-15 rad/s, the start 0.1-0.3 rad (kinetic angle) off the axis in a
-    random direction, a flight of 0.8-1.2 s sampled at ``rate``, the sensor turned
+    |omega| 8-15 rad/s, the start ``off`` rad (kinetic angle, drawn in that range) off
+    the axis in a random direction, a flight of 0.8-1.2 s sampled at ``rate``, the sensor turned
     ``misalignment_deg`` about a random axis (or the rotation matrix ``sensor``: one
     body, one sensor), gyroscope noise of std ``noise``.
     """
     speed = rng.uniform(8.0, 15.0)
-    off = rng.uniform(0.1, 0.3)
+    off = rng.uniform(*off)
     flight = rng.uniform(0.8, 1.2)
     # in x = sqrt(I) omega the kinetic angle is Euclidean: tilt the axis by `off` there
     x_axis = np.eye(3)[axis]
@@ -95,5 +96,50 @@ def required(item, crossings):
         angle = np.arccos(np.abs(x[1]) / np.linalg.norm(x, axis=0))
         j = int(np.argmin(angle))
         if j < len(s) - 1 and s[j] < item.t[-1] - 0.1:
+            out.append(c)
+    return out
+
+
+#: The monitor holds a motion by a half within this kinetic angle (reversal.HOLD_ANGLE).
+HOLD = 0.5
+
+
+def middle_angle(item, s, sign):
+    """Return the exact motion's kinetic angle at times s to the half sign * e_2 [rad]."""
+    x = np.sqrt(MOMENTS)[:, None] * item.solution(s)
+    return np.arccos(np.clip(sign * x[1] / np.linalg.norm(x, axis=0), -1.0, 1.0))
+
+
+def reachable(item, crossings, end, margin=0.05):
+    """Return the crossings the monitor must report within a window that ends at ``end``.
+
+    After the crossing the exact motion comes within HOLD - margin of the opposite half
+    of the middle axis, two samples before ``end``: it is held there, so the turn is
+    reported, arrived or not.  The margin keeps out the cases the gyroscope noise
+    decides (a closest approach at the hold bound itself).
+    """
+    step = item.t[1] - item.t[0]
+    out = []
+    for c in crossings:
+        if c > end - 2 * step:
+            continue
+        s = np.linspace(c, end - 2 * step, 2000)
+        sign = math.copysign(1.0, float(item.solution(c + 1e-6)[1]))
+        if middle_angle(item, s, sign).min() < HOLD - margin:
+            out.append(c)
+    return out
+
+
+def ambiguous(item, crossings, end, margin=0.05):
+    """Return the crossings whose closest approach before ``end`` is within margin of HOLD."""
+    step = item.t[1] - item.t[0]
+    out = []
+    for c in crossings:
+        if c > end - 2 * step:
+            out.append(c)
+            continue
+        s = np.linspace(c, end, 2000)
+        sign = math.copysign(1.0, float(item.solution(c + 1e-6)[1]))
+        if abs(middle_angle(item, s, sign).min() - HOLD) <= margin:
             out.append(c)
     return out

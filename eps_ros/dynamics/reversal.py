@@ -152,6 +152,7 @@ class _Origin:
     pose: object = None      # the pose at t, once its eps/odom message is in
     side: tuple = None       # (t, w.I.d / |w|_I |d|_I) of the latest state, d the half
     crossing: float = math.nan   # the latest time the state crossed w.I.d = 0 to the far side
+    departed: bool = True    # False: the motion was first seen between halves, on this side
 
 
 @dataclass
@@ -544,6 +545,8 @@ class ReversalDetector:
         self._leave_hold(t, omega, half, angle, energy)
         self._track_near(t, omega, half, angle, energy, changed_from)
         self._pass_hold(t, omega, energy)
+        if self._fresh:
+            self._first_seen(t, omega)
         if self.forecaster is not None:
             if self._fresh and not self._wanted:
                 self._emit("forecast", t, half, angle, energy)
@@ -643,6 +646,67 @@ class ReversalDetector:
             self._emit("unstable_steady", t, half, angle, energy,
                        e_folding_time=self.lines.e_folding_time(half, energy))
 
+    def _first_seen(self, t, omega):
+        """Give a motion first seen between halves the origin on whose side it is.
+
+        A stream (a recording's window, a toss from its release) may begin with the
+        motion already on its way, far from the line it is leaving: it was not seen
+        departing, but it is on one side of that line's hyperplane.  Among the lines
+        with an unstable half on the motion's side, the nearest (largest |cosine|)
+        gives that half as the origin (no ``departure`` event; a motion held by an
+        unstable half departs from it as usual).  Crossing to the other side and
+        arriving at the opposite half is then a turn from it, reported with
+        ``departed`` false and no ``duration``.  A motion about a stable half (a toss
+        about a stable axis) may cross the hyperplane, but never comes near the
+        opposite half: nothing is reported.
+        """
+        if self.origin is not None or (self.hold is not None and
+                                       self.hold.half.stability == "unstable"):
+            return
+        best, along = None, 0.0
+        for line in (h for h in self.lines.halves if h.sign > 0):
+            c = self.lines.cosine(omega, line)
+            half = line if c >= 0.0 else self.lines.half(line.line, -1)
+            if half.stability == "unstable" and abs(c) > abs(along):
+                best, along = half, c
+        if best is None:
+            return
+        self.origin = _Origin(best, t, side=(t, abs(along)), departed=False)
+        entry = self._entry_at(t)
+        if entry is not None:
+            self._set_origin_pose(self.origin, entry)
+
+    def _unarrived(self):
+        """Report the transit that has crossed but not arrived, where the stream ends or breaks.
+
+        The motion crossed the hyperplane of the half it left (``crossing_time``) and
+        is held by the opposite half (:meth:`bound_for`), so it was on its way there;
+        the turn is reported with ``arrived`` false, at the latest state, without the
+        numbers only an arrival gives (``duration``, the pose's turn).  A transit that
+        has not crossed is not, nor one that is still at the hyperplane: a wobble
+        about it (gyroscope noise, a sensor frame a few degrees off) crosses it too.
+        """
+        origin, last, target = self.origin, self.last, self.bound_for()
+        if target is None or last is None or self._line is None:
+            return
+        self.origin = None
+        t, omega = self._line[2], self._line[3]
+        values = dict(arrived=False, crossing_time=origin.crossing,
+                      from_line=origin.half.line, from_half=origin.half.half)
+        if not origin.departed:
+            values["departed"] = False
+        self._emit(self._turn(origin.half, target), t, target,
+                   self.lines.angle(omega, target), last[2], **values)
+
+    def end(self):
+        """End the stream here (a recording, a window, a node shutting down); return its events.
+
+        An arrival waiting for a pose is released without it (:meth:`release`), and
+        a transit that has crossed but not arrived is reported (``arrived`` false).
+        """
+        self._unarrived()
+        return self.release()
+
     def _depart(self, t, omega, half, angle, energy):
         self._emit("departure", t, half, angle, energy)
         self.origin = _Origin(half, t, side=(t, self.lines.cosine(omega, half)))
@@ -700,6 +764,11 @@ class ReversalDetector:
                 self._passed(t, omega, hold.half, hold.angle, energy)
         if half.family is None and angle < limit and half.stability not in UNDECIDED:
             self.hold = _Hold(half, angle, angle)
+            origin = self.origin
+            if origin is not None and not origin.departed and origin.half.key == half.key:
+                # first seen on its way to the half it was taken to have left: it was
+                # not leaving it, and its departure from it will be seen
+                self.origin = None
 
     def _pass_hold(self, t, omega, energy):
         """Find the closest approach of a held motion that never comes within the tolerance."""
@@ -742,6 +811,7 @@ class ReversalDetector:
         queued = [item for item in self._queue if item.origin is not None]
         for item in queued:
             self._measure(item, None)       # held arrivals are released without a pose
+        self._unarrived()
         last, origin = self.last, self.origin
         if last is not None:
             half, angle, energy = last
@@ -888,10 +958,13 @@ class ReversalDetector:
         origin, self.origin = self.origin, None
         self.arrived_from = origin      # what a forecast refines the crossing on
         kind = self._turn(origin.half, half)
-        if kind is None:
-            return           # back where it left from: no turn to report
+        if kind is None or (kind == "transition" and not origin.departed):
+            # back where it left from: no turn to report; or first seen between halves
+            # and now near another line's: it was on its way there, not leaving that side
+            return
         values = dict(duration=t - origin.t, from_line=origin.half.line,
-                      from_half=origin.half.half)
+                      from_half=origin.half.half) if origin.departed else \
+            dict(departed=False, from_line=origin.half.line, from_half=origin.half.half)
         values["crossing_time"] = self._line[1] if kind == "transition" else origin.crossing
         if origin.half.family is not None:
             values["from_family"] = origin.half.family

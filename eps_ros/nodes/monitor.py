@@ -447,6 +447,8 @@ class MonitorNode(Node):
         """Write the event lines still queued, then destroy the node."""
         if self._inbox:
             self._track_sensor()        # the last messages of a fast sensor
+        if self.detector is not None:
+            self._publish(self.detector.end(), None)   # a turn seen crossing, not arrived
         if self._worker is not None:
             self._worker.shutdown()
         self._flush_log()

@@ -92,7 +92,7 @@ def watch(recording, description=None, windows=(), rotation=None, angle_toleranc
     pose = None         # the latest attitude, for the trace (a yaw alone is not drawn)
 
     def finish(track):
-        events = track.feed() + track.detector.release() if track.detector is not None else []
+        events = track.feed() + track.detector.end() if track.detector is not None else []
         track.detector = None
         return [(track.window, event, lines) for event in events]
 
