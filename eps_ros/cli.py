@@ -53,6 +53,9 @@ def build_parser():
                        help="override a parameter; VALUE is YAML")
         p.add_argument("--topic", help="the bag topic of the motion (JointState, Imu, "
                                        "TwistStamped or Odometry); default eps/state")
+        p.add_argument("--time", choices=("auto", "header", "receive"), default="auto",
+                       help="a bag's clock: the header stamps, the bag's receive times, or "
+                            "auto: the header stamps where they advance (default)")
         p.add_argument("--window", action="append", metavar="START:END",
                        help="only this time span of the recording's clock [s], tracked on its "
                             "own (a toss's flight); repeatable")

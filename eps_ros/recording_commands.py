@@ -92,11 +92,12 @@ class Report:
     error: str = None
     description: dict = None
     events: list = field(default_factory=list)
+    notes: list = field(default_factory=list)     # what the reader chose, said once
     trace: list = field(default_factory=list)
 
 
 def report(path, labels, group, topic, description, windows, rotation, trace=False,
-           forecast=(HORIZON, MEMBERS)):
+           forecast=(HORIZON, MEMBERS), clock="auto"):
     """Return the Report of the recording at ``path`` (the task of one Dask worker).
 
     ``forecast``: (horizon [s], members) of the forecasts (:mod:`forecast`); horizon 0:
@@ -106,7 +107,8 @@ def report(path, labels, group, topic, description, windows, rotation, trace=Fal
     horizon, members = forecast
     forecaster = Forecaster(horizon, members) if horizon else None
     try:
-        recording = open_recording(path, labels=labels, group=group, topic=topic)
+        recording = open_recording(path, labels=labels, group=group, topic=topic, clock=clock)
+        out.notes = list(getattr(recording, "notes", ()))
         doc = recording.description if recording.description is not None else description
         # a recording is reported whole or not at all: its events wait for its end
         for window, event, lines in watch(recording, description, windows, rotation,
@@ -134,7 +136,7 @@ def monitor(args):
                      MAX_HORIZON),
                 whole("--members", MEMBERS if args.members is None else args.members, 1,
                       MAX_MEMBERS))
-    task = partial(report, labels=labels, group=group, topic=args.topic,
+    task = partial(report, labels=labels, group=group, topic=args.topic, clock=args.time,
                    description=model.description,
                    windows=[parse_window(w) for w in args.window or []],
                    rotation=model.rotation(), trace=bool(args.rerun), forecast=forecast)
@@ -144,6 +146,8 @@ def monitor(args):
         reports = runner(task, args.recordings) if runner is not None else \
             map(task, args.recordings)
         for found in reports:
+            for note in found.notes:
+                print(f"eps-ros: note: {note}", file=sys.stderr)
             if found.error is not None:
                 print(f"eps-ros: error: {found.error}", file=sys.stderr)
                 status = 2
@@ -191,7 +195,10 @@ def fit(args):
     runs = []
     for path in args.recordings:
         labels, group = model.reading()
-        recording = open_recording(path, labels=labels, group=group, topic=args.topic)
+        recording = open_recording(path, labels=labels, group=group, topic=args.topic,
+                                   clock=args.time)
+        for note in getattr(recording, "notes", ()):
+            print(f"eps-ros: note: {note}", file=sys.stderr)
         runs += _runs(recording, windows, rotation)
     result = fit_inertia(system, runs)
     doc = {"inertia": result.inertia.tolist(), "inertia_std": result.inertia_std.tolist(),

@@ -331,7 +331,7 @@ def test_bad_arguments_are_refused_in_one_line(tmp_path, capsys):
         (["monitor", str(tmp_path / "none.csv"), "--set", "system=euler_top"],
          "no such file or folder"),
         (["monitor", path, "--set", "system=euler_top", "--topic", "/imu"],
-         "--topic applies to a rosbag2 bag"),
+         "--topic applies to a bag"),
         (["fit", path], "eps-ros fit needs --params-file"),
     ]:
         assert main(argv) == 2, argv
@@ -346,7 +346,10 @@ def _stamp(types, t):
 
 
 def _header(types, t, frame=""):
-    return types["std_msgs/msg/Header"](stamp=_stamp(types, t), frame_id=frame)
+    header = types["std_msgs/msg/Header"]
+    if "seq" in header.__dataclass_fields__:      # ROS 1's
+        return header(seq=0, stamp=_stamp(types, t), frame_id=frame)
+    return header(stamp=_stamp(types, t), frame_id=frame)
 
 
 def _vector(types, x, y, z):
@@ -580,3 +583,127 @@ def test_a_noisy_models_forecast_interval_is_drawn_at_its_ends(tmp_path, capsys)
     for x in noisy:
         assert float(x["forecast_low"]) <= float(x["forecast_crossing"]) <= \
             float(x["forecast_high"])
+
+
+def _imu_messages(item, stamps=None):
+    """Return a bag's messages(types) of a toss as sensor_msgs/msg/Imu on /imu (no orientation).
+
+    ``stamps``: the header stamps (default: the sample times, which are the log times).
+    """
+    stamps = item.t if stamps is None else stamps
+
+    def messages(types):
+        unknown = np.zeros(9)
+        unknown[0] = -1.0
+        for t, stamp, w in zip(item.t, stamps, item.omega):
+            yield ("/imu", "sensor_msgs/msg/Imu", stamped(t), types["sensor_msgs/msg/Imu"](
+                header=_header(types, stamped(stamp)),
+                orientation=_quaternion(types, (0.0, 0.0, 0.0, 1.0)),
+                orientation_covariance=unknown, angular_velocity=_vector(types, *w),
+                angular_velocity_covariance=np.zeros(9),
+                linear_acceleration=_vector(types, 0.0, 0.0, 0.0),
+                linear_acceleration_covariance=np.zeros(9)))
+    return messages
+
+
+def _flips(events):
+    return [e["crossing_time"] if isinstance(e, dict) else e.values["crossing_time"]
+            for e in events if (e["kind"] if isinstance(e, dict) else e.kind) == "flip"]
+
+
+def test_a_bag_whose_header_stamps_are_all_zero_is_read_on_its_receive_times(tmp_path, capsys):
+    """An IMU driver that leaves every header stamp 0 (an ROV's BNO085 bag, sqlite3): the
+    stamps do not advance, so the bag's receive times are the clock, said once on stderr;
+    the flips are those of the same samples stamped right.  --time header refuses it in
+    one line; no event is ever at one instant."""
+    item = toss(np.random.default_rng(11), axis=1)
+    principal = racquet()
+    zero = write_bag(tmp_path / "zero", "sqlite3", _imu_messages(item, np.zeros(len(item.t))))
+    right = write_bag(tmp_path / "right", "sqlite3", _imu_messages(item))
+    seen = events_of(right, principal)
+    expected = _flips(seen)
+    exact = middle_axis_crossings(item)
+    assert expected and all(min(abs(c - x) for x in exact) <= SAMPLE for c in expected)
+    params = tmp_path / "racquet.yaml"
+    params.write_text("/**:\n  ros__parameters:\n    system: euler_top\n    euler_top:\n"
+                      f"      inertia: {[float(x) for x in np.diag(MOMENTS).ravel()]}\n")
+    assert main(["monitor", zero, "--params-file", str(params), "--json", "--horizon", "0"]) == 0
+    out, err = capsys.readouterr()
+    lines = [json.loads(x) for x in out.splitlines()]
+    assert [float(x) for x in _flips(lines)] == pytest.approx(expected, abs=1e-9)
+    # the same events at the same times as the bag stamped right: none at one instant
+    assert [(x["kind"], float(x["sim_time"])) for x in lines] == \
+        [(e.kind, pytest.approx(e.t, abs=1e-9)) for e in seen] and len(seen) >= 3
+    notes = [x for x in err.splitlines() if "do not advance" in x]
+    assert len(notes) == 1 and "receive times" in notes[0] and zero in notes[0], err
+    assert main(["monitor", zero, "--params-file", str(params), "--time", "header"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--time receive" in err and zero in err, err
+
+
+def test_old_type_names_ros1_bags_and_topics_without_messages_are_read(tmp_path):
+    """A Dashing-era sqlite3 bag whose type is 'sensor_msgs/Imu' (no /msg/), a ROS 1 .bag of
+    sensor_msgs/Imu, and a bag that lists two more sensor topics than it has messages on:
+    each gives the flips of the same samples in a plain bag (the one topic with messages
+    chosen by itself)."""
+    from pathlib import Path
+
+    from rosbags.rosbag1 import Writer as Writer1
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+    item = toss(np.random.default_rng(12), axis=1)
+    principal = racquet()
+    expected = _flips(events_of(write_bag(tmp_path / "plain", "mcap", _imu_messages(item)),
+                                principal))
+    assert expected
+    # as Dashing wrote them: the short type name, no message definition in the bag
+    dashing = write_bag(tmp_path / "dashing", "sqlite3", _imu_messages(item))
+    import sqlite3
+    with sqlite3.connect(next(Path(dashing).glob("*.db3"))) as db:
+        db.execute("UPDATE topics SET type = 'sensor_msgs/Imu'")
+        db.execute("DELETE FROM message_definitions")
+    metadata = Path(dashing) / "metadata.yaml"
+    metadata.write_text(metadata.read_text().replace("sensor_msgs/msg/Imu", "sensor_msgs/Imu"))
+    ros1 = get_typestore(Stores.ROS1_NOETIC)
+    with Writer1(tmp_path / "old.bag") as out:
+        imu = out.add_connection("/imu", "sensor_msgs/msg/Imu", typestore=ros1)
+        for _, _, t, message in _imu_messages(item)(ros1.types):
+            out.write(imu, int(round(t * 1e9)), ros1.serialize_ros1(message,
+                                                                   "sensor_msgs/msg/Imu"))
+
+    def with_empty_topics(types):
+        yield ("/odom", "nav_msgs/msg/Odometry", None, None)
+        yield ("/twist", "geometry_msgs/msg/TwistStamped", None, None)
+        yield from _imu_messages(item)(types)
+    store2 = get_typestore(Stores.ROS2_KILTED)
+    with Writer(tmp_path / "listed", version=9, storage_plugin=StoragePlugin.MCAP) as out:
+        connections = {}
+        for topic, msgtype, t, message in with_empty_topics(store2.types):
+            if topic not in connections:
+                connections[topic] = out.add_connection(topic, msgtype, typestore=store2)
+            if message is not None:
+                out.write(connections[topic], int(round(t * 1e9)),
+                          store2.serialize_cdr(message, msgtype))
+    for path in (tmp_path / "dashing", tmp_path / "old.bag", tmp_path / "listed"):
+        assert _flips(events_of(str(path), principal)) == pytest.approx(expected, abs=1e-9), path
+
+
+def test_an_imu_orientation_that_is_no_rotation_is_refused_in_one_line(tmp_path, capsys):
+    """Orientations of norm 4 and 0 (a driver's garbage; 0 with a sensor rotation made scipy
+    raise): not normalised, refused in one line naming the file and what is allowed."""
+    item = toss(np.random.default_rng(13), axis=1)
+    params = tmp_path / "racquet.yaml"
+    params.write_text("/**:\n  ros__parameters:\n    system: euler_top\n    euler_top:\n"
+                      f"      inertia: {[float(x) for x in np.diag(MOMENTS).ravel()]}\n"
+                      "    sensor:\n      rotation: [0.0, 0.0, 0.0, 1.0]\n")
+    for name, q in (("four", (0.0, 0.0, 0.0, 4.0)), ("zero", (0.0, 0.0, 0.0, 0.0))):
+        def messages(types, q=q):
+            for topic, msgtype, t, message in _imu_messages(item)(types):
+                message.orientation = _quaternion(types, q)
+                message.orientation_covariance = np.zeros(9)    # an estimate, it says
+                yield topic, msgtype, t, message
+        path = write_bag(tmp_path / name, "mcap", messages)
+        assert main(["monitor", path, "--params-file", str(params), "--horizon", "0"]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and path in err and "unit quaternion" in err, err
+        assert f"norm {np.linalg.norm(q):g}" in err and "Traceback" not in err, err

@@ -98,12 +98,12 @@ class MonitorNode(Node):
     def __init__(self):
         self._log_lines = deque()   # first: destroy_node may run if construction fails
         self._inbox = []            # raw sensor messages not yet tracked
+        self.detector = None        # made with the first usable description
         self.mirror = self.log = self._worker = None
         super().__init__(NODE_NAME)
         declare_all(self, MONITOR_PARAMETERS)
         self.params = {spec.name: parameter_value(self, spec.name) for spec in MONITOR_PARAMETERS}
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        self.detector = None        # made with the first usable description
         # forecasts run on a worker thread: the state stream never waits for one
         self._worker = ForecastWorker()
         self.forecaster = Forecaster(self.params["forecast.horizon"] or HORIZON,

@@ -27,13 +27,14 @@ class RecordingError(ModelError):
     """A recording that cannot be read as a motion (what is wrong, where, what is allowed)."""
 
 
-def open_recording(path, labels=None, group=None, topic=None):
+def open_recording(path, labels=None, group=None, topic=None, clock="auto"):
     """Return the reader of the recording at ``path``.
 
     Parameters
     ----------
     path : str
-        A rosbag2 bag (its folder, or its ``.db3`` / ``.mcap`` file), a phyphox export
+        A rosbag2 bag (its folder, or its ``.db3`` / ``.mcap`` file), a ROS 1 ``.bag``, a
+        phyphox export
         (its folder or its ``Raw Data.csv``), or a plain CSV file (time, then omega).
     labels : sequence of str, optional
         The system's coordinate labels, when known (from a params file): a CSV or a
@@ -42,7 +43,10 @@ def open_recording(path, labels=None, group=None, topic=None):
         The system's group (``so3``, ``se2``, ...): how a sensor's twist maps onto omega.
     topic : str, optional
         The bag topic to read (default: ``eps/state`` of a simulator run, else the one
-        topic of a supported type).
+        topic of a supported type that holds messages).
+    clock : str
+        A bag's clock: ``header`` stamps, ``receive`` times, or ``auto`` (the header
+        stamps where they advance; :mod:`.bag`).
 
     """
     from .bag import BagRecording, is_bag
@@ -51,9 +55,12 @@ def open_recording(path, labels=None, group=None, topic=None):
     if not os.path.exists(path):
         raise RecordingError(f"{path}: no such file or folder")
     if is_bag(path):
-        return BagRecording(path, labels, topic, group)
+        return BagRecording(path, labels, topic, group, clock)
     if topic is not None:
-        raise RecordingError(f"{path}: --topic applies to a rosbag2 bag; this is not one")
+        raise RecordingError(f"{path}: --topic applies to a bag; this is not one")
+    if clock != "auto":
+        raise RecordingError(f"{path}: --time applies to a bag; this is not one (its times "
+                             "are its own time column)")
     if is_phyphox(path):
         return PhyphoxRecording(path, labels)
     if os.path.isdir(path):

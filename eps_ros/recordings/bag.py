@@ -1,11 +1,15 @@
-"""rosbag2 bags (sqlite3 or MCAP storage), read through the ``rosbags`` library without ROS.
+"""Bags (rosbag2 sqlite3 or MCAP, and ROS 1 ``.bag``), read through ``rosbags`` without ROS.
 
 A bag of a simulator run holds ``eps/state`` (sensor_msgs/JointState), ``eps/odom`` and
 ``eps/description``: the recorded description is the system, the odometry the pose.
 Any other motion comes from one topic (``--topic``) of a sensor's own type, read as
-:mod:`eps_ros.recordings.sensor` says.
+:mod:`eps_ros.recordings.sensor` says.  Type names of old bags without ``/msg/``
+(``sensor_msgs/Imu``) are read as the full ones.
 
-Times are the messages' header stamps.
+Times are the messages' header stamps (``clock`` "header"), or the bag's receive
+times ("receive").  By default ("auto") the header stamps, unless they do not advance
+over the topic's first messages (a driver that leaves them 0): then the receive times,
+with a note saying so (:attr:`BagRecording.notes`).
 """
 
 from __future__ import annotations
@@ -20,35 +24,58 @@ from .sensor import IMU, JOINT_STATE, SENSOR_TYPES, SensorMessages
 STRING = "std_msgs/msg/String"
 
 
+#: How a bag's times are read: header stamps, receive times, or header where they advance.
+CLOCKS = ("auto", "header", "receive")
+#: The topic's first messages whose header stamps say whether they advance.
+STAMP_PEEK = 64
+
+
 def is_bag(path):
-    """Return True for a rosbag2 folder (metadata.yaml) or a bag's .db3 / .mcap file."""
+    """Return True for a rosbag2 folder (metadata.yaml), a .db3 / .mcap file or a ROS 1 .bag."""
     return os.path.isfile(os.path.join(path, "metadata.yaml")) or \
-        str(path).endswith((".db3", ".mcap"))
+        str(path).endswith((".db3", ".mcap")) or \
+        (str(path).endswith(".bag") and os.path.isfile(path))
 
 
 def _seconds(stamp):
     return stamp.sec + 1e-9 * stamp.nanosec
 
 
+def full_type(name):
+    """Return a message type's full name: ``pkg/Type`` (a Dashing-era bag's) as ``pkg/msg/Type``."""
+    parts = name.split("/")
+    return f"{parts[0]}/msg/{parts[1]}" if len(parts) == 2 else name
+
+
 class BagRecording:
     """The states (and poses, descriptions) of one topic of a bag, streamed."""
 
-    def __init__(self, path, labels=None, topic=None, group=None):
+    def __init__(self, path, labels=None, topic=None, group=None, clock="auto"):
         from rosbags.highlevel import AnyReader, AnyReaderError
         from rosbags.typesys import Stores, get_typestore
+        if clock not in CLOCKS:
+            raise RecordingError(f"the clock of a bag is one of {', '.join(CLOCKS)}; "
+                                 f"got {clock!r}")
         self.path, self.labels, self.group = path, labels, group
+        self.notes = []     # what the reader decided that a user should hear (once)
+        # a ROS 1 bag's messages are ROS 1 serialised: decoded whole, not read in place
+        self._ros1 = str(path).endswith(".bag")
         self._reader_errors = (AnyReaderError,)
         try:
-            self._reader = AnyReader([Path(path)],
-                                     default_typestore=get_typestore(Stores.ROS2_KILTED))
+            self._reader = AnyReader([Path(path)], default_typestore=get_typestore(
+                Stores.ROS1_NOETIC if self._ros1 else Stores.ROS2_KILTED))
             self._reader.open()
         except Exception as exc:     # rosbags raises its own errors and those of sqlite/mcap
             raise RecordingError(f"{path}: not a readable rosbag2 bag ({exc})") from None
-        topics = {c.topic: c.msgtype for c in self._reader.connections}
+        topics = {c.topic: full_type(c.msgtype) for c in self._reader.connections}
         if topic is None:
             topic = next((t for t in topics if t.split("/")[-2:] == ["eps", "state"]), None)
             if topic is None:
-                usable = [t for t, kind in topics.items() if kind in SENSOR_TYPES]
+                # the sensor topics that hold messages (a bag may list topics it never got)
+                counts = {}
+                for c in self._reader.connections:
+                    counts[c.topic] = counts.get(c.topic, 0) + c.msgcount
+                usable = [t for t, kind in topics.items() if kind in SENSOR_TYPES and counts[t]]
                 if len(usable) != 1:
                     raise RecordingError(
                         f"{path}: no eps/state topic; name one with --topic (of a "
@@ -66,6 +93,32 @@ class BagRecording:
             if namespace + "eps/description" in topics:
                 self._description = namespace + "eps/description"
         self.description = self._first_description()
+        self.clock = self._clock(clock)
+
+    def _clock(self, clock):
+        """Return "header" or "receive": what the stamps of the topic's first messages allow."""
+        if clock == "receive":
+            return clock
+        stamps = []
+        for connection, _, raw in self._reader.messages(self._connections(self.topic)):
+            stamps.append(self._stamp(connection, raw))
+            if len(stamps) >= STAMP_PEEK:
+                break
+        if len(stamps) < 2 or max(stamps) > min(stamps):
+            return "header"
+        stuck = f"the header stamps of {self.topic} do not advance (the first {len(stamps)} " \
+            f"are all {stamps[0]!r} s)"
+        if clock == "header":
+            raise RecordingError(f"{self.path}: {stuck}; read its receive times with "
+                                 "--time receive")
+        self.notes.append(f"{self.path}: {stuck}: the bag's receive times are its clock")
+        return "receive"
+
+    def _stamp(self, connection, raw):
+        """Return the header stamp [s] of one raw message of a stamped type."""
+        if self._ros1:
+            return _seconds(self._reader.deserialize(raw, connection.msgtype).header.stamp)
+        return cdr.stamp(raw)
 
     def _connections(self, *topics):
         return [c for c in self._reader.connections if c.topic in topics]
@@ -80,7 +133,7 @@ class BagRecording:
         return None
 
     def _document(self, loads, connection, raw):
-        text = self._reader.deserialize(raw, connection.msgtype).data
+        text = self._reader.deserialize(raw, full_type(connection.msgtype)).data
         try:
             return loads(text)
         except ValueError as exc:
@@ -90,9 +143,9 @@ class BagRecording:
         """Yield the bag's descriptions, states and poses in the order they were recorded."""
         import json
         wanted = [t for t in (self.topic, self._odom, self._description) if t is not None]
-        first = True
+        first, receive, raw_cdr = True, self.clock == "receive", not self._ros1
         try:
-            for connection, _, raw in self._reader.messages(self._connections(*wanted)):
+            for connection, logtime, raw in self._reader.messages(self._connections(*wanted)):
                 if connection.topic == self._description:
                     doc = self._document(json.loads, connection, raw)
                     if not first:
@@ -101,22 +154,24 @@ class BagRecording:
                     continue
                 if connection.topic == self._odom:
                     # decoded only if the detector needs it (two per transit)
-                    yield "pose", cdr.stamp(raw), partial(self._odom_pose, raw)
+                    t = 1e-9 * logtime if receive else cdr.stamp(raw)
+                    yield "pose", t, partial(self._odom_pose, raw)
                     continue
-                if self.msgtype == JOINT_STATE:     # what the monitor needs, where it lies
+                if self.msgtype == JOINT_STATE and raw_cdr:   # what it needs, where it lies
                     t, names, velocity = cdr.joint_state(raw)
-                    yield "state", t, self._sensor.by_name(names, velocity)
+                    yield "state", 1e-9 * logtime if receive else t, \
+                        self._sensor.by_name(names, velocity)
                     continue
-                if self.msgtype == IMU:
+                if self.msgtype == IMU and raw_cdr:
                     sec, nanosec, angular, quaternion = cdr.imu(raw)
-                    t = sec + 1e-9 * nanosec
+                    t = 1e-9 * logtime if receive else sec + 1e-9 * nanosec
                     yield "state", t, list(angular)
                     pose = None if quaternion is None else self._sensor.attitude(quaternion)
                     if pose is not None:
                         yield "pose", t, pose
                     continue
-                msg = self._reader.deserialize(raw, connection.msgtype)
-                t = _seconds(msg.header.stamp)
+                msg = self._reader.deserialize(raw, full_type(connection.msgtype))
+                t = 1e-9 * logtime if receive else _seconds(msg.header.stamp)
                 yield "state", t, self._sensor.omega(msg)
                 pose = self._sensor.pose(msg)
                 if pose is not None:

@@ -32,6 +32,9 @@ INPUT_TYPES = {"joint_state": JOINT_STATE, "imu": IMU, "twist": TWIST, "odometry
 SENSOR_TYPES = tuple(INPUT_TYPES.values())
 #: Largest error of a quaternion's norm accepted as a rotation (a typed-in one is rounded).
 ROTATION_NORM_TOLERANCE = 1e-6
+#: ... and of a sensor's orientation (a driver's float32 quaternion is rounded to ~1e-7; a
+#: filter may drift to ~1e-4 before it renormalises).
+ORIENTATION_NORM_TOLERANCE = 1e-3
 
 
 def check_rotation(values):
@@ -132,9 +135,19 @@ class SensorMessages:
         return self.attitude((q.x, q.y, q.z, q.w))
 
     def attitude(self, quaternion):
-        """Return a quaternion (x, y, z, w) as the group's pose (E(2): its yaw), or None."""
+        """Return a quaternion (x, y, z, w) as the group's pose (E(2): its yaw), or None.
+
+        None for one that is not finite (no estimate); RecordingError for one whose
+        norm is not 1 (within :data:`ORIENTATION_NORM_TOLERANCE`): it is no rotation,
+        and normalising it would make one up.
+        """
         if not all(map(math.isfinite, quaternion)):
             return None
+        norm = math.sqrt(sum(x * x for x in quaternion))
+        if abs(norm - 1.0) > ORIENTATION_NORM_TOLERANCE:
+            raise RecordingError(f"{self.source}: an orientation of norm {norm:.6g} is not a "
+                                 "rotation (a unit quaternion; orientation_covariance[0] = -1 "
+                                 "says there is none)")
         if self.group == "se2":
             return 2.0 * math.atan2(quaternion[2], quaternion[3])
         return tuple(quaternion)
