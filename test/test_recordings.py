@@ -707,3 +707,43 @@ def test_an_imu_orientation_that_is_no_rotation_is_refused_in_one_line(tmp_path,
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1 and path in err and "unit quaternion" in err, err
         assert f"norm {np.linalg.norm(q):g}" in err and "Traceback" not in err, err
+
+
+def test_an_mcap_bag_with_service_events_is_read_for_its_sensor_topic(tmp_path):
+    """Jazzy's `ros2 bag record --all` keeps service events, whose schema rosbags' own
+    high-level reader cannot open (a 19-line dump); the monitor reads the bag's standard
+    messages with the distribution's types, so the Imu topic gives the flips of the same
+    samples in a plain bag."""
+    from rosbags.highlevel import AnyReader, AnyReaderError
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+    item = toss(np.random.default_rng(14), axis=1)
+    principal = racquet()
+    expected = _flips(events_of(write_bag(tmp_path / "plain", "mcap", _imu_messages(item)),
+                                principal))
+    sep = "=" * 80 + "\n"
+    event_schema = (
+        "service_msgs/ServiceEventInfo info\n"
+        "example_interfaces/srv/AddTwoInts_Request[<=1] request\n"
+        "example_interfaces/srv/AddTwoInts_Response[<=1] response\n"
+        + sep + "MSG: service_msgs/ServiceEventInfo\nuint8 REQUEST_SENT = 0\nuint8 event_type\n"
+        "builtin_interfaces/Time stamp\nchar[16] client_gid\nint64 sequence_number\n"
+        + sep + "MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n"
+        + sep + "MSG: example_interfaces/srv/AddTwoInts_Request\nint64 a\nint64 b\n"
+        + sep + "MSG: example_interfaces/srv/AddTwoInts_Response\nint64 sum\n")
+    store = get_typestore(Stores.ROS2_KILTED)
+    path = tmp_path / "with_services"
+    with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as out:
+        service = out.add_connection("/add_two_ints/_service_event",
+                                     "example_interfaces/srv/AddTwoInts_Event",
+                                     msgdef=event_schema, rihs01="RIHS01_" + "0" * 64)
+        out.write(service, 1, b"\x00\x01\x00\x00" + bytes(60))
+        imu = None
+        for topic, msgtype, t, message in _imu_messages(item)(store.types):
+            imu = imu or out.add_connection(topic, msgtype, typestore=store)
+            out.write(imu, int(round(t * 1e9)), store.serialize_cdr(message, msgtype))
+    with pytest.raises((KeyError, AnyReaderError)):    # what the monitor met before
+        with AnyReader([path], default_typestore=store):
+            pass
+    assert expected and _flips(events_of(str(path), principal)) == pytest.approx(expected,
+                                                                                 abs=1e-9)

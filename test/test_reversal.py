@@ -496,3 +496,36 @@ def test_a_block_with_a_gap_and_a_restart_in_it_is_the_states_one_by_one():
     assert "gap" in [e.kind for e in expected]
     block = ReversalDetector(lines)
     assert _keyed(block.observe_states(t, omega)) == _keyed(expected)
+
+
+def test_a_transit_seen_crossing_is_reported_at_a_gap_or_the_end_without_its_arrival():
+    """The Suslov top's reversal cut short after its crossing, while the stable half holds
+    it: a gap (states lost) and the stream's end each report the reversal with arrived
+    false, the crossing_time of the whole run's reversal (the same states before it), and
+    none of the numbers only the arrival gives.  Cut before the crossing: nothing."""
+    sim, detector = suslov_detector()
+    whole = feed(detector, sim, 40.0)
+    reversal = next(e for e in whole if e.kind == "reversal")
+    crossing, arrival = reversal.values["crossing_time"], reversal.t
+    cut = arrival - 0.5
+    for ending in ("gap", "end", "before"):
+        sim, detector = suslov_detector()
+        stop = cut if ending != "before" else crossing - 0.5
+        events = feed(detector, sim, stop)
+        assert (detector.bound_for() is not None) == (ending != "before"), ending
+        if ending == "gap":
+            events = feed(detector, sim, 2.0, skip=(stop, stop + 1.0))
+        else:
+            events = detector.end()
+        turns = [e for e in events if e.kind in ("reversal", "flip", "transition")]
+        if ending == "before":
+            assert turns == [], turns
+            continue
+        assert len(turns) == 1 and turns[0].kind == "reversal", events
+        cut_short = turns[0]
+        assert cut_short.values["arrived"] is False and "duration" not in cut_short.values
+        assert cut_short.values["crossing_time"] == crossing
+        assert cut_short.half.key == reversal.half.key and cut_short.t < arrival
+        if ending == "gap":
+            assert kinds(events)[:2] == ["reversal", "gap"]
+            assert not events[1].values["transit_dropped"]

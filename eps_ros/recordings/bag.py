@@ -47,12 +47,47 @@ def full_type(name):
     return f"{parts[0]}/msg/{parts[1]}" if len(parts) == 2 else name
 
 
+def _first_line(exc):
+    """Return the first line of an error (rosbags may add a whole schema after it)."""
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else type(exc).__name__
+
+
+class _Bag:
+    """A bag's connections and raw messages, and its standard types deserialised.
+
+    rosbags' low-level reader (rosbag2 or ROS 1) with the typestore of the ROS
+    distribution, not the bag's own schemas: the monitor reads standard messages only,
+    and a bag may carry schemas rosbags cannot parse (rosbag2's service events, which
+    Jazzy records with ``--all``), which then do not stop the topics it can read.
+    """
+
+    def __init__(self, path, ros1):
+        from rosbags.typesys import Stores, get_typestore
+        if ros1:
+            from rosbags.rosbag1 import Reader
+        else:
+            from rosbags.rosbag2 import Reader
+        self._store = get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_KILTED)
+        self._decode = self._store.deserialize_ros1 if ros1 else self._store.deserialize_cdr
+        self._reader = Reader(Path(path))
+        self._reader.open()
+        self.connections = list(self._reader.connections)
+
+    def messages(self, connections):
+        """Yield (connection, log time [ns], raw bytes) of these connections, in log order."""
+        if connections:
+            yield from self._reader.messages(connections=connections)
+
+    def deserialize(self, raw, msgtype):
+        """Return one message of a standard type (its full name)."""
+        return self._decode(raw, msgtype)
+
+
 class BagRecording:
     """The states (and poses, descriptions) of one topic of a bag, streamed."""
 
     def __init__(self, path, labels=None, topic=None, group=None, clock="auto"):
-        from rosbags.highlevel import AnyReader, AnyReaderError
-        from rosbags.typesys import Stores, get_typestore
         if clock not in CLOCKS:
             raise RecordingError(f"the clock of a bag is one of {', '.join(CLOCKS)}; "
                                  f"got {clock!r}")
@@ -60,13 +95,10 @@ class BagRecording:
         self.notes = []     # what the reader decided that a user should hear (once)
         # a ROS 1 bag's messages are ROS 1 serialised: decoded whole, not read in place
         self._ros1 = str(path).endswith(".bag")
-        self._reader_errors = (AnyReaderError,)
         try:
-            self._reader = AnyReader([Path(path)], default_typestore=get_typestore(
-                Stores.ROS1_NOETIC if self._ros1 else Stores.ROS2_KILTED))
-            self._reader.open()
+            self._reader = _Bag(path, self._ros1)
         except Exception as exc:     # rosbags raises its own errors and those of sqlite/mcap
-            raise RecordingError(f"{path}: not a readable rosbag2 bag ({exc})") from None
+            raise RecordingError(f"{path}: not a readable bag ({_first_line(exc)})") from None
         topics = {c.topic: full_type(c.msgtype) for c in self._reader.connections}
         if topic is None:
             topic = next((t for t in topics if t.split("/")[-2:] == ["eps", "state"]), None)
@@ -117,7 +149,8 @@ class BagRecording:
     def _stamp(self, connection, raw):
         """Return the header stamp [s] of one raw message of a stamped type."""
         if self._ros1:
-            return _seconds(self._reader.deserialize(raw, connection.msgtype).header.stamp)
+            msg = self._reader.deserialize(raw, full_type(connection.msgtype))
+            return _seconds(msg.header.stamp)
         return cdr.stamp(raw)
 
     def _connections(self, *topics):
