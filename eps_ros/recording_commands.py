@@ -200,7 +200,13 @@ def fit(args):
         for note in getattr(recording, "notes", ()):
             print(f"eps-ros: note: {note}", file=sys.stderr)
         runs += _runs(recording, windows, rotation)
-    result = fit_inertia(system, runs)
+    try:
+        result = fit_inertia(system, runs)
+    except ModelError as exc:
+        # which recordings the motion was: the one, or all of them together
+        which = args.recordings[0] if len(args.recordings) == 1 else \
+            f"all {len(args.recordings)} recordings"
+        raise ModelError(f"{which}: {exc}") from None
     doc = {"inertia": result.inertia.tolist(), "inertia_std": result.inertia_std.tolist(),
            "residual": result.residual, "samples": result.samples,
            "intervals": result.intervals,

@@ -747,3 +747,28 @@ def test_an_mcap_bag_with_service_events_is_read_for_its_sensor_topic(tmp_path):
             pass
     assert expected and _flips(events_of(str(path), principal)) == pytest.approx(expected,
                                                                                  abs=1e-9)
+
+
+def test_fit_refuses_a_planar_or_resting_motion_naming_the_file_and_what_it_lacks(tmp_path,
+                                                                                 capsys):
+    """A planar odometry's omega (0, 0, w_z) turns no moment but those about z, and a
+    wheel at rest turns none: the fit is refused (not the prior passed off as identified,
+    with standard deviation 0), in one line naming the recording (or all of them) and the
+    entries the motion never shows.  The Suslov top's I33, which no motion within its
+    constraint can show, keeps the prior instead (the Suslov fit test above)."""
+    params = tmp_path / "racquet.yaml"
+    params.write_text("/**:\n  ros__parameters:\n    system: euler_top\n    euler_top:\n"
+                      f"      inertia: {[float(x) for x in np.diag(MOMENTS).ravel()]}\n")
+    t = np.arange(0.0, 2.0, SAMPLE)
+    planar = write_csv(tmp_path / "planar.csv", t,
+                       np.column_stack([0 * t, 0 * t, 0.5 + 0.1 * np.sin(3.0 * t)]))
+    rest = write_csv(tmp_path / "rest.csv", t, np.zeros((len(t), 3)))
+    for paths, which, hidden in (
+            ([planar], planar, ["I11", "I12", "I22"]),
+            ([rest], rest, ["I11", "I12", "I13", "I22", "I23", "I33"]),
+            ([planar, rest], "all 2 recordings", ["I11", "I12", "I22"])):
+        assert main(["fit", *paths, "--params-file", str(params)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and which in err and "never show" in err, err
+        named = err.split("inertia: ")[1].split(" never")[0].split(", ")
+        assert named == hidden, err

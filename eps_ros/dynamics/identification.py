@@ -83,6 +83,17 @@ def fit_inertia(system, runs, interval=INTERVAL):
     inertia_basis = _symmetric_basis(n)
     K = system.dissipation
     damping_basis = _symmetric_basis(n, K) if np.any(K) else []
+    def row(dw, ww2, w1):
+        """Return the equations of one interval from its change, int w w^T dt and int w dt."""
+        columns = []
+        for E in inertia_basis:
+            # ad*_w (E w)_i = sum_jk c_ji^k w_j (E w)_k, integrated
+            force = np.einsum("jik,kl,jl->i", c, E, ww2)
+            columns.append(N.T @ (E @ dw - force))
+        for E in damping_basis:
+            columns.append(N.T @ (E @ w1))
+        return np.column_stack(columns)
+
     rows, samples = [], 0
     for t, omega in runs:
         t, omega = np.asarray(t, float), np.asarray(omega, float)
@@ -90,18 +101,9 @@ def fit_inertia(system, runs, interval=INTERVAL):
         for a in range(0, len(t) - interval, interval):
             s = slice(a, a + interval + 1)
             tt, ww = t[s], omega[s]
-            dw = ww[-1] - ww[0]
             # int w_j w_l dt and int w dt
-            ww2 = simpson(np.einsum("tj,tl->tjl", ww, ww), x=tt, axis=0)
-            w1 = simpson(ww, x=tt, axis=0)
-            columns = []
-            for E in inertia_basis:
-                # ad*_w (E w)_i = sum_jk c_ji^k w_j (E w)_k, integrated
-                force = np.einsum("jik,kl,jl->i", c, E, ww2)
-                columns.append(N.T @ (E @ dw - force))
-            for E in damping_basis:
-                columns.append(N.T @ (E @ w1))
-            rows.append(np.column_stack(columns))
+            rows.append(row(ww[-1] - ww[0], simpson(np.einsum("tj,tl->tjl", ww, ww), x=tt,
+                                                     axis=0), simpson(ww, x=tt, axis=0)))
     if len(rows) < len(inertia_basis) + len(damping_basis):
         raise ModelError(f"{samples} samples give {len(rows)} intervals of {interval} samples; "
                          f"the fit needs at least {len(inertia_basis) + len(damping_basis)} "
@@ -112,9 +114,24 @@ def fit_inertia(system, runs, interval=INTERVAL):
     model = np.array([float(np.sum(E * system.inertia) / np.sum(E)) for E in inertia_basis] +
                      [float(np.sum(E * K) / np.sum(E)) for E in damping_basis])
     # an entry that no motion within the constraints can feel (the Suslov top's I33 when
-    # w3 = 0) keeps the model's value: its column vanishes identically
+    # w3 = 0) keeps the model's value: its column vanishes for every such motion (seen on
+    # generic ones: random omegas in ker A).  One this motion does not show (a planar
+    # motion's out-of-plane moments) is not identified: the fit is refused
     size = np.linalg.norm(B, axis=0)
     free = size > 1e-12 * size.max()
+    probe = np.random.default_rng(0).normal(size=(N.shape[1], 2 * n + 2))
+    W = N @ probe
+    generic = np.linalg.norm(row(W[:, 0], W[:, 1:n + 1] @ W[:, 1:n + 1].T, W[:, -1]), axis=0)
+    unseen = (generic > 1e-9 * generic.max()) & ~free
+    if unseen.any():
+        names = [f"I{i + 1}{j + 1}" for i in range(n) for j in range(i, n)] + \
+            [f"K{i + 1}{j + 1}" for i in range(n) for j in range(i, n) if K[i, j] != 0.0]
+        hidden = [name for name, u in zip(names, unseen) if u]
+        raise ModelError(
+            "the motion does not identify the inertia: " + ", ".join(hidden) + " never " +
+            ("show" if len(hidden) > 1 else "shows") + " in it (a motion about one axis, or "
+            "in a plane, does not turn the others); record a motion that tumbles (a toss "
+            "about the middle axis) or several tosses about different axes")
     diagonal = np.array([np.trace(E) == 1.0 for E in inertia_basis] +
                         [False] * len(damping_basis))
     target = float(np.trace(system.inertia))     # the scale: the model's trace
