@@ -772,3 +772,29 @@ def test_fit_refuses_a_planar_or_resting_motion_naming_the_file_and_what_it_lack
         assert len(err.splitlines()) == 1 and which in err and "never show" in err, err
         named = err.split("inertia: ")[1].split(" never")[0].split(", ")
         assert named == hidden, err
+
+
+def test_a_twist_with_covariance_bag_is_read_as_a_twist(tmp_path):
+    """geometry_msgs/TwistWithCovarianceStamped (a GNSS receiver's or a car's velocity) is read
+    as its twist: the flips of the same samples sent as TwistStamped."""
+    item = toss(np.random.default_rng(15), axis=1)
+    principal = racquet()
+
+    def messages(kind):
+        def write(types):
+            for t, w in zip(item.t, item.omega):
+                twist = types["geometry_msgs/msg/Twist"](
+                    linear=_vector(types, 0.0, 0.0, 0.0), angular=_vector(types, *w))
+                if kind == "geometry_msgs/msg/TwistStamped":
+                    message = types[kind](header=_header(types, stamped(t)), twist=twist)
+                else:
+                    message = types[kind](header=_header(types, stamped(t)), twist=types[
+                        "geometry_msgs/msg/TwistWithCovariance"](twist=twist,
+                                                                 covariance=np.zeros(36)))
+                yield "/velocity", kind, stamped(t), message
+        return write
+    flips = [_flips(events_of(write_bag(tmp_path / name.split("/")[-1], "mcap", messages(name)),
+                              principal))
+             for name in ("geometry_msgs/msg/TwistStamped",
+                          "geometry_msgs/msg/TwistWithCovarianceStamped")]
+    assert flips[0] and flips[1] == flips[0]

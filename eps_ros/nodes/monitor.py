@@ -23,7 +23,7 @@ from collections import Counter, deque
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import TwistStamped
+from geometry_msgs.msg import TwistStamped, TwistWithCovarianceStamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
@@ -89,7 +89,7 @@ UNMATCHED_GRACE = 1.0
 FORECAST_WAIT = 10.0
 #: The message class of each sensor input.type.
 SENSOR_MESSAGES = {"joint_state": JointState, "imu": Imu, "twist": TwistStamped,
-                   "odometry": Odometry}
+                   "odometry": Odometry, "twist_covariance": TwistWithCovarianceStamped}
 
 
 class MonitorNode(Node):

@@ -8,7 +8,8 @@ and the live monitor (rclpy messages): both have the same fields.
   ``orientation_covariance[0]`` is -1 (REP-145: no orientation estimate);
 - geometry_msgs/msg/TwistStamped: ``twist.angular`` (SO(3)), or ``linear.x``,
   ``linear.y``, ``angular.z`` (E(2));
-- nav_msgs/msg/Odometry: ``twist.twist`` likewise, and ``pose.pose.orientation``.
+- nav_msgs/msg/Odometry: ``twist.twist`` likewise, and ``pose.pose.orientation``;
+- geometry_msgs/msg/TwistWithCovarianceStamped (GNSS, a car's velocity): ``twist.twist``.
 
 The sensor's frame need not be the body frame of the model: :class:`SensorFrame`
 turns omega and the attitude by the rotation R from the sensor's frame to the body
@@ -27,8 +28,10 @@ JOINT_STATE = "sensor_msgs/msg/JointState"
 IMU = "sensor_msgs/msg/Imu"
 TWIST = "geometry_msgs/msg/TwistStamped"
 ODOMETRY = "nav_msgs/msg/Odometry"
+TWIST_COVARIANCE = "geometry_msgs/msg/TwistWithCovarianceStamped"
 #: The message types a motion is read from, by the live monitor's ``input.type`` name.
-INPUT_TYPES = {"joint_state": JOINT_STATE, "imu": IMU, "twist": TWIST, "odometry": ODOMETRY}
+INPUT_TYPES = {"joint_state": JOINT_STATE, "imu": IMU, "twist": TWIST, "odometry": ODOMETRY,
+               "twist_covariance": TWIST_COVARIANCE}
 SENSOR_TYPES = tuple(INPUT_TYPES.values())
 #: Largest error of a quaternion's norm accepted as a rotation (a typed-in one is rounded).
 ROTATION_NORM_TOLERANCE = 1e-6
@@ -112,6 +115,8 @@ class SensorMessages:
             return self.by_name(msg.name, msg.velocity)
         if self.msgtype == IMU:
             return self._twist(msg.angular_velocity, None)
+        # TwistStamped: twist; Odometry and TwistWithCovarianceStamped (GNSS, a car's
+        # velocity): twist.twist
         twist = msg.twist if self.msgtype == TWIST else msg.twist.twist
         return self._twist(twist.angular, twist.linear)
 
