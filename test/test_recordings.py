@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 import pytest
-from tosses import MOMENTS, middle_angle, middle_axis_crossings, reachable, toss
+from tosses import MOMENTS, cut_short, middle_angle, middle_axis_crossings, reachable, toss
 
 from eps_ros import dynamics as eps
 from eps_ros.cli import main
@@ -235,19 +235,6 @@ def _mid_swing(item, crossing):
     return float(s[np.argmax(away >= 0.7)])
 
 
-def _cut_short(item, crossing):
-    """Return a time after ``crossing`` when the motion is held by the opposite half (three
-    samples within 0.42 rad) but has not reached its closest approach there, or None."""
-    s = np.linspace(crossing, item.t[-1], 4000)
-    sign = math.copysign(1.0, float(item.solution(crossing + 1e-6)[1]))
-    angle = middle_angle(item, s, sign)
-    inside = np.flatnonzero(angle < 0.42)
-    if not inside.size:
-        return None
-    end = float(s[inside[0]]) + 3 * SAMPLE
-    return end if end < float(s[np.argmin(angle)]) - SAMPLE else None
-
-
 def test_a_window_begun_mid_swing_or_ended_after_a_crossing_reports_every_crossing_in_it(
         tmp_path):
     """Tosses 0.1-0.3 and 0.3-0.6 rad off the middle axis, each watched in windows that begin
@@ -265,7 +252,7 @@ def test_a_window_begun_mid_swing_or_ended_after_a_crossing_reports_every_crossi
         if not exact:
             continue
         windows = [(_mid_swing(item, exact[0]), math.inf)]
-        end = _cut_short(item, exact[0])
+        end = cut_short(item, exact[0])
         if end is not None:
             windows.append((-math.inf, end))
         for a, b in windows:

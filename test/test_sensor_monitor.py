@@ -14,7 +14,7 @@ from monitor_graph import Watch, events_of
 from ros_graph import MonitorProcess
 from scipy.spatial.transform import Rotation
 from sensor_msgs.msg import Imu
-from tosses import MOMENTS, middle_axis_crossings, required, toss
+from tosses import MOMENTS, cut_short, middle_axis_crossings, required, toss
 
 from eps_ros.cli import main
 
@@ -157,3 +157,35 @@ def test_a_parameter_change_rebuilds_the_sensors_model(tmp_path, probe, start_mo
     event = watch.wait_events(["unstable_steady"], 1, monitor=mon)[0]
     assert event.values["stability"] == "unstable" and event.f("angle") < 1e-9, event.values
     assert event.hardware_id == "euler_top" and event.stamp == 1.0
+
+
+def test_a_flip_cut_short_by_silence_is_reported_not_arrived(tmp_path, probe, start_monitor):
+    """A toss whose sensor goes silent after a crossing, while the opposite half holds the
+    motion: the node's silence gap reports the flip with arrived false, at its crossing
+    within a sample, before the gap itself."""
+    rng = np.random.default_rng(5)
+    item = toss(rng, axis=1)
+    crossing = middle_axis_crossings(item)[0]
+    end = cut_short(item, crossing)
+    assert end is not None
+    params = _params_file(tmp_path / "racquet.yaml", item.sensor)
+    mon = start_monitor(params_file=params, params={"input.type": "imu",
+                                                    "input.topic": "imu/data"})
+    watch = Watch(probe, mon.namespace, state=False)
+    publisher = probe.node.create_publisher(Imu, mon.topic("imu/data"), 10)
+    _prime(probe, watch, mon, publisher, item.omega[0])
+    start = time.monotonic()
+    samples = [(t, w) for t, w in zip(item.t, item.omega) if t <= end]
+    for k, (t, w) in enumerate(samples):
+        publisher.publish(_imu(t, w))
+        time.sleep(max(0.0, start + (k + 1) / RATE - time.monotonic()))
+    # then nothing: after its silence threshold the node reports the gap
+    def cut():
+        return [e for e in events_of(watch.events) if e.stamp >= samples[0][0] and
+                e.kind in ("flip", "gap")]
+    probe.spin_until(lambda: len(cut()) >= 2, 60, f"the cut flip and the gap ({mon.log()})")
+    flip, gap = cut()[:2]
+    assert flip.kind == "flip" and flip.values["arrived"] == "false", flip.values
+    assert abs(flip.f("crossing_time") - crossing) < 1.0 / RATE, (flip.values, crossing)
+    assert "duration" not in flip.values and gap.kind == "gap"
+    assert gap.values["reason"] == "silence", gap.values

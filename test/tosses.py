@@ -143,3 +143,17 @@ def ambiguous(item, crossings, end, margin=0.05):
         if abs(middle_angle(item, s, sign).min() - HOLD) <= margin:
             out.append(c)
     return out
+
+
+def cut_short(item, crossing):
+    """Return a time after ``crossing`` when the motion is held by the opposite half (three
+    samples within 0.42 rad) but has not reached its closest approach there, or None."""
+    step = item.t[1] - item.t[0]
+    s = np.linspace(crossing, item.t[-1], 4000)
+    sign = math.copysign(1.0, float(item.solution(crossing + 1e-6)[1]))
+    angle = middle_angle(item, s, sign)
+    inside = np.flatnonzero(angle < 0.42)
+    if not inside.size:
+        return None
+    end = float(s[inside[0]]) + 3 * step
+    return end if end < float(s[np.argmin(angle)]) - step else None
