@@ -785,3 +785,20 @@ def test_a_twist_with_covariance_bag_is_read_as_a_twist(tmp_path):
              for name in ("geometry_msgs/msg/TwistStamped",
                           "geometry_msgs/msg/TwistWithCovarianceStamped")]
     assert flips[0] and flips[1] == flips[0]
+
+
+def test_a_sensor_clock_stuck_after_a_good_start_is_refused_in_one_line(tmp_path, capsys):
+    """Header stamps that advance for a while, then stand still (a driver's clock stuck): the
+    bag is refused in one line that names it and offers --time receive, which reads it."""
+    item = toss(np.random.default_rng(16), axis=1)
+    stamps = np.minimum(item.t, item.t[20])          # stuck from the 21st message on
+    path = write_bag(tmp_path / "stuck", "mcap", _imu_messages(item, stamps))
+    params = tmp_path / "racquet.yaml"
+    params.write_text("/**:\n  ros__parameters:\n    system: euler_top\n    euler_top:\n"
+                      f"      inertia: {[float(x) for x in np.diag(MOMENTS).ravel()]}\n")
+    assert main(["monitor", path, "--params-file", str(params), "--horizon", "0"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and path in err and "stand still" in err, err
+    assert "--time receive" in err
+    assert main(["monitor", path, "--params-file", str(params), "--horizon", "0",
+                 "--time", "receive"]) == 0

@@ -173,7 +173,26 @@ class BagRecording:
             raise RecordingError(f"{self.path}: {connection.topic} is not JSON ({exc})") from None
 
     def items(self):
-        """Yield the bag's descriptions, states and poses in the order they were recorded."""
+        """Yield the bag's descriptions, states and poses in the order they were recorded.
+
+        A sensor's header stamps that stand still for STAMP_PEEK messages in a row (a
+        driver's clock stuck after a good start) are refused in one line: every event
+        would be at one instant.  (A paused simulator's eps/state repeats its stamp.)
+        """
+        sensor = self.clock == "header" and not self.topic.endswith("eps/state")
+        last, run = None, 0
+        for item in self._items():
+            if sensor and item[0] == "state":
+                run = run + 1 if item[1] == last else 1
+                last = item[1]
+                if run >= STAMP_PEEK:
+                    raise RecordingError(
+                        f"{self.path}: the header stamps of {self.topic} stand still at "
+                        f"{last!r} s for {run} messages (a stuck clock); read its receive "
+                        "times with --time receive")
+            yield item
+
+    def _items(self):
         import json
         wanted = [t for t in (self.topic, self._odom, self._description) if t is not None]
         first, receive, raw_cdr = True, self.clock == "receive", not self._ros1
