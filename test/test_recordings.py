@@ -472,9 +472,9 @@ def test_fit_writes_a_params_file_the_monitor_and_the_simulator_accept(tmp_path,
                  "--json"]) == 0
     flips = [x for x in map(json.loads, capsys.readouterr().out.splitlines())
              if x["kind"] == "flip"]
-    # four arrive; the last crosses 0.19 s before the recording ends, held by the other
-    # half 0.15 rad from it: cut short by the end (arrived false)
-    assert len(flips) == 5 and [x.get("arrived") for x in flips] == [None] * 4 + ["false"]
+    # four arrive; two are cut short by the catch that ends their toss (arrived false): the
+    # first toss's third flip crosses 25 ms before its segment ends, the last toss's 0.19 s
+    assert [x.get("arrived") for x in flips] == [None, None, "false", None, None, "false"]
 
 
 def _kinetic_angle_to_nearest(omega, description):

@@ -502,17 +502,29 @@ def test_a_transit_seen_crossing_is_reported_at_a_gap_or_the_end_without_its_arr
     """The Suslov top's reversal cut short after its crossing, while the stable half holds
     it: a gap (states lost) and the stream's end each report the reversal with arrived
     false, the crossing_time of the whole run's reversal (the same states before it), and
-    none of the numbers only the arrival gives.  Cut before the crossing: nothing."""
+    none of the numbers only the arrival gives.  So does an end just 0.15 rad past the
+    hyperplane, not yet held.  Cut before the crossing: nothing."""
     sim, detector = suslov_detector()
     whole = feed(detector, sim, 40.0)
     reversal = next(e for e in whole if e.kind == "reversal")
     crossing, arrival = reversal.values["crossing_time"], reversal.t
     cut = arrival - 0.5
-    for ending in ("gap", "end", "before"):
+    # just past the crossing: 0.15 rad beyond the hyperplane, far from the stable half still
+    sim, probe_detector = suslov_detector()
+    origin = next(e for e in whole if e.kind == "departure").half
+    states = []
+    while sim.t < arrival:
+        states.append((sim.t, sim.omega.copy()))
+        sim.step()
+    just = next(t for t, w in states if t > crossing and
+                probe_detector.lines.cosine(w, origin) < -math.sin(0.15)) + 0.01
+    for ending in ("gap", "end", "before", "just"):
         sim, detector = suslov_detector()
-        stop = cut if ending != "before" else crossing - 0.5
+        stop = {"before": crossing - 0.5, "just": just}.get(ending, cut)
         events = feed(detector, sim, stop)
-        assert (detector.bound_for() is not None) == (ending != "before"), ending
+        assert (detector.bound_for() is not None) == (ending in ("gap", "end")), ending
+        if ending == "just":
+            ending = "end"
         if ending == "gap":
             events = feed(detector, sim, 2.0, skip=(stop, stop + 1.0))
         else:

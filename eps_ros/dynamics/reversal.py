@@ -77,6 +77,8 @@ GAP_SPACINGS = 5.0
 GAP_MIN = 0.02
 #: States seen before the usual spacing is trusted.
 SPACING_STATES = 8
+#: A transit cut short is reported once it is this far past the crossed hyperplane [rad].
+PAST_HYPERPLANE = 0.1
 #: The running spacing of a block is summed in runs this long (0.75^-512 ~ 1e64).
 SPACING_RUN = 512
 #: The largest angle_tolerance [rad] and dwell_time [s]: the monitor's parameters' bounds.
@@ -680,15 +682,22 @@ class ReversalDetector:
         """Report the transit that has crossed but not arrived, where the stream ends or breaks.
 
         The motion crossed the hyperplane of the half it left (``crossing_time``) and
-        is held by the opposite half (:meth:`bound_for`), so it was on its way there;
-        the turn is reported with ``arrived`` false, at the latest state, without the
-        numbers only an arrival gives (``duration``, the pose's turn).  A transit that
-        has not crossed is not, nor one that is still at the hyperplane: a wobble
-        about it (gyroscope noise, a sensor frame a few degrees off) crosses it too.
+        is on its way to the opposite half: PAST_HYPERPLANE beyond it after a departure
+        seen, or held by that half (:meth:`bound_for`) when first seen between halves (a
+        motion about a stable axis crosses the middle axis's hyperplane but never comes
+        near its halves).  The turn is reported with ``arrived`` false, at the latest
+        state, without the numbers only an arrival gives (``duration``, the pose's
+        turn).  A transit that has not crossed is not, nor one still at the hyperplane:
+        a wobble about it (gyroscope noise, a sensor frame a few degrees off) crosses it.
         """
-        origin, last, target = self.origin, self.last, self.bound_for()
-        if target is None or last is None or self._line is None:
+        origin, last = self.origin, self.last
+        if origin is None or last is None or self._line is None or \
+                origin.half.family is not None or not math.isfinite(origin.crossing):
             return
+        past = origin.departed and origin.side[1] < -math.sin(PAST_HYPERPLANE)
+        if not past and self.bound_for() is None:
+            return
+        target = self.lines.half(origin.half.line, -origin.half.sign)
         self.origin = None
         t, omega = self._line[2], self._line[3]
         values = dict(arrived=False, crossing_time=origin.crossing,
