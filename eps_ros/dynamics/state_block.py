@@ -37,6 +37,9 @@ class StateBlock:
 
     def __init__(self, lines, omega):
         self.lines = lines
+        # the angle to and the side of a half, over the whole block, once asked: the
+        # detector asks of the same half window after window
+        self._angles, self._cosines = {}, {}
         W = np.asarray(omega, dtype=float)
         with np.errstate(invalid="ignore", over="ignore"):
             size = np.abs(W).max(axis=1) if W.size else np.zeros(len(W))
@@ -108,11 +111,17 @@ class StateBlock:
 
     def angle_to(self, half, rows=slice(None)):
         """Return the angles of the states ``rows`` to one half (a HalfLine or FamilyMember)."""
+        key = ("family", half.family) if half.family is not None else half.key
+        if key not in self._angles:
+            self._angles[key] = self._angle_to(half)
+        return self._angles[key][rows]
+
+    def _angle_to(self, half):
         if half.family is not None:
-            return self.family_angle(half.family, rows)
+            return self.family_angle(half.family)
         lines = self.lines
         unit, metric = np.array(lines._unit[half.key]), np.array(lines._metric[half.key])
-        U, IU = self.U[rows], self.IU[rows]
+        U, IU = self.U, self.IU
         along = U @ metric
         perp = U - along[:, None] * unit
         iperp = IU - along[:, None] * metric
@@ -121,7 +130,10 @@ class StateBlock:
     def cosine_to(self, half, rows=slice(None)):
         """Return w.I.d / (|w|_I |d|_I) of the states ``rows`` for a half (its side)."""
         lines = self.lines
-        metric = np.array(lines._metric[half.key]) if half.family is None else \
-            lines.inertia @ np.asarray(lines.unit(half))
-        with np.errstate(invalid="ignore", divide="ignore"):
-            return (self.U[rows] @ metric) / np.sqrt(self.nu[rows])
+        key = half.key if half.family is None else ("member", half.family, lines.unit(half))
+        if key not in self._cosines:
+            metric = np.array(lines._metric[half.key]) if half.family is None else \
+                lines.inertia @ np.asarray(lines.unit(half))
+            with np.errstate(invalid="ignore", divide="ignore"):
+                self._cosines[key] = (self.U @ metric) / np.sqrt(self.nu)
+        return self._cosines[key][rows]
