@@ -802,3 +802,27 @@ def test_a_sensor_clock_stuck_after_a_good_start_is_refused_in_one_line(tmp_path
     assert "--time receive" in err
     assert main(["monitor", path, "--params-file", str(params), "--horizon", "0",
                  "--time", "receive"]) == 0
+
+
+def test_a_fifo_or_device_as_a_recording_is_refused_before_it_is_opened(tmp_path):
+    """A FIFO named x.db3, x.mcap, x.csv or a phyphox export's Raw Data.csv (and /dev/zero)
+    would block the reader or never end: each is refused in one line that names it, with
+    exit status 2, long before a writer could come."""
+    import os
+    import subprocess
+    import sys
+    cases = []
+    for name in ("x.db3", "x.mcap", "x.csv"):
+        os.mkfifo(tmp_path / name)
+        cases.append(str(tmp_path / name))
+    export = tmp_path / "export"
+    export.mkdir()
+    os.mkfifo(export / "Raw Data.csv")
+    cases += [str(export), "/dev/zero"]
+    cli = "import sys; from eps_ros.cli import main; sys.exit(main(sys.argv[1:]))"
+    for path in cases:
+        run = subprocess.run([sys.executable, "-c", cli, "monitor", path, "--set",
+                              "system=euler_top"], capture_output=True, text=True, timeout=120)
+        err = run.stderr.strip()
+        assert run.returncode == 2 and len(err.splitlines()) == 1, (path, run.returncode, err)
+        assert "regular files only" in err and ("FIFO" in err or "device" in err), err

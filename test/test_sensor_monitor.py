@@ -125,12 +125,17 @@ def test_an_imu_topic_is_watched_as_the_params_files_body(tmp_path, probe, start
 
 def test_a_sensor_input_without_its_topic_or_with_a_bad_rotation_is_refused(
         tmp_path, monitor_exe, node_logs):
-    """input.type imu without input.topic, and a sensor.rotation that is not a unit
-    quaternion: the node does not start, and says what is wrong and what is allowed."""
+    """input.type imu without input.topic, a topic that is no ROS name ('imu data', '/imu/'),
+    and a sensor.rotation that is not a unit quaternion: the node does not start, and says
+    in one line what is wrong and what is allowed."""
     cases = [({"input.type": "imu"}, ["input.topic", "/imu/data"]),
              ({"input.type": "imu", "input.topic": "imu", "sensor.rotation": [0.0, 0.0, 0.0, 2.0]},
               ["sensor.rotation", "norm 2", "unit quaternion"]),
-             ({"input.type": "gps", "input.topic": "fix"}, ["input.type", "imu", "odometry"])]
+             ({"input.type": "gps", "input.topic": "fix"}, ["input.type", "imu", "odometry"]),
+             ({"input.type": "imu", "input.topic": "imu data"},
+              ["input.topic", "'imu data'", "alphanumerics", "/imu/data"]),
+             ({"input.type": "imu", "input.topic": "/imu/"},
+              ["input.topic", "'/imu/'", "forward slash", "/imu/data"])]
     for params, words in cases:
         bad = MonitorProcess(monitor_exe, node_logs, params=params)
         assert bad.proc.wait(60) == 1, bad.log()

@@ -31,9 +31,16 @@ _KINDS = ((stat.S_ISDIR, "a directory"), (stat.S_ISFIFO, "a FIFO (named pipe)"),
           (stat.S_ISBLK, "a block device"))
 
 
+def irregular(mode):
+    """Return what a file of stat mode ``mode`` is when it is not a regular file, else None."""
+    if stat.S_ISREG(mode):
+        return None
+    return next((name for test, name in _KINDS if test(mode)), "not a regular file")
+
+
 def _refuse_irregular(mode, path, what):
-    if not stat.S_ISREG(mode):
-        kind = next((name for test, name in _KINDS if test(mode)), "not a regular file")
+    kind = irregular(mode)
+    if kind is not None:
         raise ModelError(f"{what} {path!r} is {kind}; only a regular file is read")
 
 

@@ -27,8 +27,10 @@ from geometry_msgs.msg import TwistStamped, TwistWithCovarianceStamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import InvalidTopicNameException
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
+from rclpy.validate_topic_name import validate_topic_name
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import String
 
@@ -158,6 +160,13 @@ class MonitorNode(Node):
         if not topic.strip():
             raise ParameterRefused("input.topic", f"input.type {kind} watches a sensor's topic: "
                                                   "set input.topic (e.g. /imu/data)")
+        try:
+            validate_topic_name(topic)
+        except InvalidTopicNameException as exc:
+            # rclpy's reason is its first line (the rest points at the character)
+            reason = str(exc).splitlines()[0].rstrip(":")
+            raise ParameterRefused("input.topic", f"input.topic {topic!r}: {reason} (a ROS "
+                                   "topic name, e.g. /imu/data)") from None
         declare_all(self, SensorModel.PARAMETERS)
         self.params.update({spec.name: parameter_value(self, spec.name)
                             for spec in SensorModel.PARAMETERS})

@@ -54,6 +54,7 @@ def open_recording(path, labels=None, group=None, topic=None, clock="auto"):
     from .phyphox import PhyphoxRecording, is_phyphox
     if not os.path.exists(path):
         raise RecordingError(f"{path}: no such file or folder")
+    _refuse_irregular(path)
     if is_bag(path):
         return BagRecording(path, labels, topic, group, clock)
     if topic is not None:
@@ -67,3 +68,19 @@ def open_recording(path, labels=None, group=None, topic=None, clock="auto"):
         raise RecordingError(f"{path}: a folder that is neither a rosbag2 bag (metadata.yaml) "
                              "nor a phyphox export (Raw Data.csv)")
     return CsvRecording(path, labels)
+
+
+def _refuse_irregular(path):
+    """Refuse a recording that is, or holds, a file that is not regular (before opening it).
+
+    Opening a FIFO waits for a writer and a device never ends: the path itself, and in
+    a folder (a bag, a phyphox export) every file, must be a regular file.
+    """
+    from ..dynamics.bounded_yaml import irregular
+    names = [path] if not os.path.isdir(path) else [
+        os.path.join(folder, name) for folder, _, files in os.walk(path) for name in files]
+    for name in names:
+        kind = irregular(os.stat(name).st_mode)
+        if kind is not None:
+            raise RecordingError(f"{name}: is {kind}; a recording is read from regular files "
+                                 "only")
