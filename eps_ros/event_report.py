@@ -45,8 +45,12 @@ def _said(event, system):
         return f"the {where} that {system} is near changed from {v['old']} to {v['new']}"
     left = f"family {v['from_family']}" if "from_family" in v else \
         f"half {v['from_half']} of line {v['from_line']}"
-    came = f"{v['duration']:.4g} s after leaving {left}" if "duration" in v else \
-        f"from {left}, on whose side it was first seen"
+    if "duration" in v:
+        came = f"{v['duration']:.4g} s after leaving {left}"
+    elif v.get("departed") is False:
+        came = f"from {left}, on whose side it was first seen"
+    else:
+        came = f"from {left}"
     if v.get("arrived") is False:
         came += (f"; it crossed at t = {v['crossing_time']:.6g} s and the stream ended (or "
                  "broke) before it arrived")

@@ -65,8 +65,9 @@ class _Model:
         if values is None:
             values = given_parameters(self.args).get("sensor.rotation")
         if isinstance(values, str):
-            values = [float(x) for x in values.replace(",", " ").split()] \
-                if all(_number(x) for x in values.replace(",", " ").split()) else values
+            # X,Y,Z,W or X Y Z W, or as YAML writes a list: [X, Y, Z, W]
+            items = values.strip().removeprefix("[").removesuffix("]").replace(",", " ").split()
+            values = [float(x) for x in items] if items and all(map(_number, items)) else values
         return None if values is None else check_rotation(values)
 
 

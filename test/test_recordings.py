@@ -320,6 +320,15 @@ def test_bad_arguments_are_refused_in_one_line(tmp_path, capsys):
         (["monitor", path, "--set", "system=euler_top", "--topic", "/imu"],
          "--topic applies to a bag"),
         (["fit", path], "eps-ros fit needs --params-file"),
+        # what a user may type for a rotation that is none: words, a mapping
+        (["monitor", path, "--set", "system=euler_top", "--sensor-rotation", "a,b,c,d"],
+         "must be a quaternion x, y, z, w (4 finite numbers); got 'a,b,c,d'"),
+        (["monitor", path, "--set", "system=euler_top", "--set", "sensor.rotation=abc"],
+         "must be a quaternion x, y, z, w (4 finite numbers); got 'abc'"),
+        (["monitor", path, "--set", "system=euler_top", "--set", "sensor.rotation={a: 1}"],
+         "must be a quaternion x, y, z, w (4 finite numbers); got {'a': 1}"),
+        (["fit", path, "--set", "system=euler_top", "--sensor-rotation", "a,b,c,d"],
+         "must be a quaternion"),
     ]:
         assert main(argv) == 2, argv
         err = capsys.readouterr().err
@@ -826,3 +835,17 @@ def test_a_fifo_or_device_as_a_recording_is_refused_before_it_is_opened(tmp_path
         err = run.stderr.strip()
         assert run.returncode == 2 and len(err.splitlines()) == 1, (path, run.returncode, err)
         assert "regular files only" in err and ("FIFO" in err or "device" in err), err
+
+
+def test_a_sensor_rotation_written_as_a_yaml_list_is_read(tmp_path, capsys):
+    """--sensor-rotation [0,0,0,1] (as YAML writes a list) is the identity: the same events
+    as no rotation."""
+    item = toss(np.random.default_rng(17), axis=1)
+    path = write_csv(tmp_path / "toss.csv", item.t, item.omega)
+    inertia = f"euler_top.inertia={[float(x) for x in np.diag(MOMENTS).ravel()]}"
+    outputs = []
+    for rotation in (["--sensor-rotation", "[0,0,0,1]"], []):
+        assert main(["monitor", path, "--set", "system=euler_top", "--set", inertia,
+                     *rotation, "--horizon", "0", "--json"]) == 0
+        outputs.append([json.loads(x) for x in capsys.readouterr().out.splitlines()])
+    assert any(x["kind"] == "flip" for x in outputs[0]) and outputs[0] == outputs[1]

@@ -47,13 +47,16 @@ def check_rotation(values):
     model; four finite numbers whose norm is 1 to within ROTATION_NORM_TOLERANCE.
     """
     from scipy.spatial.transform import Rotation
-    q = np.asarray(values, dtype=float) if values is not None else None
+    try:
+        q = np.asarray(values, dtype=float) if values is not None else None
+    except (TypeError, ValueError):     # text, a mapping, ragged lists: no quaternion
+        q = None
     if q is None or q.shape != (4,) or not np.all(np.isfinite(q)):
         raise RecordingError(f"the sensor rotation must be a quaternion x, y, z, w (4 finite "
                              f"numbers); got {values!r}")
     norm = float(np.linalg.norm(q))
     if abs(norm - 1.0) > ROTATION_NORM_TOLERANCE:
-        raise RecordingError(f"the sensor rotation {list(q)} has norm {norm:.9g}; a rotation "
+        raise RecordingError(f"the sensor rotation {q.tolist()} has norm {norm:.9g}; a rotation "
                              f"is a unit quaternion (norm 1 within {ROTATION_NORM_TOLERANCE:g})")
     return Rotation.from_quat(q / norm).as_matrix()
 
