@@ -849,3 +849,17 @@ def test_a_sensor_rotation_written_as_a_yaml_list_is_read(tmp_path, capsys):
                      *rotation, "--horizon", "0", "--json"]) == 0
         outputs.append([json.loads(x) for x in capsys.readouterr().out.splitlines()])
     assert any(x["kind"] == "flip" for x in outputs[0]) and outputs[0] == outputs[1]
+
+
+def test_a_phyphox_time_cell_of_2000_characters_is_refused_in_one_line(tmp_path, capsys):
+    """meta/time.csv with a 2000-character cell: one line naming the file and the bound."""
+    import shutil
+    export = tmp_path / "racquet"
+    shutil.copytree("examples/data/racquet", export)
+    lines = (export / "meta" / "time.csv").read_text().splitlines()
+    lines[1] = lines[1].rsplit(",", 1)[0] + ',"' + "x" * 2000 + '"'
+    (export / "meta" / "time.csv").write_text("\n".join(lines) + "\n")
+    assert main(["monitor", str(export), "--params-file", "config/racquet.yaml",
+                 "--horizon", "0"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "time.csv" in err and "1000 characters" in err, err

@@ -10,11 +10,10 @@ in the time column: each START begins a new segment.
 
 from __future__ import annotations
 
-import csv
 import os
 
 from . import RecordingError
-from .table import header, numbers
+from .table import header, numbers, rows
 
 RAW = "Raw Data.csv"
 TIME = "Time (s)"
@@ -58,7 +57,7 @@ class PhyphoxRecording:
                 raise RecordingError(f"{path}: the columns 'event' and 'experiment time' "
                                      "are expected")
             event, at = names.index("event"), names.index("experiment time")
-            for number, row in enumerate(csv.reader(handle), 2):
+            for number, row in rows(path, handle, 2):
                 if len(row) <= max(event, at):
                     raise RecordingError(f"{path}, line {number}: {len(row)} columns")
                 if row[event].strip() == "START":

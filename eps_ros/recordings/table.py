@@ -25,33 +25,38 @@ def numbers(path, handle, columns, first_line):
     """
     last_t = -math.inf
     width = max(columns) + 1
+    for number, row in rows(path, handle, first_line):
+        if not row or all(not cell.strip() for cell in row):
+            continue
+        if len(row) < width:
+            raise RecordingError(f"{path}, line {number}: {len(row)} columns; "
+                                 f"{width} expected")
+        try:
+            values = [float(row[k]) for k in columns]
+        except ValueError:
+            bad = next(row[k] for k in columns if not _is_number(row[k]))
+            raise RecordingError(f"{path}, line {number}: {bad[:40]!r} is not a "
+                                 "number") from None
+        if not all(map(math.isfinite, values)):
+            raise RecordingError(f"{path}, line {number}: NaN or inf")
+        if values[0] < last_t:
+            raise RecordingError(f"{path}, line {number}: time goes back from "
+                                 f"{last_t!r} to {values[0]!r} s; rows must be in time order")
+        last_t = values[0]
+        yield number, values
+    if last_t == -math.inf:
+        raise RecordingError(f"{path}: no rows of numbers")
+
+
+def rows(path, handle, first_line):
+    """Yield (line number, row) of ``handle``'s rows, a bad cell or byte as RecordingError."""
     try:
-        for number, row in enumerate(_reader(handle), first_line):
-            if not row or all(not cell.strip() for cell in row):
-                continue
-            if len(row) < width:
-                raise RecordingError(f"{path}, line {number}: {len(row)} columns; "
-                                     f"{width} expected")
-            try:
-                values = [float(row[k]) for k in columns]
-            except ValueError:
-                bad = next(row[k] for k in columns if not _is_number(row[k]))
-                raise RecordingError(f"{path}, line {number}: {bad[:40]!r} is not a "
-                                     "number") from None
-            if not all(map(math.isfinite, values)):
-                raise RecordingError(f"{path}, line {number}: NaN or inf")
-            if values[0] < last_t:
-                raise RecordingError(f"{path}, line {number}: time goes back from "
-                                     f"{last_t!r} to {values[0]!r} s; rows must be in time order")
-            last_t = values[0]
-            yield number, values
+        yield from enumerate(_reader(handle), first_line)
     except csv.Error as exc:
         raise RecordingError(f"{path}: not a CSV table ({exc}; a cell holds at most "
                              f"{MAX_CELL} characters)") from None
     except UnicodeDecodeError:
         raise RecordingError(f"{path}: not a text file (UTF-8)") from None
-    if last_t == -math.inf:
-        raise RecordingError(f"{path}: no rows of numbers")
 
 
 def header(path, handle):
