@@ -58,7 +58,8 @@ def build_parser():
                             "auto: the header stamps where they advance (default)")
         p.add_argument("--window", action="append", metavar="START:END",
                        help="only this time span of the recording's clock [s], tracked on its "
-                            "own (a toss's flight); repeatable")
+                            "own (a toss's flight); repeatable; START may be negative or "
+                            "-inf (--window -1:0.5), an empty side is open (--window :5)")
         p.add_argument("--sensor-rotation", metavar="X,Y,Z,W",
                        help="unit quaternion from the sensor's frame to the model's body frame "
                             "(default: the params file's sensor.rotation, else none)")
@@ -92,12 +93,27 @@ def build_parser():
     return ap
 
 
+def _windows_joined(argv):
+    """Return argv with ``--window -1:0.5`` written ``--window=-1:0.5``.
+
+    argparse takes a value that starts with '-' for an option; a window that starts
+    before 0 (or at -inf) is a value.
+    """
+    out, argv = [], list(argv)
+    for k, arg in enumerate(argv):
+        if k and argv[k - 1] == "--window" and arg.startswith("-") and ":" in arg:
+            out[-1] = f"--window={arg}"
+            continue
+        out.append(arg)
+    return out
+
+
 def main(argv=None):
     """Run the command line; errors print one line and exit with status 2, Ctrl-C 130.
 
     A closed pipe (``eps-ros simulate ... | head``) ends it quietly with 141.
     """
-    args = build_parser().parse_args(argv)
+    args = build_parser().parse_args(_windows_joined(sys.argv[1:] if argv is None else argv))
     # a run started in the background inherits SIGINT ignored: it stays so
     if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
         signal.signal(signal.SIGINT, on_sigint)

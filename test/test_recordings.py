@@ -863,3 +863,17 @@ def test_a_phyphox_time_cell_of_2000_characters_is_refused_in_one_line(tmp_path,
                  "--horizon", "0"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "time.csv" in err and "1000 characters" in err, err
+
+
+def test_a_window_that_starts_before_zero_is_taken_as_written(capsys):
+    """--window -1:0.5 and --window -inf:inf (argparse would take them for options) are the
+    windows --window=-1:0.5 and no window at all give."""
+    base = ["monitor", "examples/data/racquet", "--params-file", "config/racquet.yaml",
+            "--horizon", "0", "--json"]
+    outputs = []
+    for window in (["--window", "-1:0.5"], ["--window=-1:0.5"], ["--window", "-inf:inf"], []):
+        assert main(base + window) == 0, window
+        outputs.append([{k: v for k, v in json.loads(x).items() if k != "window"}
+                        for x in capsys.readouterr().out.splitlines()])
+    assert outputs[0] == outputs[1] and outputs[2] == outputs[3]
+    assert 0 < len(outputs[0]) < len(outputs[3])
