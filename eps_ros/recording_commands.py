@@ -14,7 +14,7 @@ from .dynamics.arguments import real, whole
 from .dynamics.errors import ModelError
 from .dynamics.forecast import HORIZON, MAX_HORIZON, MAX_MEMBERS, MEMBERS, Forecaster, marks
 from .event_report import event_values, sentence, value_text
-from .recordings import RecordingError, open_recording
+from .recordings import open_recording
 from .recordings.sensor import check_rotation
 from .recordings.watch import parse_window, watch, window_text
 
@@ -118,8 +118,11 @@ def report(path, labels, group, topic, description, windows, rotation, trace=Fal
             out.events.append((window, event.kind, event.t, event.level,
                                sentence(event, lines.name), event.angle,
                                {k: value_text(v) for k, v in event_values(event).items()}))
-    except RecordingError as exc:
-        return Report(path, error=str(exc))
+    except ModelError as exc:
+        # a bad recording, or a bad description in it: this recording's one line, and the
+        # others are still reported
+        text = str(exc)
+        return Report(path, error=text if text.startswith(str(path)) else f"{path}: {text}")
     out.description = doc
     return out
 

@@ -877,3 +877,34 @@ def test_a_window_that_starts_before_zero_is_taken_as_written(capsys):
                         for x in capsys.readouterr().out.splitlines()])
     assert outputs[0] == outputs[1] and outputs[2] == outputs[3]
     assert 0 < len(outputs[0]) < len(outputs[3])
+
+
+def test_one_bad_recording_among_many_loses_none_of_the_others(tmp_path, capsys):
+    """A bag whose eps/description is no description, given before a good recording: its one
+    error line names it, the good one's events are all printed, and the status is 2."""
+    item = toss(np.random.default_rng(18), axis=1)
+    good = write_csv(tmp_path / "good.csv", item.t, item.omega)
+
+    def messages(types):
+        yield ("/eps/description", "std_msgs/msg/String", 0.0,
+               types["std_msgs/msg/String"](data=json.dumps({"schema": "nope"})))
+        for t, w in zip(item.t, item.omega):
+            yield ("/eps/state", "sensor_msgs/msg/JointState", stamped(t),
+                   types["sensor_msgs/msg/JointState"](
+                       header=_header(types, stamped(t)), name=["wx", "wy", "wz"],
+                       position=np.zeros(0), velocity=np.asarray(w, float),
+                       effort=np.zeros(0)))
+    bad = write_bag(tmp_path / "bad", "mcap", messages)
+    params = tmp_path / "racquet.yaml"
+    params.write_text("/**:\n  ros__parameters:\n    system: euler_top\n    euler_top:\n"
+                      f"      inertia: {[float(x) for x in np.diag(MOMENTS).ravel()]}\n")
+    assert main(["monitor", good, "--params-file", str(params), "--horizon", "0",
+                 "--json"]) == 0
+    alone = capsys.readouterr().out.splitlines()
+    assert any(json.loads(x)["kind"] == "flip" for x in alone)
+    assert main(["monitor", bad, good, "--params-file", str(params), "--horizon", "0",
+                 "--json"]) == 2
+    out, err = capsys.readouterr()
+    assert out.splitlines() == alone
+    err = err.strip()
+    assert len(err.splitlines()) == 1 and bad in err and "schema" in err, err
