@@ -37,7 +37,7 @@ from std_msgs.msg import String
 from ..dynamics.description import DescriptionError, SteadyLines, read_description
 from ..dynamics.forecast import HORIZON, Forecaster, ForecastScore, marks
 from ..dynamics.reversal import POSE_GROUPS, ReversalDetector
-from ..dynamics.state_queue import StateQueue
+from ..dynamics.state_queue import NO_POSE, StateQueue
 from ..event_report import event_values, sentence
 from ..host.forecast_worker import ForecastWorker
 from ..host.parameter_policy import (
@@ -386,10 +386,7 @@ class MonitorNode(Node):
                 continue
             t = seconds(when)
             stamps[t] = when
-            if pose is None:
-                queue.add(t, omega)
-            else:
-                queue.add(t, omega, pose)
+            queue.add(t, omega, NO_POSE if pose is None else pose)
             self._last_state_t, self._last_stamp = t, when
         # a state without an attitude: its arrival is complete without one (release)
         self._publish(queue.feed(self.detector, release=True), stamps)

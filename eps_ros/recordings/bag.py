@@ -204,26 +204,26 @@ class BagRecording:
                         yield "description", None, doc
                     first = False
                     continue
+                received = 1e-9 * logtime           # the clock when receive is set
                 if connection.topic == self._odom:
                     # decoded only if the detector needs it (two per transit)
-                    t = 1e-9 * logtime if receive else cdr.stamp(raw)
-                    yield "pose", t, partial(self._odom_pose, raw)
+                    yield "pose", received if receive else cdr.stamp(raw), \
+                        partial(self._odom_pose, raw)
                     continue
                 if self.msgtype == JOINT_STATE and raw_cdr:   # what it needs, where it lies
                     t, names, velocity = cdr.joint_state(raw)
-                    yield "state", 1e-9 * logtime if receive else t, \
-                        self._sensor.by_name(names, velocity)
+                    yield "state", received if receive else t, self._sensor.by_name(names, velocity)
                     continue
                 if self.msgtype == IMU and raw_cdr:
                     sec, nanosec, angular, quaternion = cdr.imu(raw)
-                    t = 1e-9 * logtime if receive else sec + 1e-9 * nanosec
+                    t = received if receive else sec + 1e-9 * nanosec
                     yield "state", t, list(angular)
                     pose = None if quaternion is None else self._sensor.attitude(quaternion)
                     if pose is not None:
                         yield "pose", t, pose
                     continue
                 msg = self._reader.deserialize(raw, full_type(connection.msgtype))
-                t = 1e-9 * logtime if receive else _seconds(msg.header.stamp)
+                t = received if receive else _seconds(msg.header.stamp)
                 yield "state", t, self._sensor.omega(msg)
                 pose = self._sensor.pose(msg)
                 if pose is not None:
